@@ -1,0 +1,55 @@
+"""Locate the generated artifacts and read ``manifest.json`` (the single source of names)."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from .errors import ModelError
+
+
+def generated_dir() -> Path:
+    """Directory holding the generated artifacts.
+
+    ``$GEARSYM_GENERATED`` wins; otherwise a source checkout's ``generated/`` (editable
+    install), otherwise the copy installed as the package ``gearsym.generated``.
+    """
+    env = os.environ.get("GEARSYM_GENERATED")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parent
+    checkout = here.parent / "generated"
+    if (checkout / "manifest.json").is_file():
+        return checkout
+    return here / "generated"
+
+
+@functools.lru_cache(maxsize=4)
+def _load(path: str) -> dict[str, Any]:
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def manifest() -> dict[str, Any]:
+    """The parsed ``manifest.json``."""
+    path = generated_dir() / "manifest.json"
+    if not path.is_file():
+        raise ModelError(f"generated artifacts not found: {path} is missing (run 'gearsym derive')")
+    return _load(str(path))
+
+
+def parameter_table() -> list[dict[str, Any]]:
+    """Parameter metadata, in ABI order: name, description, unit, dimension, constraint, option."""
+    return manifest()["parameters"]
+
+
+def variant_info(name: str) -> dict[str, Any]:
+    """Manifest entry of one generated model (``gear4``, ``gear4-paper``, …)."""
+    variants = manifest()["variants"]
+    if name not in variants:
+        known = ", ".join(sorted(variants))
+        raise ModelError(f"unknown model {name!r} (known: {known})")
+    return variants[name]

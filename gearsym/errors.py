@@ -1,0 +1,35 @@
+"""Exceptions of gearsym. Each refines the builtin it subclasses.
+
+The command line turns every :class:`GearsymError` into one line
+``gearsym: error: …`` on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+
+class GearsymError(Exception):
+    """Base class of every error gearsym raises on purpose."""
+
+
+class ParameterError(GearsymError, ValueError):
+    """A parameter set is invalid (all problems are listed in the message)."""
+
+
+class ModelError(GearsymError, ValueError):
+    """Unknown model variant, option or bad model input (state vector, switches…)."""
+
+
+class BuildError(GearsymError, RuntimeError):
+    """Compiling generated C failed; the message carries the command and the compiler output."""
+
+
+class SimulationError(GearsymError, RuntimeError):
+    """A simulation could not continue (e.g. a non-finite state); partial results attached."""
+
+    def __init__(self, message: str, result: object | None = None) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+class InputError(GearsymError, ValueError):
+    """Bad user input that is not a parameter (a file, an option value)."""
