@@ -16,7 +16,10 @@ import sympy as sp
 from sympy.physics.units import length, mass, time
 from sympy.physics.units.systems.si import dimsys_SI
 
-t = sp.Symbol("t", real=True)
+from sympy.physics.mechanics import dynamicsymbols
+
+#: time, the same symbol sympy.physics.mechanics uses for dynamicsymbols
+t = dynamicsymbols._t
 
 # ---------------------------------------------------------------------------------------------
 # Parameters (binding names, binding order). (name, dimension, description)

@@ -1,0 +1,80 @@
+"""The backlash (dead-zone) nonlinearity of eq. (6), abstract and concrete.
+
+The derivation works with three undefined SymPy functions so that Lagrange's equations stay
+small and exactly comparable (no Piecewise inside ``simplify``):
+
+* ``G(u)`` the mesh potential per unit stiffness, with ``G'(u) = f(u)``;
+* ``f(u)`` the dead-zone deflection of eq. (6);
+* ``h(u) = f'(u)`` its slope (1 in contact, 0 in the gap), which gates the mesh damping.
+
+:func:`concretize` replaces them by the exact piecewise forms or by a smooth (C-infinity)
+approximation of width ``epsilon`` for gradient-based optimisation, just before code
+generation.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .symbols import P
+
+
+class h(sp.Function):
+    """Slope of the dead zone, ``df/du`` (abstract)."""
+
+    nargs = 1
+
+
+class f(sp.Function):
+    """Dead-zone deflection of eq. (6) (abstract); ``f'(u) = h(u)``."""
+
+    nargs = 1
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return h(self.args[0])
+
+
+class G(sp.Function):
+    """Mesh potential per unit stiffness (abstract); ``G'(u) = f(u)``."""
+
+    nargs = 1
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return f(self.args[0])
+
+
+def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """Exact piecewise ``(G, f, h)`` of eq. (6) at deflection ``u``."""
+    s = P["sigma"]
+    fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (0, True))
+    he = sp.Piecewise((1, u > s), (1, u < -s), (0, True))
+    Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (0, True))
+    return Ge, fe, he
+
+
+def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """Smooth ``(G, f, h)``: each kink of the dead zone rounded by a hyperbola of width epsilon.
+
+    ``f_eps(u) = ((u-s) + sqrt((u-s)^2+eps^2))/2 + ((u+s) - sqrt((u+s)^2+eps^2))/2``, which
+    tends to eq. (6) as ``eps -> 0`` (error at most ``eps/2``), is odd, and has the slope
+    ``h_eps`` in (0, 1). ``G_eps`` is its exact antiderivative with ``G_eps(0) = 0``.
+    """
+    s, e = P["sigma"], P["epsilon"]
+    a, b = u - s, u + s
+    ra, rb = sp.sqrt(a**2 + e**2), sp.sqrt(b**2 + e**2)
+    fs = (a + ra) / 2 + (b - rb) / 2
+    hs = (1 + a / ra) / 2 + (1 - b / rb) / 2
+
+    def prim(z: sp.Expr, r: sp.Expr) -> sp.Expr:  # antiderivative of sqrt(z^2+e^2)
+        return (z * r + e**2 * sp.asinh(z / e)) / 2
+
+    Gs = (a**2 / 2 + prim(a, ra)) / 2 + (b**2 / 2 - prim(b, rb)) / 2
+    Gs = Gs - Gs.subs(u, 0) if u.is_Symbol else Gs - Gs.xreplace({u: 0})
+    return Gs, fs, hs
+
+
+def concretize(expr: sp.Expr, backlash: str = "exact") -> sp.Expr:
+    """Replace the abstract ``G, f, h`` in ``expr`` by their ``exact`` or ``smooth`` forms."""
+    forms = {"exact": exact_forms, "smooth": smooth_forms}[backlash]
+    return expr.replace(G, lambda a: forms(a)[0]).replace(
+        f, lambda a: forms(a)[1]).replace(h, lambda a: forms(a)[2])

@@ -1,0 +1,182 @@
+"""Lagrange's equations of the drivetrain: 6-DOF, and the 4-DOF model derived two ways.
+
+Method. Lagrange's equations are written out with the Rayleigh dissipation function,
+
+    d/dt ∂L/∂q̇_i − ∂L/∂q_i + ∂D/∂q̇_i = Q_i,     L = T − V,
+
+rather than through ``sympy.physics.mechanics.LagrangesMethod``. Why: the model is defined
+by energies in generalised coordinates (two of them axial translations with no reference
+frame to speak of), the mesh damping is a *gated* Rayleigh term ``½ C_m h(u) u̇²`` and the mesh
+potential ``K_m(t) G(u)`` is explicitly time dependent; ``LagrangesMethod`` has no Rayleigh
+function and would need every dissipative and external load dressed up as a force on a
+``Point`` in a ``ReferenceFrame``. Written out, each term of each equation can be traced back
+to one term of ``T``, ``V``, ``D`` or ``Q`` — which is what an audit needs. (The tests check
+the 6-DOF equations once more against ``LagrangesMethod``.)
+
+The 4-DOF model (no-slip constraint x2 = r2 θ2, x3 = r3 θ3) is derived
+
+(a) by substituting the constraint into T, V, D and u before forming the equations, and
+(b) from the 6-DOF equations with the constraint Φ(q) = 0 enforced by Lagrange multipliers,
+    ``M q̈ = F + Φ_qᵀ λ``, ``Φ_q q̈ = 0``, the multipliers eliminated as
+    ``λ = −(Φ_q M⁻¹ Φ_qᵀ)⁻¹ Φ_q M⁻¹ F``.
+
+``λ`` are the axial forces the bearings' constraint must supply to keep x = r θ.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from .physics import Drivetrain, Options
+from .symbols import P, t
+
+
+@dataclass
+class EquationsOfMotion:
+    """``mass_matrix · q̈ = forcing`` and the explicit first-order form, in state symbols.
+
+    Attributes
+    ----------
+    coordinates
+        names of the generalised coordinates q.
+    states
+        SymPy symbols of the state vector ``x = (q, q̇)`` (names ``theta1 … theta1_dot …``).
+    mass_matrix, forcing
+        ``M(q) q̈ = F(t, q, q̇)`` (SymPy's vocabulary), in state symbols.
+    rhs
+        explicit first-order right-hand side ``ẋ = (q̇, M⁻¹ F)``.
+    outputs
+        named derived signals (mesh deflection, force, energies, multipliers, …).
+    """
+
+    coordinates: tuple[str, ...]
+    states: list[sp.Symbol]
+    mass_matrix: sp.Matrix
+    forcing: sp.Matrix
+    rhs: sp.Matrix
+    outputs: dict[str, sp.Expr] = field(default_factory=dict)
+
+    @property
+    def accelerations(self) -> sp.Matrix:
+        n = len(self.coordinates)
+        return self.rhs[n:, 0]
+
+
+def state_symbols(names: tuple[str, ...]) -> tuple[list[sp.Symbol], list[sp.Symbol]]:
+    """Symbols of the coordinates and of their rates (``name_dot``)."""
+    q = [sp.Symbol(n, real=True) for n in names]
+    qd = [sp.Symbol(n + "_dot", real=True) for n in names]
+    return q, qd
+
+
+def to_states(expr: sp.Expr, q: list, qd: list, qs: list, qds: list) -> sp.Expr:
+    """Replace ``q̇_i(t)`` and ``q_i(t)`` by plain symbols (rates first)."""
+    expr = expr.subs({a: b for a, b in zip(qd, qds, strict=True)})
+    return expr.subs({a: b for a, b in zip(q, qs, strict=True)})
+
+
+def lagrange_residuals(sys: Drivetrain) -> list[sp.Expr]:
+    """``d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ − Q`` for each coordinate (zero on solutions)."""
+    L = sys.T - sys.V
+    out = []
+    for qi, qdi, Qi in zip(sys.q, sys.qd, sys.Q, strict=True):
+        out.append(sp.diff(sp.diff(L, qdi), t) - sp.diff(L, qi) + sp.diff(sys.D, qdi) - Qi)
+    return out
+
+
+def mass_and_forcing(residuals: list[sp.Expr], qdd: list) -> tuple[sp.Matrix, sp.Matrix]:
+    """Split residuals linear in q̈ into ``M q̈ − F``."""
+    R = sp.Matrix(residuals)
+    M = R.jacobian(qdd)
+    F = -(R.subs({a: 0 for a in qdd}))
+    return M.applyfunc(sp.expand), F.applyfunc(sp.expand)
+
+
+def _energy_outputs(sys: Drivetrain, conv) -> dict[str, sp.Expr]:
+    """Energies and power terms: d(E_kin+E_pot)/dt = P_ext − P_diss + P_explicit."""
+    p_ext = sum((Qi * qdi for Qi, qdi in zip(sys.Q, sys.qd, strict=True)), sp.Integer(0))
+    p_diss = sum((sp.diff(sys.D, qdi) * qdi for qdi in sys.qd), sp.Integer(0))
+    V = conv(sys.V)
+    return {
+        "E_kin": conv(sys.T),
+        "E_pot": V,
+        "P_ext": conv(p_ext),
+        "P_diss": conv(p_diss),
+        "P_explicit": sp.diff(V, t),  # V depends on t through K_m(t) and e(t), q held fixed
+    }
+
+
+def _signal_outputs(sys: Drivetrain, conv) -> dict[str, sp.Expr]:
+    return {
+        "u": conv(sys.u),
+        "u_dot": conv(sys.udot),
+        "mesh_force": conv(sys.mesh_force),
+        "K_m": sys.exc["K_m"],
+        "T_t": conv(sys.exc["T_t"]),
+        "T_m": conv(sys.exc["T_m"]),
+    }
+
+
+@functools.lru_cache(maxsize=16)
+def gear6(opts: Options = Options()) -> EquationsOfMotion:
+    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3)."""
+    sys = Drivetrain(opts, constrained=False)
+    qs, qds = state_symbols(sys.names)
+    conv = functools.partial(to_states, q=sys.q, qd=sys.qd, qs=qs, qds=qds)
+    M, F = mass_and_forcing(lagrange_residuals(sys), sys.qdd)
+    M, F = M.applyfunc(conv), F.applyfunc(conv)
+    acc = M.LUsolve(F)
+    rhs = sp.Matrix([*qds, *acc])
+    outs = _signal_outputs(sys, conv) | _energy_outputs(sys, conv)
+    return EquationsOfMotion(sys.names, qs + qds, M, F, rhs, outs)
+
+
+@functools.lru_cache(maxsize=16)
+def gear4(opts: Options = Options()) -> EquationsOfMotion:
+    """4-DOF model, derivation (a): the no-slip constraint substituted into T, V, D and u."""
+    sys = Drivetrain(opts, constrained=True)
+    qs, qds = state_symbols(sys.names)
+    conv = functools.partial(to_states, q=sys.q, qd=sys.qd, qs=qs, qds=qds)
+    M, F = mass_and_forcing(lagrange_residuals(sys), sys.qdd)
+    M, F = M.applyfunc(conv), F.applyfunc(conv)
+    acc = M.LUsolve(F)
+    rhs = sp.Matrix([*qds, *acc])
+    outs = _signal_outputs(sys, conv)
+    mult = multipliers(opts)
+    outs |= {"lambda2": mult.lam[0], "lambda3": mult.lam[1]}
+    outs |= _energy_outputs(sys, conv)
+    return EquationsOfMotion(sys.names, qs + qds, M, F, rhs, outs)
+
+
+@dataclass
+class ConstrainedResult:
+    """Derivation (b): the 6-DOF equations with the no-slip constraint by multipliers."""
+
+    accelerations: sp.Matrix  # θ̈1..θ̈4 in the 4-DOF state symbols
+    lam: sp.Matrix  # (λ2, λ3): axial constraint forces on x2 and x3 [N]
+    constraint_jacobian: sp.Matrix  # Φ_q
+
+
+@functools.lru_cache(maxsize=16)
+def multipliers(opts: Options = Options()) -> ConstrainedResult:
+    """The 4-DOF model from gear6 by Lagrange multipliers, and the multipliers themselves."""
+    six = gear6(opts)
+    q6 = six.states[:6]
+    qd6 = six.states[6:]
+    r2, r3 = P["r2"], P["r3"]
+    th1, th2, th3, th4, x2, x3 = q6
+    phi = sp.Matrix([x2 - r2 * th2, x3 - r3 * th3])
+    Phi_q = phi.jacobian(q6)
+    # evaluate on the constraint manifold: x = r θ, ẋ = r θ̇ (Φ_q is constant: Φ̈ = Φ_q q̈)
+    on = {x2: r2 * th2, x3: r3 * th3, qd6[4]: r2 * qd6[1], qd6[5]: r3 * qd6[2]}
+    M = six.mass_matrix.subs(on)
+    F = six.forcing.subs(on)
+    Minv = M.inv()
+    S = Phi_q * Minv * Phi_q.T
+    lam = -(S.inv() * Phi_q * Minv * F)
+    acc = Minv * (F + Phi_q.T * lam)
+    # the 4-DOF state symbols are the same names (theta*, theta*_dot)
+    return ConstrainedResult(acc[:4, 0], lam, Phi_q)

@@ -1,0 +1,162 @@
+"""The physics of the 6-DOF drivetrain, described once by its energies and loads.
+
+Turbine (θ1) —K_l,C_l— gear wheel 1 (θ2, axial x2) ⇄ mesh ⇄ gear wheel 2 (θ3, axial x3)
+—K_h,C_h— generator (θ4). Sign convention of eq. (7) (DESIGN.md): the mesh deflection along the
+line of action is
+
+    u = r2 cosβ θ2 + r3 cosβ θ3 + sinβ x2 − sinβ x3 − e(t),
+
+so that θ3 and θ4 run negative when θ1 runs positive. The mesh transmits the force
+``F = K_m(t) f(u) + C_m · (damping term)`` with the dead zone ``f`` of eq. (6).
+
+Everything the equations of motion need is here as plain SymPy expressions of the coordinate
+functions ``q(t)``:
+
+* kinetic energy ``T``, potential energy ``V`` (shafts, bearings and the mesh potential
+  ``K_m(t) G(u)``, which is explicitly time dependent), Rayleigh dissipation ``D`` (shafts,
+  bearings, turbine and generator damping to ground, and the mesh damping);
+* the generalised external forces ``Q`` (turbine torque on θ1, generator torque on θ4).
+
+Model options (defaults first) are fields of :class:`Options`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import sympy as sp
+from sympy.physics.mechanics import dynamicsymbols
+
+from . import backlash as bl
+from .symbols import COORDS4, COORDS6, P, t
+
+MESH_DAMPING = ("gated", "always")
+BACKLASH = ("exact", "smooth")
+GENERATOR = ("time", "position")
+TURBINE = ("constant", "aero")
+
+
+@dataclass(frozen=True)
+class Options:
+    """Model options of the derivation (the defaults are the paper's reading).
+
+    mesh_damping
+        ``gated``: the mesh damping force is ``C_m d/dt f(u) = C_m h(u) u̇`` (zero inside the
+        backlash), the reading of the paper's ``C_m f'(u)``; ``always``: ``C_m u̇``.
+    backlash
+        ``exact`` piecewise dead zone of eq. (6); ``smooth`` with width ``epsilon``.
+    generator
+        ``time``: back-EMF ripple ``T_j sin(w_j t)`` as printed in eq. (5); ``position``:
+        ``T_j sin(w_j θ4)``, as the text around eq. (5) describes it.
+    turbine
+        ``constant``: ``T_t = T_1 + T_0 sin(2π f_i t)`` (eq. 3); ``aero``: ``T_1`` replaced by
+        eq. (4), ``ρ π R² v³ C_p / (2 θ̇1)``, regularised as ``… / (2 sqrt(θ̇1² + omega_reg²))``.
+    """
+
+    mesh_damping: str = "gated"
+    backlash: str = "exact"
+    generator: str = "time"
+    turbine: str = "constant"
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("mesh_damping", MESH_DAMPING), ("backlash", BACKLASH),
+                              ("generator", GENERATOR), ("turbine", TURBINE)):
+            v = getattr(self, name)
+            if v not in allowed:
+                raise ValueError(f"option {name}={v!r} is not one of {', '.join(allowed)}")
+
+    def non_default(self) -> dict[str, str]:
+        """The options that differ from the defaults."""
+        d = Options()
+        return {k: v for k, v in asdict(self).items() if getattr(d, k) != v}
+
+    def tag(self) -> str:
+        """Short suffix naming a non-default option set ('' for the defaults)."""
+        return "".join(f"_{v}" for v in self.non_default().values())
+
+    def extra_params(self) -> tuple[str, ...]:
+        """Parameters that exist only because of these options."""
+        out: list[str] = []
+        if self.backlash == "smooth":
+            out.append("epsilon")
+        if self.turbine == "aero":
+            out += ["rho_air", "R_blade", "v_wind", "C_p", "omega_reg"]
+        return tuple(out)
+
+
+def excitations(opts: Options, theta4: sp.Expr | None = None,
+                omega1: sp.Expr | None = None) -> dict[str, sp.Expr]:
+    """The excitation signals: K_m(t), e(t), T_t(t), T_m(t) (eqs. 1, 2, 3/4, 5)."""
+    p = P
+    km = p["K_m0"] + p["K_0"] * sp.sin(2 * sp.pi * p["f_m"] * t) ** 2
+    e = p["e_0"] * sp.sin(2 * sp.pi * p["f_e"] * t)
+    if opts.turbine == "constant":
+        t1 = p["T_1"]
+    else:
+        if omega1 is None:
+            raise ValueError("the aerodynamic turbine torque needs the turbine speed")
+        power = p["rho_air"] * sp.pi * p["R_blade"] ** 2 * p["v_wind"] ** 3 * p["C_p"]
+        t1 = power / (2 * sp.sqrt(omega1**2 + p["omega_reg"] ** 2))
+    tt = t1 + p["T_0"] * sp.sin(2 * sp.pi * p["f_i"] * t)
+    arg = p["w_j"] * (t if opts.generator == "time" else theta4)
+    tm = p["T_m0"] + p["T_j"] * sp.sin(arg)
+    return {"K_m": km, "e": e, "T_t": tt, "T_m": tm}
+
+
+@dataclass
+class Drivetrain:
+    """Energies, dissipation and loads of the drivetrain in coordinates ``q(t)``.
+
+    ``coords`` is 6-DOF (θ1..θ4, x2, x3) or 4-DOF (θ1..θ4, with x2 = r2 θ2, x3 = r3 θ3
+    substituted *before* anything is differentiated — derivation (a) of the 4-DOF model).
+    """
+
+    opts: Options = field(default_factory=Options)
+    constrained: bool = False
+    #: the sign with which T_m enters the θ4 equation. +1 is the physically consistent choice
+    #: (θ4 runs negative, so +T_m opposes the rotation and the generator absorbs power, as in
+    #: the paper's eq. 19); eq. (11) prints −T_m. See the audit.
+    generator_sign: int = +1
+
+    def __post_init__(self) -> None:
+        p = P
+        names = COORDS4.names if self.constrained else COORDS6.names
+        self.q: list[sp.Expr] = list(dynamicsymbols(" ".join(names)))
+        self.qd: list[sp.Expr] = [qi.diff(t) for qi in self.q]
+        self.qdd: list[sp.Expr] = [qi.diff(t, 2) for qi in self.q]
+        th1, th2, th3, th4 = self.q[:4]
+        if self.constrained:
+            x2, x3 = p["r2"] * th2, p["r3"] * th3
+        else:
+            x2, x3 = self.q[4], self.q[5]
+        self.x2, self.x3 = x2, x3
+        exc = excitations(self.opts, theta4=th4, omega1=th1.diff(t))
+        self.exc = exc
+        b = p["beta"]
+        # mesh deflection along the line of action, eq. (7) minus the transmission error
+        self.u = (p["r2"] * sp.cos(b) * th2 + p["r3"] * sp.cos(b) * th3
+                  + sp.sin(b) * x2 - sp.sin(b) * x3 - exc["e"])
+        self.udot = self.u.diff(t)
+        gate = bl.h(self.u) if self.opts.mesh_damping == "gated" else sp.Integer(1)
+        self.mesh_force = exc["K_m"] * bl.f(self.u) + p["C_m"] * gate * self.udot
+
+        d = sp.diff
+        self.T = (p["I1"] * d(th1, t) ** 2 + p["I2"] * d(th2, t) ** 2 + p["I3"] * d(th3, t) ** 2
+                  + p["I4"] * d(th4, t) ** 2 + p["m2"] * d(x2, t) ** 2
+                  + p["m3"] * d(x3, t) ** 2) / 2
+        self.V_elastic = (p["K_l"] * (th1 - th2) ** 2 + p["K_h"] * (th3 - th4) ** 2
+                          + p["k2"] * x2**2 + p["k3"] * x3**2) / 2
+        self.V_mesh = exc["K_m"] * bl.G(self.u)
+        self.V = self.V_elastic + self.V_mesh
+        self.D = (p["C_l"] * d(th1 - th2, t) ** 2 + p["C_h"] * d(th3 - th4, t) ** 2
+                  + p["c2"] * d(x2, t) ** 2 + p["c3"] * d(x3, t) ** 2
+                  + p["D_t"] * d(th1, t) ** 2 + p["D_g"] * d(th4, t) ** 2
+                  + p["C_m"] * gate * self.udot**2) / 2
+        # generalised external forces (virtual work of the turbine and generator torques)
+        self.Q = [sp.Integer(0)] * len(self.q)
+        self.Q[0] = exc["T_t"]
+        self.Q[3] = self.generator_sign * exc["T_m"]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return COORDS4.names if self.constrained else COORDS6.names
