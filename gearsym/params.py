@@ -1,0 +1,583 @@
+"""Parameter sets: loading, validation and overrides.
+
+A parameter set is a TOML file with three tables::
+
+    [meta]
+    description = "what this set is for"
+    base = "table1"          # optional: inherit every value (and its provenance) of another set
+
+    [parameters]
+    K_l = 10.0               # name = number (SI units; see ``gearsym params NAME``)
+
+    [provenance]
+    K_l = "Table 2"          # "Table 1", "Fig. 5 caption" or "assumed: <reason>"
+
+The shipped sets live in ``gearsym/data/`` (``gearsym params`` lists them). ``base`` names a
+shipped set, or a ``.toml`` file relative to the file that names it.
+
+Every name, unit and constraint comes from the generated manifest
+(:func:`gearsym._manifest.parameter_table`); nothing here re-types a parameter list.
+Validation collects every problem and raises one :class:`~gearsym.errors.ParameterError`
+whose message lists them all, joined by ``"; "``.
+
+Examples
+--------
+>>> p = load_params("table2", beta=0.3)
+>>> p["beta"]
+0.3
+>>> p.provenance["beta"]
+"override (was 0.5235987755982988: assumed: Table 2 gives no helix angle; Table 1's (pi/6))"
+>>> p.replace(betta=0.2)
+Traceback (most recent call last):
+...
+gearsym.errors.ParameterError: invalid parameters in 'table2' (...): unknown parameter 'betta' (did you mean 'beta'?)
+"""
+
+from __future__ import annotations
+
+import ast
+import difflib
+import math
+import os
+import re
+import tomllib
+from collections.abc import Iterable, Iterator, Mapping
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from . import _manifest
+from .errors import ModelError, ParameterError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+__all__ = ["Params", "list_param_sets", "load_params", "parse_set", "validate"]
+
+_DATA_PACKAGE = "gearsym.data"
+_META_KEYS = ("description", "base")
+_TABLES = ("meta", "parameters", "provenance")
+_NOT_GIVEN = "not given"
+_OVERRIDE = "override"
+
+
+# ---------------------------------------------------------------------------------------------
+# manifest access
+# ---------------------------------------------------------------------------------------------
+def _spec() -> dict[str, dict[str, Any]]:
+    """Manifest parameter entries by name, in ABI order."""
+    return {entry["name"]: entry for entry in _manifest.parameter_table()}
+
+
+# ---------------------------------------------------------------------------------------------
+# validation
+# ---------------------------------------------------------------------------------------------
+def _suggest(name: object, known: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for a misspelt parameter name, or ``""``."""
+    if not isinstance(name, str):
+        return ""
+    known = list(known)
+    folded = [k for k in known if k.lower() == name.lower()]
+    close = folded or difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+    if not close:
+        return ""
+    return " (did you mean " + " or ".join(repr(c) for c in close) + "?)"
+
+
+def _is_number(value: object) -> bool:
+    # bool is an int to Python but never a parameter value; numpy floats are float subclasses
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _constraint_problem(name: str, value: float, kind: str) -> str | None:
+    if kind == "any":
+        return None
+    if kind == "positive":
+        return None if value > 0.0 else f"{name} = {value:g} must be positive (> 0)"
+    if kind == "nonnegative":
+        return None if value >= 0.0 else f"{name} = {value:g} must be nonnegative (>= 0)"
+    if kind == "helix":
+        if -math.pi / 2 < value < math.pi / 2:
+            return None
+        hint = ""
+        if 2 * math.pi <= abs(value) < 90.0:
+            hint = f" (if {value:g} is in degrees, write {math.radians(value):.12g})"
+        return f"{name} = {value:g} must be a helix angle in (-pi/2, pi/2) rad{hint}"
+    raise ModelError(f"manifest gives parameter {name!r} the unknown constraint {kind!r}")
+
+
+def _problems(values: Mapping[Any, object]) -> list[str]:
+    """Every problem of ``values`` (unknown, missing, non-numeric, non-finite, constraint)."""
+    spec = _spec()
+    problems: list[str] = []
+    for name in values:
+        if name not in spec:
+            problems.append(f"unknown parameter {name!r}{_suggest(name, spec)}")
+    missing = [n for n, entry in spec.items() if entry.get("option") is None and n not in values]
+    if missing:
+        problems.append("missing parameter" + ("s" if len(missing) > 1 else "") + ": "
+                        + ", ".join(missing))
+    for name, entry in spec.items():
+        if name not in values:
+            continue
+        value = values[name]
+        if not _is_number(value):
+            problems.append(f"{name} = {value!r} is not a number")
+            continue
+        try:
+            value = float(value)
+        except OverflowError:  # an int too large for a double
+            value = math.inf
+        if not math.isfinite(value):
+            problems.append(f"{name} = {value!r} is not finite")
+            continue
+        problem = _constraint_problem(name, value, entry.get("constraint", "any"))
+        if problem:
+            problems.append(problem)
+    return problems
+
+
+def _raise(problems: list[str], source: str | None) -> None:
+    if problems:
+        where = f" in {source}" if source else ""
+        raise ParameterError(f"invalid parameters{where}: " + "; ".join(problems))
+
+
+def validate(values: Mapping[str, object], *, source: str | None = None) -> None:
+    """Check a parameter mapping against the manifest; raise once listing every problem.
+
+    Parameters
+    ----------
+    values
+        ``name -> value``. Core parameters (no ``option`` in the manifest) are required;
+        option parameters (``epsilon``, ``rho_air`` …) may be absent.
+    source
+        Where the values come from (a file path, a set name); quoted in the message.
+
+    Raises
+    ------
+    ParameterError
+        Unknown names (with close matches suggested), missing core parameters, values that
+        are not numbers or not finite, and violations of the manifest's ``constraint``
+        (``positive``, ``nonnegative``, ``helix`` = open interval (-pi/2, pi/2)), all in one
+        line joined by ``"; "``.
+    """
+    _raise(_problems(values), source)
+
+
+# ---------------------------------------------------------------------------------------------
+# the parameter-set object
+# ---------------------------------------------------------------------------------------------
+class Params(Mapping[str, float]):
+    """An immutable, validated parameter set: a ``Mapping[str, float]`` in manifest order.
+
+    Parameters
+    ----------
+    values
+        ``name -> number``; validated (see :func:`validate`).
+    name
+        Name of the set (a shipped name, a file stem, or ``"custom"``).
+    description
+        One line saying what the set is for.
+    provenance
+        ``name -> where the value comes from``; names without an entry get ``"not given"``.
+    source
+        File the set was read from, if any.
+
+    Notes
+    -----
+    ``Params`` compare equal to any mapping with the same items (name and provenance are not
+    compared) and are hashable, so they can key a cache.
+    """
+
+    __slots__ = ("_values", "_name", "_description", "_provenance", "_source")
+
+    def __init__(self, values: Mapping[str, object], *, name: str = "custom",
+                 description: str = "", provenance: Mapping[str, str] | None = None,
+                 source: str | None = None) -> None:
+        validate(values, source=source or (repr(name) if name != "custom" else None))
+        order = [n for n in _spec() if n in values]
+        prov = dict(provenance or {})
+        object.__setattr__(self, "_values", {n: float(values[n]) for n in order})
+        object.__setattr__(self, "_provenance", {n: str(prov.get(n, _NOT_GIVEN)) for n in order})
+        object.__setattr__(self, "_name", str(name))
+        object.__setattr__(self, "_description", str(description))
+        object.__setattr__(self, "_source", None if source is None else str(source))
+
+    # Mapping protocol ------------------------------------------------------------------------
+    def __getitem__(self, name: str) -> float:
+        return self._values[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __hash__(self) -> int:
+        return hash(tuple(self._values.items()))
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError("Params is immutable; use .replace(name=value)")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("Params is immutable")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_rebuild, (self._values, self._name, self._description, self._provenance,
+                           self._source))
+
+    def __repr__(self) -> str:
+        return f"<Params {self._name!r}: {len(self._values)} parameters>"
+
+    # attributes ------------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        """Name of the set (shipped name, file stem or ``"custom"``)."""
+        return self._name
+
+    @property
+    def description(self) -> str:
+        """One-line description (the file's ``[meta] description``)."""
+        return self._description
+
+    @property
+    def source(self) -> str | None:
+        """File the set was read from (``None`` if built in code)."""
+        return self._source
+
+    @property
+    def provenance(self) -> dict[str, str]:
+        """``name -> provenance`` ("Table 1", "Fig. 5 caption", "assumed: …", "override …")."""
+        return dict(self._provenance)
+
+    # operations ------------------------------------------------------------------------------
+    def replace(self, **changes: object) -> Params:
+        """A new, validated set with some values changed (or option parameters added).
+
+        The provenance of each changed name becomes ``"override (was <old>: <provenance>)"``.
+
+        Raises
+        ------
+        ParameterError
+            If any change is invalid (unknown name, bad value); every problem is listed.
+        """
+        return _with_overrides(self._values, self._provenance, changes, name=self._name,
+                               description=self._description, source=self._source)
+
+    def to_dict(self) -> dict[str, float]:
+        """Plain ``{name: value}`` in manifest order (JSON-ready)."""
+        return dict(self._values)
+
+    def as_array(self, names: Iterable[str]) -> np.ndarray:
+        """Values as a float64 vector in the order of ``names`` (e.g. ``model.param_names``).
+
+        Raises
+        ------
+        ParameterError
+            If some names are not in the set; all of them are listed, with the model option
+            that needs each option parameter.
+        """
+        import numpy as np
+
+        if isinstance(names, str):
+            raise TypeError("as_array() takes a sequence of names, not one string")
+        names = list(names)
+        missing = [n for n in names if n not in self._values]
+        if missing:
+            spec = _spec()
+            parts = []
+            for n in missing:
+                if n not in spec:
+                    parts.append(f"unknown parameter {n!r}{_suggest(n, spec)}")
+                else:
+                    option = spec[n].get("option")
+                    need = f" (needed by the option {option})" if option else ""
+                    parts.append(f"{n}{need} is not set (add it with .replace({n}=...) "
+                                 f"or --set {n}=VALUE)")
+            raise ParameterError(f"parameter set {self._name!r}: " + "; ".join(parts))
+        return np.array([self._values[n] for n in names], dtype=np.float64)
+
+
+def _rebuild(values: dict[str, float], name: str, description: str,
+             provenance: dict[str, str], source: str | None) -> Params:
+    return Params(values, name=name, description=description, provenance=provenance,
+                  source=source)
+
+
+def _with_overrides(values: Mapping[str, object], provenance: Mapping[str, str],
+                    changes: Mapping[str, object], *, name: str, description: str,
+                    source: str | None, display: str | None = None,
+                    problems: Iterable[str] = ()) -> Params:
+    """Apply ``changes`` on top of ``values``; validate everything at once."""
+    merged: dict[str, object] = dict(values)
+    prov = dict(provenance)
+    for key, new in changes.items():
+        if key in merged:
+            old_prov = prov.get(key, _NOT_GIVEN)
+            if old_prov.startswith(_OVERRIDE):
+                prov[key] = old_prov      # keep the record of the original value
+            else:
+                old = merged[key]
+                old_text = repr(float(old)) if _is_number(old) else repr(old)
+                prov[key] = f"{_OVERRIDE} (was {old_text}: {old_prov})"
+        else:
+            prov[key] = _OVERRIDE
+        merged[key] = new
+    if display is None:
+        display = f"{name!r} ({source})" if source else repr(name)
+    _raise(list(problems) + _problems(merged), display)
+    return Params(merged, name=name, description=description, provenance=prov, source=source)
+
+
+# ---------------------------------------------------------------------------------------------
+# files
+# ---------------------------------------------------------------------------------------------
+def _natural_key(name: str) -> list[Any]:
+    """Sort key that orders embedded numbers by value: fig5 < fig10, 0.05 < 0.5."""
+    parts = re.split(r"(\d+(?:\.\d+)?)", name)
+    return [(1, float(tok), "") if i % 2 else (0, 0.0, tok) for i, tok in enumerate(parts)]
+
+
+def _shipped() -> dict[str, Any]:
+    """Shipped set name -> resource (a Traversable)."""
+    root = resources.files(_DATA_PACKAGE)
+    return {entry.name[: -len(".toml")]: entry for entry in root.iterdir()
+            if entry.name.endswith(".toml") and entry.is_file()}
+
+
+def list_param_sets() -> list[str]:
+    """Names of the shipped parameter sets (``table1``, ``table2``, ``fig5-low`` …)."""
+    return sorted(_shipped(), key=_natural_key)
+
+
+def _looks_like_path(ref: str) -> bool:
+    return ref.endswith(".toml") or "/" in ref or os.sep in ref or (
+        os.altsep is not None and os.altsep in ref)
+
+
+class _Located:
+    """Where a set's text comes from."""
+
+    def __init__(self, key: str, name: str, display: str, text_bytes: bytes,
+                 directory: Path | None, source: str) -> None:
+        self.key, self.name, self.display = key, name, display
+        self.data, self.directory, self.source = text_bytes, directory, source
+
+
+def _locate(ref: str | os.PathLike[str], relative_to: Path | None) -> _Located:
+    """Find a shipped set by name, or a file by path (relative to ``relative_to`` if given)."""
+    if not isinstance(ref, os.PathLike):
+        if not isinstance(ref, str):
+            raise ParameterError(f"a parameter set is a name or a path, not {ref!r}")
+        shipped = _shipped()
+        if ref in shipped and not _looks_like_path(ref):
+            resource = shipped[ref]
+            source = str(resource)
+            return _Located(f"shipped:{ref}", ref, f"{ref!r} ({source})",
+                            resource.read_bytes(), None, source)
+        candidate = Path(ref) if relative_to is None else relative_to / ref
+        if not _looks_like_path(ref) and not candidate.exists():
+            names = list_param_sets()
+            hint = _suggest(ref, names)
+            raise ParameterError(
+                f"unknown parameter set {ref!r}{hint}; shipped sets: {', '.join(names)}; "
+                "or give the path of a .toml file")
+    path = Path(ref)
+    if relative_to is not None and not path.is_absolute():
+        path = relative_to / path
+    display = str(path)
+    if not path.exists():
+        raise ParameterError(f"parameter file not found: {display}")
+    if not path.is_file():
+        raise ParameterError(f"parameter file is not a file: {display}")
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise ParameterError(f"cannot read parameter file {display}: {err.strerror or err}") from err
+    return _Located(f"file:{path.resolve()}", path.stem, display, data, path.parent, display)
+
+
+class _Layer:
+    """A set read from one file and merged with its base (values not yet validated)."""
+
+    def __init__(self, loc: _Located, description: str, values: dict[str, object],
+                 provenance: dict[str, str], problems: list[str]) -> None:
+        self.name, self.description = loc.name, description
+        self.values, self.provenance = values, provenance
+        self.source, self.display, self.problems = loc.source, loc.display, problems
+
+
+def _read(ref: str | os.PathLike[str], relative_to: Path | None,
+          chain: tuple[str, ...]) -> _Layer:
+    loc = _locate(ref, relative_to)
+    if loc.key in chain:
+        raise ParameterError(f"circular 'base' in {loc.display}: "
+                             + " -> ".join([*chain, loc.key]))
+    try:
+        doc = tomllib.loads(loc.data.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise ParameterError(f"parameter file {loc.display} is not UTF-8 text: {err}") from err
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"TOML syntax error in {loc.display}: {err}") from err
+
+    problems: list[str] = []
+    for key in doc:
+        if key not in _TABLES:
+            problems.append(f"unknown table or key [{key}] (expected {', '.join(_TABLES)})"
+                            f"{_suggest(key, _TABLES)}")
+    tables: dict[str, dict[str, Any]] = {}
+    for key in _TABLES:
+        table = doc.get(key, {})
+        if not isinstance(table, dict):
+            problems.append(f"[{key}] must be a table, not {type(table).__name__}")
+            table = {}
+        tables[key] = table
+    meta, own_values, own_prov = tables["meta"], tables["parameters"], tables["provenance"]
+    for key in meta:
+        if key not in _META_KEYS:
+            problems.append(f"unknown key meta.{key}{_suggest(key, _META_KEYS)}")
+    description = meta.get("description", "")
+    if not isinstance(description, str):
+        problems.append("meta.description must be a string")
+        description = str(description)
+    base = meta.get("base")
+
+    values: dict[str, object] = {}
+    provenance: dict[str, str] = {}
+    if base is not None:
+        if not isinstance(base, str) or not base:
+            problems.append(f"meta.base must be the name or path of a parameter set, not {base!r}")
+        else:
+            parent = _read(base, loc.directory, (*chain, loc.key))
+            _raise(parent.problems + _problems(parent.values), parent.display)
+            values.update(parent.values)
+            provenance.update(parent.provenance)
+
+    spec = _spec()
+    for key, value in own_values.items():
+        values[key] = value
+        provenance[key] = _NOT_GIVEN
+    for key, text in own_prov.items():
+        if key not in spec:
+            if key not in own_values:  # an unknown name in [parameters] is reported already
+                problems.append(f"provenance for unknown parameter {key!r}{_suggest(key, spec)}")
+        elif not isinstance(text, str):
+            problems.append(f"provenance.{key} must be a string, not {text!r}")
+        elif key not in values:
+            problems.append(f"provenance for {key}, which is neither set nor inherited")
+        else:
+            provenance[key] = text
+    return _Layer(loc, description, values, provenance, problems)
+
+
+def load_params(name_or_path: str | os.PathLike[str], /, **overrides: object) -> Params:
+    """Load a shipped parameter set or a TOML file, apply overrides, validate once.
+
+    Parameters
+    ----------
+    name_or_path
+        A shipped set (see :func:`list_param_sets`) or the path of a TOML file. A string
+        that is a shipped name is the shipped set; write ``./table1.toml`` for a local file.
+    **overrides
+        ``name=value`` changes applied on top (e.g. ``beta=0.3``); their provenance becomes
+        ``"override …"``.
+
+    Returns
+    -------
+    Params
+
+    Raises
+    ------
+    ParameterError
+        Unknown set, missing or unreadable file, TOML syntax error (with the path), or every
+        problem of the merged values at once (structure, unknown names, missing, non-numeric,
+        non-finite, constraint violations).
+    """
+    layer = _read(name_or_path, None, ())
+    return _with_overrides(layer.values, layer.provenance, overrides, name=layer.name,
+                           description=layer.description, source=layer.source,
+                           display=layer.display, problems=layer.problems)
+
+
+# ---------------------------------------------------------------------------------------------
+# --set NAME=VALUE
+# ---------------------------------------------------------------------------------------------
+_BINOPS = {ast.Add: float.__add__, ast.Sub: float.__sub__, ast.Mult: float.__mul__,
+           ast.Div: float.__truediv__}
+_MAX_EXPR = 100
+
+
+def _eval_node(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and _is_number(node.value):
+        return float(node.value)
+    if isinstance(node, ast.Name) and node.id == "pi":
+        return math.pi
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        value = _eval_node(node.operand)
+        return -value if isinstance(node.op, ast.USub) else value
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+        return _BINOPS[type(node.op)](_eval_node(node.left), _eval_node(node.right))
+    raise ValueError("not a number")
+
+
+def parse_value(text: str) -> float:
+    """Read a number: a plain float (``1e-3``) or ``pi`` arithmetic (``pi/12``, ``-2*pi``).
+
+    Only numbers, ``pi``, ``+ - * /`` and parentheses are accepted; nothing is evaluated
+    by Python's ``eval``.
+
+    Raises
+    ------
+    ValueError
+        If ``text`` is anything else.
+    """
+    s = text.strip()
+    try:
+        return float(s)
+    except ValueError:
+        pass
+    if not s or len(s) > _MAX_EXPR:
+        raise ValueError(f"cannot read {text!r} as a number")
+    try:
+        return _eval_node(ast.parse(s, mode="eval").body)
+    except (SyntaxError, ValueError, ZeroDivisionError, OverflowError, RecursionError,
+            MemoryError) as err:
+        raise ValueError(f"cannot read {text!r} as a number") from err
+
+
+def parse_set(items: Iterable[str] | None) -> dict[str, float]:
+    """Parse repeated ``--set NAME=VALUE`` options into ``{name: value}``.
+
+    VALUE is a float or ``pi`` arithmetic (see :func:`parse_value`). Names are checked later,
+    when the overrides are applied (with suggestions for misspellings).
+
+    Raises
+    ------
+    ParameterError
+        Listing every malformed item and every name given twice.
+    """
+    out: dict[str, float] = {}
+    problems: list[str] = []
+    for item in items or ():
+        name, eq, text = str(item).partition("=")
+        name = name.strip()
+        if not eq or not name:
+            problems.append(f"--set {item!r}: expected NAME=VALUE")
+            continue
+        if not text.strip():
+            problems.append(f"--set {item!r}: no value")
+            continue
+        try:
+            value = parse_value(text)
+        except ValueError:
+            problems.append(f"--set {item!r}: cannot read {text.strip()!r} as a number "
+                            "(a float, or pi arithmetic such as pi/12)")
+            continue
+        if name in out:
+            problems.append(f"--set: {name} given twice")
+            continue
+        out[name] = value
+    if problems:
+        raise ParameterError("; ".join(problems))
+    return out
