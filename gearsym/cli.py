@@ -1,0 +1,208 @@
+"""The ``gearsym`` command line: ``gearsym <verb> [options]``.
+
+Verbs are registered in :data:`COMMANDS` by module path, and only the chosen verb's module
+is imported, so ``gearsym --help`` imports neither NumPy nor SymPy. A command module exposes
+
+``add_arguments(parser: argparse.ArgumentParser) -> None``
+    add the verb's options (``gearsym.commands.add_model_options`` gives the common ones);
+``run(args: argparse.Namespace) -> int``
+    do the work and return the exit code.
+
+Error policy: a :class:`~gearsym.errors.GearsymError`, an ``OSError`` or a usage error prints
+exactly one line ``gearsym: error: <message>`` on stderr and exits 2 (with the traceback
+first under ``--debug``); Ctrl-C prints ``gearsym: interrupted`` and exits 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import importlib
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from types import ModuleType
+
+from .errors import GearsymError
+
+#: verb -> (module implementing it, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "params": ("gearsym.commands.params", "list the shipped parameter sets or show one"),
+    "derive": ("gearsym.commands.derive",
+               "run the SymPy derivation and write generated/ (--check: compare only)"),
+    "audit": ("gearsym.commands.audit",
+              "compare the paper's printed equations with Lagrange's equations"),
+    "simulate": ("gearsym.commands.simulate", "integrate a model in time and save the run"),
+    "spectrum": ("gearsym.commands.spectrum", "frequency spectrum (FFT) of a simulated run"),
+    "reproduce": ("gearsym.commands.reproduce", "re-create the paper's figures"),
+    "linearize": ("gearsym.commands.linearize",
+                  "linearize a model about an operating point (A, B, C, D)"),
+    "modes": ("gearsym.commands.modes", "natural frequencies, damping ratios and mode shapes"),
+    "mac": ("gearsym.commands.mac", "modal assurance criterion between two sets of modes"),
+    "campbell": ("gearsym.commands.campbell", "Campbell diagram: modes over a swept parameter"),
+    "frf": ("gearsym.commands.frf", "frequency response functions of the linearized model"),
+    "floquet": ("gearsym.commands.floquet", "Floquet stability of the time-varying mesh"),
+    "bench": ("gearsym.commands.bench", "benchmark the model backends"),
+}
+
+PROG = "gearsym"
+
+
+class UsageError(Exception):
+    """A command-line usage error (reported as one line, exit 2)."""
+
+    def __init__(self, message: str, hint: bool = False) -> None:
+        super().__init__(message)
+        self.hint = hint   # append "(see 'gearsym [verb] --help')"
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors raise instead of printing usage and exiting."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(message, hint=True)
+
+
+class _VersionAction(argparse.Action):
+    """``--version``, reading the installed version only when asked."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: object = argparse.SUPPRESS, help: str | None = None) -> None:
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            text = version("gearsym")
+        except PackageNotFoundError:
+            text = "(not installed)"
+        print(f"{PROG} {text}")
+        parser.exit(0)
+
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
+    """The top-level parser and one (still empty) sub-parser per verb."""
+    parser = _Parser(
+        prog=PROG,
+        description="Audited equations and fast generated code for a helical-gear "
+                    "wind-turbine drivetrain.",
+        epilog=f"Run '{PROG} <command> --help' for the options of one command.",
+    )
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error")
+    parser.add_argument("--version", action=_VersionAction, help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="<command>", title="commands")
+    verbs: dict[str, argparse.ArgumentParser] = {}
+    for verb, (_module, help_text) in COMMANDS.items():
+        verbs[verb] = sub.add_parser(verb, help=help_text, description=help_text)
+        # also accepted after the verb; SUPPRESS keeps the top-level value when absent
+        verbs[verb].add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                                 help="show the traceback of an error")
+    return parser, verbs
+
+
+def _find_verb(argv: Sequence[str]) -> tuple[str | None, list[str]]:
+    """The first positional token (top-level options take no values) and the tokens before it."""
+    tokens = list(argv)
+    for i, token in enumerate(tokens):
+        if token == "--":
+            return (tokens[i + 1] if i + 1 < len(tokens) else None), tokens[:i]
+        if not token.startswith("-"):
+            return token, tokens[:i]
+    return None, tokens
+
+
+def _load_command(verb: str) -> ModuleType:
+    module_name = COMMANDS[verb][0]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as err:
+        # only the command module itself (or its package) missing means "not written yet";
+        # a missing dependency inside it is a real error
+        if err.name is not None and (module_name == err.name
+                                     or module_name.startswith(err.name + ".")):
+            raise UsageError(f"'{verb}' is not available yet") from err
+        raise
+    for attr in ("add_arguments", "run"):
+        if not callable(getattr(module, attr, None)):
+            raise RuntimeError(f"command module {module_name} has no {attr}() function")
+    return module
+
+
+def _one_line(err: BaseException) -> str:
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    return " | ".join(lines) or type(err).__name__
+
+
+def _fail(message: str) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit code.
+
+    Parameters
+    ----------
+    argv
+        Arguments without the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 2 on bad input, 130 on Ctrl-C, or what the command returns.
+    """
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args_list
+    verb: str | None = None
+    try:
+        try:
+            parser, verbs = build_parser()
+            verb, before = _find_verb(args_list)
+            if any(a in ("-h", "--help", "--version") for a in before):
+                parser.parse_args(before)             # top-level help or version: exits 0
+            if verb is None:
+                parser.parse_args(before)             # rejects unknown top-level options
+                raise UsageError(f"no command given (see '{PROG} --help')")
+            if verb not in COMMANDS:
+                hint = difflib.get_close_matches(verb, COMMANDS, n=1)
+                did = f" (did you mean '{hint[0]}'?)" if hint else ""
+                raise UsageError(f"unknown command '{verb}'{did}; see '{PROG} --help'")
+            module = _load_command(verb)
+            module.add_arguments(verbs[verb])
+            args = parser.parse_args(args_list)
+            rc = module.run(args)
+            return 0 if rc is None else int(rc)
+        except SystemExit as exc:  # --help, --version, or a command calling sys.exit
+            code = exc.code
+            if code is None or isinstance(code, int):
+                return code or 0
+            print(code, file=sys.stderr)
+            return 1
+    except UsageError as err:
+        message = _one_line(err)
+        if err.hint:
+            where = f"{PROG} {verb}" if verb in COMMANDS else PROG
+            message += f" (see '{where} --help')"
+        return _fail(message)
+    except BrokenPipeError:
+        # the reader went away (``gearsym params | head``): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+    except (GearsymError, OSError) as err:
+        if debug:
+            traceback.print_exc()
+        return _fail(_one_line(err))
+    except KeyboardInterrupt:
+        if debug:
+            traceback.print_exc()
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,123 @@
+"""Command modules of the ``gearsym`` command line, and the helpers they share.
+
+Each module ``gearsym.commands.<verb>`` exposes ``add_arguments(parser)`` and
+``run(args) -> int`` and is registered in :data:`gearsym.cli.COMMANDS`. Nothing here imports
+NumPy at import time (``gearsym --help`` must stay fast).
+
+A typical analysis verb::
+
+    from gearsym.commands import add_model_options, emit_json, resolve_params
+
+    def add_arguments(parser):
+        add_model_options(parser)
+        parser.add_argument("--t-end", type=float, default=200.0)
+
+    def run(args):
+        params = resolve_params(args)          # --params and --set, validated
+        result = ...
+        if args.json:
+            emit_json(result)                  # result.to_dict(), arrays -> lists
+        else:
+            print(...)
+        return 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections.abc import Mapping
+from typing import IO, TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..params import Params
+
+__all__ = ["add_model_options", "emit_json", "resolve_params", "to_jsonable"]
+
+
+def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gear4") -> None:
+    """Add ``--model``, ``--params``, repeated ``--set NAME=VALUE`` and ``--json``.
+
+    Parameters
+    ----------
+    parser
+        The verb's parser.
+    default_model
+        Default of ``--model`` (``gear4``, ``gear6`` or ``gear4-paper``).
+    """
+    group = parser.add_argument_group("model and parameters")
+    group.add_argument("--model", default=default_model, metavar="NAME",
+                       help=f"model variant: gear4, gear6 or gear4-paper (default: {default_model})")
+    group.add_argument("--params", default="table1", metavar="NAME|FILE",
+                       help="shipped parameter set or TOML file (default: table1; "
+                            "'gearsym params' lists the sets)")
+    group.add_argument("--set", action="append", default=[], dest="set", metavar="NAME=VALUE",
+                       help="override one parameter (repeatable); VALUE is a number or pi "
+                            "arithmetic such as pi/12")
+    group.add_argument("--json", action="store_true",
+                       help="print the result as JSON on stdout (nothing else on stdout)")
+
+
+def resolve_params(args: argparse.Namespace) -> Params:
+    """The validated parameter set named by ``args.params`` with ``args.set`` applied.
+
+    Raises
+    ------
+    ParameterError
+        Bad ``--set`` items, unknown set, bad file or invalid values (all problems listed).
+    """
+    from ..params import load_params, parse_set
+
+    overrides = parse_set(getattr(args, "set", None) or [])
+    return load_params(getattr(args, "params", None) or "table1", **overrides)
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert ``obj`` to plain JSON types.
+
+    NumPy arrays become (nested) lists and NumPy scalars Python numbers; objects with a
+    ``to_dict()`` method are converted through it; mappings become objects with string keys;
+    tuples and sets become lists; paths become strings; complex numbers become
+    ``{"re": …, "im": …}``; non-finite floats become ``null`` (strict JSON has no NaN).
+
+    Raises
+    ------
+    TypeError
+        For anything else.
+    """
+    if obj is None or isinstance(obj, bool | int | str):
+        return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    np = sys.modules.get("numpy")   # if NumPy is not loaded, obj cannot be a NumPy object
+    if np is not None:
+        if isinstance(obj, np.ndarray):
+            if obj.dtype.kind in "iub" or (obj.dtype.kind == "f" and np.isfinite(obj).all()):
+                return obj.tolist()
+            return to_jsonable(obj.tolist())
+        if isinstance(obj, np.generic):
+            return to_jsonable(obj.item())
+    if isinstance(obj, complex):
+        return {"re": to_jsonable(obj.real), "im": to_jsonable(obj.imag)}
+    to_dict = getattr(obj, "to_dict", None)
+    if callable(to_dict):
+        return to_jsonable(to_dict())
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, set | frozenset):
+        return [to_jsonable(v) for v in sorted(obj, key=repr)]
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    raise TypeError(f"cannot write a {type(obj).__name__} as JSON")
+
+
+def emit_json(obj: Any, *, file: IO[str] | None = None, indent: int | None = 2) -> None:
+    """Write ``obj`` as JSON (see :func:`to_jsonable`) and a newline to stdout (or ``file``)."""
+    out = sys.stdout if file is None else file
+    out.write(json.dumps(to_jsonable(obj), indent=indent, allow_nan=False) + "\n")
+    out.flush()

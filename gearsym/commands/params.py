@@ -1,0 +1,89 @@
+"""``gearsym params [NAME|FILE] [--set NAME=VALUE] [--json]``: list or show parameter sets.
+
+Without NAME: the shipped sets with their descriptions. With NAME (a shipped set or a TOML
+file): one row per parameter with value, unit, description (from the manifest) and
+provenance. ``--json`` prints the same as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+
+from .._manifest import parameter_table
+from ..errors import InputError
+from ..params import Params, list_param_sets, load_params, parse_set
+from . import emit_json
+
+_TRAILING_UNIT = re.compile(r"\s*\[[^\]]*\]\s*$")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``gearsym params``."""
+    parser.add_argument("name", nargs="?", metavar="NAME|FILE",
+                        help="shipped parameter set or TOML file to show (omit to list the sets)")
+    parser.add_argument("--set", action="append", default=[], dest="set", metavar="NAME=VALUE",
+                        help="override one parameter before showing (repeatable)")
+    parser.add_argument("--json", action="store_true", help="print JSON on stdout")
+
+
+def _listing() -> list[dict[str, str]]:
+    return [{"name": name, "description": load_params(name).description}
+            for name in list_param_sets()]
+
+
+def _as_json(params: Params) -> dict[str, object]:
+    units = {entry["name"]: entry["unit"] for entry in parameter_table()}
+    return {
+        "name": params.name,
+        "description": params.description,
+        "source": params.source,
+        "parameters": params.to_dict(),
+        "units": {n: units[n] for n in params},
+        "provenance": params.provenance,
+    }
+
+
+def _table(rows: list[list[str]]) -> str:
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
+    lines = []
+    for row in rows:
+        cells = [cell.ljust(w) for cell, w in zip(row[:-1], widths, strict=False)]
+        lines.append("  ".join([*cells, row[-1]]).rstrip())
+    return "\n".join(lines)
+
+
+def _show(params: Params) -> str:
+    meta = {entry["name"]: entry for entry in parameter_table()}
+    prov = params.provenance
+    rows = [["name", "value", "unit", "description", "provenance"]]
+    for name, value in params.items():
+        entry = meta[name]
+        description = _TRAILING_UNIT.sub("", entry["description"])
+        if entry.get("option"):
+            description += f" (option {entry['option']})"
+        rows.append([name, f"{value:.12g}", entry["unit"], description, prov[name]])
+    head = f"{params.name}: {params.description}" if params.description else params.name
+    if params.source:
+        head += f"\nsource: {params.source}"
+    return head + "\n\n" + _table(rows)
+
+
+def run(args: argparse.Namespace) -> int:
+    """List the shipped sets, or show one."""
+    if args.name is None:
+        if args.set:
+            raise InputError("--set needs a parameter set NAME to apply to")
+        sets = _listing()
+        if args.json:
+            emit_json(sets)
+        else:
+            print(_table([["name", "description"]]
+                         + [[s["name"], s["description"]] for s in sets]))
+        return 0
+    params = load_params(args.name, **parse_set(args.set))
+    if args.json:
+        emit_json(_as_json(params))
+    else:
+        print(_show(params))
+    return 0
