@@ -1,0 +1,352 @@
+"""Mesh contact diagnostics from a sampled mesh deflection ``u(t)`` and half backlash ``sigma``.
+
+Model-independent. The three contact states of a backlash (clearance ``2·sigma``):
+
+======  =================  ===========================
+state   condition          meaning
+======  =================  ===========================
+``+1``  ``u > sigma``      drive-side (forward) contact
+``0``   ``|u| <= sigma``   gap: teeth separated
+``-1``  ``u < -sigma``     back-side (reverse) contact
+======  =================  ===========================
+
+Between samples ``u`` is taken as linear, so times in each state and the instants of every
+threshold crossing are interpolated; the error is ``O(dt²)`` for a smooth ``u``.
+
+An *impact* is entering a contact side from the gap, a *separation* is leaving a contact side
+into the gap. A step that jumps from one side to the other between two samples counts as a
+separation followed by an impact.
+
+Regimes follow Kahraman & Singh (J. Sound Vib. 146(1), 1991):
+
+- ``"no impact"``: contact is never lost (no separation);
+- ``"single-sided impacts"``: separations occur, but only one side is ever in contact (the
+  drive side for a mesh that transmits forward torque);
+- ``"double-sided impacts"``: both sides come into contact (back collisions occur);
+- ``"never in contact"``: the teeth float in the gap for the whole record.
+
+``ContactStats.contact_sides`` says which side(s) were touched, so a mesh that transmits
+reverse torque (back-side contact only) is reported as such.
+
+Example
+-------
+>>> import numpy as np
+>>> from gearsym.contact import contact_diagnostics
+>>> t = np.linspace(0.0, 10.0, 10001)
+>>> stats = contact_diagnostics(t, 1.0 + 2.0 * np.sin(2 * np.pi * t), sigma=0.5)
+>>> stats.regime, stats.impacts_drive, stats.impacts_back
+('double-sided impacts', 10, 10)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = [
+    "DRIVE",
+    "GAP",
+    "BACK",
+    "NO_IMPACT",
+    "SINGLE_SIDED",
+    "DOUBLE_SIDED",
+    "NO_CONTACT",
+    "ContactStats",
+    "contact_state",
+    "contact_diagnostics",
+    "plot_contact",
+]
+
+DRIVE, GAP, BACK = 1, 0, -1
+
+NO_IMPACT = "no impact"
+SINGLE_SIDED = "single-sided impacts"
+DOUBLE_SIDED = "double-sided impacts"
+NO_CONTACT = "never in contact"
+
+
+def contact_state(u: np.ndarray, sigma: float) -> np.ndarray:
+    """Contact state of each sample: ``+1`` drive side, ``0`` gap, ``-1`` back side.
+
+    Parameters
+    ----------
+    u : array_like
+        Mesh deflection (any shape).
+    sigma : float
+        Half backlash, ``>= 0``. ``|u| == sigma`` counts as gap.
+
+    Returns
+    -------
+    ndarray of int8, same shape as ``u``
+    """
+    u = np.asarray(u, dtype=float)
+    sigma = _check_sigma(sigma)
+    state = np.zeros(u.shape, dtype=np.int8)
+    state[u > sigma] = DRIVE
+    state[u < -sigma] = BACK
+    return state
+
+
+def _check_sigma(sigma: float) -> float:
+    sigma = float(sigma)
+    if not (np.isfinite(sigma) and sigma >= 0):
+        raise InputError(f"sigma (half backlash) must be a finite number >= 0, got {sigma!r}")
+    return sigma
+
+
+@dataclass(frozen=True)
+class ContactStats:
+    """Contact statistics of a mesh-deflection record.
+
+    Attributes
+    ----------
+    sigma : float
+        Half backlash used.
+    t_start, t_end : float
+        The analysed time span (after ``discard``).
+    fraction_drive, fraction_gap, fraction_back : float
+        Fractions of the time span spent in each state (they sum to 1).
+    separations_drive, separations_back : int
+        Number of times the drive (back) side contact was left into the gap.
+    impacts_drive, impacts_back : int
+        Number of times the drive (back) side was hit from the gap.
+    impact_times : ndarray
+        Interpolated instants of all impacts, in time order.
+    impact_sides : ndarray of int8
+        ``+1`` (drive) or ``-1`` (back) for each impact.
+    impact_velocities : ndarray
+        ``du/dt`` of the interpolant at each impact (> 0 on the drive side, < 0 on the back
+        side): a first-order estimate of the approach speed.
+    separation_times : ndarray
+        Interpolated instants of all separations, in time order.
+    separation_sides : ndarray of int8
+        The side each separation left.
+    regime : str
+        One of ``"no impact"``, ``"single-sided impacts"``, ``"double-sided impacts"``,
+        ``"never in contact"`` (see the module docstring).
+    contact_sides : str
+        ``"drive"``, ``"back"``, ``"both"`` or ``"none"``: the sides that were in contact.
+    """
+
+    sigma: float
+    t_start: float
+    t_end: float
+    fraction_drive: float
+    fraction_gap: float
+    fraction_back: float
+    separations_drive: int
+    separations_back: int
+    impacts_drive: int
+    impacts_back: int
+    impact_times: np.ndarray
+    impact_sides: np.ndarray
+    impact_velocities: np.ndarray
+    separation_times: np.ndarray
+    separation_sides: np.ndarray
+    regime: str
+    contact_sides: str
+
+    @property
+    def duration(self) -> float:
+        """Length of the analysed time span."""
+        return self.t_end - self.t_start
+
+    @property
+    def impacts(self) -> int:
+        """Total number of impacts (both sides)."""
+        return self.impacts_drive + self.impacts_back
+
+    @property
+    def separations(self) -> int:
+        """Total number of separations (both sides)."""
+        return self.separations_drive + self.separations_back
+
+    @property
+    def impact_rate(self) -> float:
+        """Impacts per unit time."""
+        return self.impacts / self.duration
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (arrays as lists)."""
+        out: dict[str, Any] = {}
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if isinstance(value, np.ndarray):
+                value = value.tolist()
+            elif isinstance(value, np.generic):
+                value = value.item()
+            out[name] = value
+        return out
+
+
+def _fraction_above(u0: np.ndarray, u1: np.ndarray, level: float) -> np.ndarray:
+    """Fraction of each linear segment u0 → u1 on which u > level."""
+    d = u1 - u0
+    frac = (u0 > level).astype(float)
+    moving = d != 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip((level - u0[moving]) / d[moving], 0.0, 1.0)
+    frac[moving] = np.where(d[moving] > 0, 1.0 - s, s)
+    return frac
+
+
+def _crossing(t: np.ndarray, u: np.ndarray, i: np.ndarray, level: float) -> np.ndarray:
+    """Interpolated instants at which segment i crosses ``level``."""
+    s = (level - u[i]) / (u[i + 1] - u[i])
+    return t[i] + s * (t[i + 1] - t[i])
+
+
+def contact_diagnostics(
+    t: np.ndarray, u: np.ndarray, sigma: float, *, discard: float = 0.0
+) -> ContactStats:
+    """Time fractions, impacts, separations and regime of a mesh-deflection record.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Strictly increasing sample times (uniform or not).
+    u : array_like, shape (n,)
+        Mesh deflection at those times.
+    sigma : float
+        Half backlash, ``>= 0``.
+    discard : float
+        Transient to drop: only samples with ``t >= t[0] + discard`` are analysed.
+
+    Returns
+    -------
+    ContactStats
+    """
+    t = np.asarray(t, dtype=float)
+    u = np.asarray(u, dtype=float)
+    sigma = _check_sigma(sigma)
+    if t.ndim != 1 or u.shape != t.shape:
+        raise InputError(f"t and u must be 1-D of equal length, got {t.shape} and {u.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(u))):
+        raise InputError("t and u must be finite")
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise InputError("t must hold at least two strictly increasing times")
+    if not (np.isfinite(discard) and discard >= 0):
+        raise InputError(f"discard must be a non-negative time, got {discard!r}")
+    keep = t >= t[0] + discard
+    t, u = t[keep], u[keep]
+    if t.size < 2:
+        raise InputError(f"fewer than two samples left after discarding {discard}")
+
+    h = np.diff(t)
+    u0, u1 = u[:-1], u[1:]
+    duration = t[-1] - t[0]
+    frac_drive = float(np.sum(h * _fraction_above(u0, u1, sigma)) / duration)
+    frac_back = float(np.sum(h * _fraction_above(-u0, -u1, sigma)) / duration)
+    frac_gap = max(0.0, 1.0 - frac_drive - frac_back)
+
+    state = contact_state(u, sigma)
+    s0, s1 = state[:-1], state[1:]
+    sep_drive = np.flatnonzero((s0 == DRIVE) & (s1 != DRIVE))
+    sep_back = np.flatnonzero((s0 == BACK) & (s1 != BACK))
+    imp_drive = np.flatnonzero((s0 != DRIVE) & (s1 == DRIVE))
+    imp_back = np.flatnonzero((s0 != BACK) & (s1 == BACK))
+
+    sep_t = np.concatenate([_crossing(t, u, sep_drive, sigma), _crossing(t, u, sep_back, -sigma)])
+    sep_side = np.concatenate(
+        [np.full(sep_drive.size, DRIVE, np.int8), np.full(sep_back.size, BACK, np.int8)]
+    )
+    order = np.argsort(sep_t, kind="stable")
+    sep_t, sep_side = sep_t[order], sep_side[order]
+
+    imp_t = np.concatenate([_crossing(t, u, imp_drive, sigma), _crossing(t, u, imp_back, -sigma)])
+    imp_side = np.concatenate(
+        [np.full(imp_drive.size, DRIVE, np.int8), np.full(imp_back.size, BACK, np.int8)]
+    )
+    seg = np.concatenate([imp_drive, imp_back])
+    imp_v = (u[seg + 1] - u[seg]) / h[seg]
+    order = np.argsort(imp_t, kind="stable")
+    imp_t, imp_side, imp_v = imp_t[order], imp_side[order], imp_v[order]
+
+    has_drive = bool(np.any(state == DRIVE))
+    has_back = bool(np.any(state == BACK))
+    sides = {(True, True): "both", (True, False): "drive", (False, True): "back"}
+    contact_sides = sides.get((has_drive, has_back), "none")
+    if contact_sides == "none":
+        regime = NO_CONTACT
+    elif contact_sides == "both":
+        regime = DOUBLE_SIDED
+    elif sep_t.size == 0:
+        regime = NO_IMPACT
+    else:
+        regime = SINGLE_SIDED
+
+    return ContactStats(
+        sigma=sigma,
+        t_start=float(t[0]),
+        t_end=float(t[-1]),
+        fraction_drive=frac_drive,
+        fraction_gap=frac_gap,
+        fraction_back=frac_back,
+        separations_drive=int(sep_drive.size),
+        separations_back=int(sep_back.size),
+        impacts_drive=int(imp_drive.size),
+        impacts_back=int(imp_back.size),
+        impact_times=imp_t,
+        impact_sides=imp_side,
+        impact_velocities=imp_v,
+        separation_times=sep_t,
+        separation_sides=sep_side,
+        regime=regime,
+        contact_sides=contact_sides,
+    )
+
+
+def plot_contact(
+    t: np.ndarray,
+    u: np.ndarray,
+    sigma: float,
+    *,
+    discard: float = 0.0,
+    path: str | None = None,
+    ax: Any = None,
+) -> Any:
+    """Plot ``u(t)`` with the backlash band ``±sigma`` and mark impacts. Returns the Axes.
+
+    Parameters
+    ----------
+    t, u, sigma, discard
+        As for :func:`contact_diagnostics`.
+    path : str, optional
+        Save the figure there.
+    ax : matplotlib Axes, optional
+        Draw into it instead of a new figure.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    stats = contact_diagnostics(t, u, sigma, discard=discard)
+    t = np.asarray(t, dtype=float)
+    u = np.asarray(u, dtype=float)
+    keep = t >= t[0] + discard
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+    else:
+        fig = ax.figure
+    ax.axhspan(-stats.sigma, stats.sigma, color="0.9", label="gap")
+    ax.plot(t[keep], u[keep], lw=0.8, label="u")
+    for side, marker, name in ((DRIVE, "v", "drive impacts"), (BACK, "^", "back impacts")):
+        sel = stats.impact_sides == side
+        if np.any(sel):
+            level = side * stats.sigma
+            ax.plot(stats.impact_times[sel], np.full(sel.sum(), level), marker, ms=4, label=name)
+    ax.set_xlabel("t")
+    ax.set_ylabel("mesh deflection u")
+    ax.set_title(
+        f"{stats.regime}: drive {stats.fraction_drive:.1%}, gap {stats.fraction_gap:.1%}, "
+        f"back {stats.fraction_back:.1%}"
+    )
+    ax.legend(loc="best", fontsize="small")
+    if path is not None:
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    return ax
