@@ -19,10 +19,19 @@ import sympy as sp
 from .symbols import P
 
 
+class hp(sp.Function):
+    """Curvature of the dead zone, ``dh/du`` (abstract; zero almost everywhere when exact)."""
+
+    nargs = 1
+
+
 class h(sp.Function):
     """Slope of the dead zone, ``df/du`` (abstract)."""
 
     nargs = 1
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return hp(self.args[0])
 
 
 class f(sp.Function):
@@ -43,17 +52,17 @@ class G(sp.Function):
         return f(self.args[0])
 
 
-def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    """Exact piecewise ``(G, f, h)`` of eq. (6) at deflection ``u``."""
+def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
+    """Exact piecewise ``(G, f, h, h')`` of eq. (6) at deflection ``u``."""
     s = P["sigma"]
     fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (0, True))
     he = sp.Piecewise((1, u > s), (1, u < -s), (0, True))
     Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (0, True))
-    return Ge, fe, he
+    return Ge, fe, he, sp.Integer(0)
 
 
-def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    """Smooth ``(G, f, h)``: each kink of the dead zone rounded by a hyperbola of width epsilon.
+def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
+    """Smooth ``(G, f, h, h')``: each kink of the dead zone rounded by a hyperbola of width epsilon.
 
     ``f_eps(u) = ((u-s) + sqrt((u-s)^2+eps^2))/2 + ((u+s) - sqrt((u+s)^2+eps^2))/2``, which
     tends to eq. (6) as ``eps -> 0`` (error at most ``eps/2``), is odd, and has the slope
@@ -70,11 +79,13 @@ def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
 
     Gs = (a**2 / 2 + prim(a, ra)) / 2 + (b**2 / 2 - prim(b, rb)) / 2
     Gs = Gs - Gs.subs(u, 0) if u.is_Symbol else Gs - Gs.xreplace({u: 0})
-    return Gs, fs, hs
+    hps = (e**2 / ra**3 - e**2 / rb**3) / 2
+    return Gs, fs, hs, hps
 
 
 def concretize(expr: sp.Expr, backlash: str = "exact") -> sp.Expr:
-    """Replace the abstract ``G, f, h`` in ``expr`` by their ``exact`` or ``smooth`` forms."""
+    """Replace the abstract ``G, f, h, h'`` in ``expr`` by their ``exact`` or ``smooth`` forms."""
     forms = {"exact": exact_forms, "smooth": smooth_forms}[backlash]
-    return expr.replace(G, lambda a: forms(a)[0]).replace(
-        f, lambda a: forms(a)[1]).replace(h, lambda a: forms(a)[2])
+    for i, fn in enumerate((G, f, h, hp)):
+        expr = expr.replace(fn, lambda a, i=i: forms(a)[i])
+    return expr

@@ -1,0 +1,149 @@
+"""SymPy → CasADi SX translation and the serialised CasADi functions of a model.
+
+The translation walks the (concrete, unlifted) SymPy expressions once, memoising every node so
+that shared subexpressions stay shared in the SX graph. ``Piecewise`` becomes nested
+``if_else``; relations and ``Or``/``And`` become CasADi's logical operations. Anything else
+stops the translation with an error naming the node (strict, like the C printer).
+
+Functions written to ``<model>.casadi`` (in this order):
+
+* ``rhs(t, x, p) -> dxdt``
+* ``jac_x(t, x, p) -> d(dxdt)/dx`` (CasADi's algorithmic differentiation of ``rhs`` — an
+  independent route from the symbolic Jacobian in the C code)
+* ``jac_p(t, x, p) -> d(dxdt)/dp`` (parameter sensitivities; linearisation inputs)
+* ``out(t, x, p) -> y`` (derived outputs, as in the C ``_out``)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+
+import casadi as ca
+import sympy as sp
+
+from .spec import Lowered
+from .symbols import t as T_SYM
+
+FUNCTION_NAMES = ("rhs", "jac_x", "jac_p", "out")  # "jac" is reserved by CasADi
+
+
+class Translator:
+    """Memoising SymPy → CasADi translator."""
+
+    def __init__(self, symbols: dict[sp.Symbol, ca.SX]) -> None:
+        self.memo: dict[sp.Basic, ca.SX] = dict(symbols)
+
+    def __call__(self, e: sp.Basic) -> ca.SX:
+        if e in self.memo:
+            return self.memo[e]
+        r = self._tr(e)
+        self.memo[e] = r
+        return r
+
+    def _tr(self, e: sp.Basic) -> ca.SX:  # noqa: C901 (one dispatch table)
+        if e.is_Number:
+            return ca.SX(float(e))
+        if e is sp.pi:
+            return ca.SX(math.pi)
+        if e is sp.E:
+            return ca.SX(math.e)
+        if e is sp.true:
+            return ca.SX(1.0)
+        if e is sp.false:
+            return ca.SX(0.0)
+        if isinstance(e, sp.Piecewise):
+            pieces = e.args
+            if pieces[-1].cond != True:  # noqa: E712
+                raise ValueError("Piecewise without a default branch")
+            out = self(pieces[-1].expr)
+            for pe, pc in reversed(pieces[:-1]):
+                out = ca.if_else(self(pc), self(pe), out, True)
+            return out
+        a = [self(x) for x in e.args]
+        if e.is_Add:
+            out = a[0]
+            for x in a[1:]:
+                out = out + x
+            return out
+        if e.is_Mul:
+            out = a[0]
+            for x in a[1:]:
+                out = out * x
+            return out
+        if e.is_Pow:
+            b, ex = e.args
+            if ex.is_Integer:
+                n = int(ex)
+                return ca.constpow(a[0], float(n))
+            if ex == sp.Rational(1, 2):
+                return ca.sqrt(a[0])
+            return ca.power(a[0], a[1])
+        simple = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp,
+                  sp.log: ca.log, sp.asinh: ca.asinh, sp.tanh: ca.tanh, sp.Abs: ca.fabs,
+                  sp.sign: ca.sign, sp.atan: ca.atan}
+        for k, fn in simple.items():
+            if isinstance(e, k):
+                return fn(a[0])
+        if isinstance(e, sp.StrictGreaterThan) or isinstance(e, sp.GreaterThan):
+            return a[0] > a[1] if isinstance(e, sp.StrictGreaterThan) else a[0] >= a[1]
+        if isinstance(e, sp.StrictLessThan) or isinstance(e, sp.LessThan):
+            return a[0] < a[1] if isinstance(e, sp.StrictLessThan) else a[0] <= a[1]
+        if isinstance(e, sp.Or):
+            out = a[0]
+            for x in a[1:]:
+                out = ca.logic_or(out, x)
+            return out
+        if isinstance(e, sp.And):
+            out = a[0]
+            for x in a[1:]:
+                out = ca.logic_and(out, x)
+            return out
+        raise ValueError(f"cannot translate {type(e).__name__} to CasADi: {e}")
+
+
+def functions(lo: Lowered, output_names: list[str]) -> list[ca.Function]:
+    """The CasADi functions of a lowered model."""
+    spec = lo.spec
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", len(spec.states))
+    p = ca.SX.sym("p", len(spec.params))
+    symbols = {T_SYM: t}
+    symbols |= {s: x[i] for i, s in enumerate(spec.states)}
+    symbols |= {s: p[i] for i, s in enumerate(spec.params)}
+    tr = Translator(symbols)
+    rhs = ca.vertcat(*[tr(e) for e in lo.rhs_plain])
+    y = ca.vertcat(*[tr(lo.outputs_plain[n]) for n in output_names])
+    names = dict(input_names=["t", "x", "p"])
+    return [
+        ca.Function("rhs", [t, x, p], [rhs], *names.values(), ["dxdt"]),
+        ca.Function("jac_x", [t, x, p], [ca.jacobian(rhs, x)], *names.values(), ["J"]),
+        ca.Function("jac_p", [t, x, p], [ca.jacobian(rhs, p)], *names.values(), ["Jp"]),
+        ca.Function("out", [t, x, p], [y], *names.values(), ["y"]),
+    ]
+
+
+def serialise(funcs: list[ca.Function]) -> bytes:
+    """Bytes of a CasADi FileSerializer holding ``funcs`` in order."""
+    fd, path = tempfile.mkstemp(suffix=".casadi")
+    os.close(fd)
+    try:
+        s = ca.FileSerializer(path)
+        for f in funcs:
+            s.pack(f)
+        del s
+        with open(path, "rb") as fh:
+            return fh.read()
+    finally:
+        os.unlink(path)
+
+
+def load(path: str) -> dict[str, ca.Function]:
+    """Read the functions of a ``.casadi`` file back (no SymPy needed)."""
+    d = ca.FileDeserializer(path)
+    out = {}
+    for name in FUNCTION_NAMES:
+        f = d.unpack()
+        out[f.name()] = f
+    return out

@@ -1,0 +1,717 @@
+"""C99 code generation from a lowered model.
+
+For a model with prefix ``v`` the generated ``v.h``/``v.c`` provide (see the header text
+written by :func:`header`): the binding ABI ``v_rhs``/``v_jac``; the prepared-parameter fast
+path (``v_prepare``, ``v_phasors``, ``v_excite``, ``v_rhs_prepared``, ``v_jac_prepared``,
+``v_out_prepared``); derived outputs ``v_out``; a fixed-step RK4 (``v_rk4_step``, the whole
+trajectory loop ``v_rk4``, its event-accurate variant and the ensemble ``v_rk4_ensemble``) and
+the variational equations ``v_rk4_monodromy`` for Floquet analysis.
+
+The state-level code of the right-hand side is emitted once as text with access macros
+(``X(i)``, ``PP(i)``, ``E(i)``, ``OUT(i)``) and compiled twice: for one state vector, and
+inside a loop over a block of ensemble members laid out as struct-of-arrays, where gcc
+vectorises it. Both compile to the same IEEE operations in the same order (no FP contraction,
+no reassociation), so an ensemble member is bit-identical to the same run alone.
+"""
+
+from __future__ import annotations
+
+import re
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from .spec import Lowered
+
+RESYNC = 256  # phasors are recomputed with sin/cos every RESYNC steps (bounds rounding drift)
+BLOCK = 8  # ensemble members per SIMD block
+
+
+class _Printer(C99CodePrinter):
+    """C99 printer: strict, array-mapped symbols, cheap small powers."""
+
+    def __init__(self, mapping: dict[sp.Symbol, str]) -> None:
+        super().__init__({"strict": True})
+        self._map = mapping
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802 (SymPy printer protocol)
+        name = self._map.get(expr)
+        if name is not None:
+            return name
+        return super()._print_Symbol(expr)
+
+    def _print_Pi(self, expr: sp.Expr) -> str:  # noqa: N802 (M_PI is not ISO C99)
+        return "3.14159265358979323846"
+
+    def _print_Exp1(self, expr: sp.Expr) -> str:  # noqa: N802
+        return "2.71828182845904523536"
+
+    def _print_Pow(self, expr: sp.Pow) -> str:  # noqa: N802
+        b, e = expr.base, expr.exp
+        if e.is_Integer:
+            n = int(e)
+            if 1 < n <= 4:
+                s = self.parenthesize(b, 100)
+                return "(" + "*".join([s] * n) + ")"
+            if n == -1:
+                return f"(1.0/{self.parenthesize(b, 100)})"
+            if -4 <= n < -1:
+                s = self.parenthesize(b, 100)
+                return "(1.0/(" + "*".join([s] * (-n)) + "))"
+        if e == sp.Rational(1, 2):
+            return f"sqrt({self._print(b)})"
+        if e == sp.Rational(-1, 2):
+            return f"(1.0/sqrt({self._print(b)}))"
+        if e == sp.Rational(3, 2):
+            return f"(({self._print(b)})*sqrt({self._print(b)}))"
+        if e == sp.Rational(-3, 2):
+            return f"(1.0/(({self._print(b)})*sqrt({self._print(b)})))"
+        return super()._print_Pow(expr)
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:  # noqa: N802
+        if expr.args[-1].cond != True:  # noqa: E712 (SymPy boolean)
+            raise ValueError("Piecewise without a default branch cannot be printed")
+        out = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        return out
+
+
+def _cse_block(assign: list[tuple[str, sp.Expr]], printer: _Printer, tmp: str,
+               indent: str = "    ") -> list[str]:
+    """CSE over all right-hand sides; returns C statements ``target = expr;``."""
+    exprs = [e for _, e in assign]
+    if not exprs:
+        return []
+    reps, red = sp.cse(exprs, symbols=sp.numbered_symbols(tmp, real=True), order="canonical")
+    lines = []
+    for s, e in reps:
+        printer._map[s] = str(s)
+        lines.append(f"{indent}const double {s} = {printer.doprint(e)};")
+    for (target, _), e in zip(assign, red, strict=True):
+        lines.append(f"{indent}{target} = {printer.doprint(e)};")
+    return lines
+
+
+def _mapping(lo: Lowered) -> dict[sp.Symbol, str]:
+    m: dict[sp.Symbol, str] = {}
+    for i, s in enumerate(lo.spec.states):
+        m[s] = f"X({i})"
+    for i, s in enumerate(lo.spec.params):
+        m[s] = f"P({i})"
+    for i, (s, _) in enumerate(lo.prepared):
+        m[s] = f"PP({i})"
+    for i, (s, _) in enumerate(lo.excitation):
+        m[s] = f"E({i})"
+    for k, (ss, cc) in enumerate(lo.phasor_symbols):
+        m[ss] = f"PH({2 * k})"
+        m[cc] = f"PH({2 * k + 1})"
+    for s, _ in lo.intermediates:
+        m[s] = str(s)
+    m[sp.Symbol("t")] = "t"
+    return m
+
+
+def _state_body(lo: Lowered, targets: list[tuple[str, sp.Expr]], tmp: str) -> list[str]:
+    pr = _Printer(_mapping(lo))
+    lines = []
+    used = set().union(*[e.free_symbols for _, e in targets]) if targets else set()
+    for s, e in lo.intermediates:
+        if s in used or any(s in e2.free_symbols for _, e2 in targets):
+            lines.append(f"    const double {s} = {pr.doprint(e)};")
+    return lines + _cse_block(targets, pr, tmp)
+
+
+def _c_comment(text: str) -> str:
+    return text.replace("*/", "* /")
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[str, str],
+             output_names: list[str]) -> tuple[str, str]:
+    """Return (header text, source text) for a lowered model."""
+    spec = lo.spec
+    v = spec.prefix
+    V = v.upper()
+    nx, np_ = len(spec.states), len(spec.params)
+    npp, ne, nph = len(lo.prepared), len(lo.excitation), 2 * len(lo.phasors)
+    ny = len(output_names)
+    nq = nx // 2
+
+    # ---------------------------------------------------------------- state-level bodies
+    rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs)]
+    jac_t = [(f"OUT({i * nx + j})", e) for i, row in enumerate(lo.jac)
+             for j, e in enumerate(row) if e != 0]
+    out_t = [(f"OUT({i})", lo.outputs[n]) for i, n in enumerate(output_names)]
+    rhs_body = _state_body(lo, rhs_t, "w")
+    jac_body = _state_body(lo, jac_t, "w")
+    out_body = _state_body(lo, out_t, "w")
+
+    pr = _Printer(_mapping(lo))
+    prep_body = _cse_block([(f"PP({i})", e) for i, (_, e) in enumerate(lo.prepared)], pr, "q")
+    pr = _Printer(_mapping(lo))
+    exc_body = _cse_block([(f"E({i})", e) for i, (_, e) in enumerate(lo.excitation)], pr, "z")
+    pr = _Printer(_mapping(lo))
+    ph_lines, rot_lines = [], []
+    for k, (a, b) in enumerate(lo.phasors):
+        arg = pr.doprint(a) + "*t" + ("" if b == 0 else " + " + pr.doprint(b))
+        ph_lines.append(f"    PH({2 * k}) = sin({arg});")
+        ph_lines.append(f"    PH({2 * k + 1}) = cos({arg});")
+        rot_lines.append(f"    ROT({2 * k}) = sin({pr.doprint(a)}*half_h);")
+        rot_lines.append(f"    ROT({2 * k + 1}) = cos({pr.doprint(a)}*half_h);")
+
+    def fn(sig: str, body: list[str], macros: dict[str, str], loop: bool = False) -> str:
+        d = "".join(f"#define {k} {val}\n" for k, val in macros.items())
+        u = "".join(f"#undef {k.split('(')[0]}\n" for k in macros)
+        if loop:
+            inner = "\n".join("    " + ln for ln in body)
+            text = f"{sig}\n{{\n    int b;\n    for (b = 0; b < {V}_BLOCK; ++b) {{\n{inner}\n    }}\n}}\n"
+        else:
+            text = f"{sig}\n{{\n" + "\n".join(body) + "\n}\n"
+        return d + text + u
+
+    scal = {"X(i)": "x[i]", "PP(i)": "pp[i]", "E(i)": "e[i]", "OUT(i)": "out[i]"}
+    blk = {"X(i)": f"x[(i)*{V}_BLOCK + b]", "PP(i)": f"pp[(i)*{V}_BLOCK + b]",
+           "E(i)": f"e[(i)*{V}_BLOCK + b]", "OUT(i)": f"out[(i)*{V}_BLOCK + b]"}
+    cx = "const double *restrict"
+    src: list[str] = []
+    src.append(f"/* {v}.c — generated by gearsym derive; do not edit.\n * {stamp}\n */\n")
+    src.append(f'#include "{v}.h"\n#include <math.h>\n#include <string.h>\n'
+               "#ifdef _OPENMP\n#include <omp.h>\n#endif\n\n")
+    src.append(f"#define {V}_NPP_ {max(npp, 1)}\n#define {V}_NE_ {max(ne, 1)}\n"
+               f"#define {V}_NPH_ {max(nph, 1)}\n#define {V}_RESYNC {RESYNC}\n\n")
+    # names
+    src.append(f"const char *const {v}_state_names[{V}_NX] = {{"
+               + ", ".join(_c_string(n) for n in spec.state_names) + "};\n")
+    src.append(f"const char *const {v}_param_names[{V}_NP] = {{"
+               + ", ".join(_c_string(n) for n in spec.param_names) + "};\n")
+    src.append(f"const char *const {v}_output_names[{V}_NY] = {{"
+               + ", ".join(_c_string(n) for n in output_names) + "};\n\n")
+    src.append(fn(f"void {v}_prepare(const double *p, double *pp)", prep_body,
+                  {"P(i)": "p[i]", "PP(i)": "pp[i]"}))
+    src.append(fn(f"void {v}_phasors(double t, const double *pp, double *ph)",
+                  ph_lines + ["    (void)t; (void)pp; (void)ph;"] if not ph_lines else ph_lines,
+                  {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}))
+    exc_pre = ["    (void)t; (void)ph; (void)pp; (void)e;"]
+    src.append(fn(f"void {v}_excite(double t, const double *ph, const double *pp, double *e)",
+                  exc_pre + exc_body, {"PP(i)": "pp[i]", "PH(i)": "ph[i]", "E(i)": "e[i]"}))
+    pre = ["    (void)x; (void)pp; (void)e;"]
+    src.append(fn(f"void {v}_rhs_prepared({cx} x, {cx} pp, {cx} e, double *restrict out)",
+                  pre + rhs_body, scal))
+    src.append(fn(f"void {v}_jac_prepared({cx} x, {cx} pp, {cx} e, double *restrict out)",
+                  pre + [f"    memset(out, 0, sizeof(double)*{nx * nx});"] + jac_body, scal))
+    src.append(fn(f"void {v}_out_prepared({cx} x, {cx} pp, {cx} e, double *restrict out)",
+                  pre + out_body, scal))
+    # block versions (static, vectorised across members)
+    src.append(fn(f"static void {v}_rhs_block({cx} x, {cx} pp, {cx} e, double *restrict out)",
+                  pre + rhs_body, blk, loop=True))
+    exc_blk = {"PP(i)": f"pp[(i)*{V}_BLOCK + b]", "PH(i)": f"ph[(i)*{V}_BLOCK + b]",
+               "E(i)": f"e[(i)*{V}_BLOCK + b]"}
+    src.append(fn(f"static void {v}_excite_block(double t, {cx} ph, {cx} pp, double *restrict e)",
+                  exc_pre + exc_body, exc_blk, loop=True))
+    src.append(_RUNTIME.replace("@v@", v).replace("@V@", V).replace("@NQ@", str(nq))
+               .replace("@ROT@", "\n".join(rot_lines) if rot_lines else "    (void)pp; (void)half_h; (void)rot;"))
+    source = "".join(src)
+
+    # ------------------------------------------------------------------ header
+    hdr = [f"/* {v}.h — generated by gearsym derive; do not edit.\n * {stamp}\n *\n"]
+    hdr.append(f" * Model {spec.name}: {_c_comment(spec.description)}.\n")
+    opts = spec.options
+    hdr.append(f" * Options: mesh_damping={opts.mesh_damping}, backlash={opts.backlash}, "
+               f"generator={opts.generator}, turbine={opts.turbine}.\n")
+    hdr.append(" * Units: SI (kg, m, s, N); angles in rad; frequencies f_* in Hz.\n")
+    hdr.append(" * Sign convention (eq. 7): u = r2 cos(beta) th2 + r3 cos(beta) th3 + sin(beta) x2"
+               " - sin(beta) x3 - e(t);\n *   th3 and th4 run negative when th1 runs positive.\n *\n")
+    hdr.append(" * States x[] (index: name):\n")
+    for i, n in enumerate(spec.state_names):
+        hdr.append(f" *   {i:2d}  {n}\n")
+    hdr.append(" * Parameters p[] (index: name [unit] description):\n")
+    for i, n in enumerate(spec.param_names):
+        hdr.append(f" *   {i:2d}  {n} [{units.get(n, '1')}] {_c_comment(descriptions.get(n, ''))}\n")
+    hdr.append(" * Outputs y[] of _out (index: name):\n")
+    for i, n in enumerate(output_names):
+        hdr.append(f" *   {i:2d}  {n}\n")
+    hdr.append(_HEADER_DOC.replace("@v@", v).replace("@V@", V))
+    hdr.append(" */\n")
+    guard = f"GEARSYM_{V}_H"
+    hdr.append(f"#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n")
+    hdr.append(f"#define {V}_NX {nx}\n#define {V}_NP {np_}\n#define {V}_NY {ny}\n"
+               f"#define {V}_NPP {npp}  /* prepared parameters */\n"
+               f"#define {V}_NE {ne}  /* excitation signals */\n"
+               f"#define {V}_NPH {nph}  /* phasor values (sin, cos pairs) */\n"
+               f"#define {V}_BLOCK {BLOCK}  /* ensemble members per SIMD block */\n\n")
+    hdr.append("enum {\n" + "".join(f"    {V}_X_{re.sub(r'[^A-Za-z0-9]', '_', n).upper()} = {i},\n"
+                                   for i, n in enumerate(spec.state_names)) + "};\n")
+    hdr.append("enum {\n" + "".join(f"    {V}_P_{n} = {i},\n" for i, n in enumerate(spec.param_names))
+               + "};\n")
+    hdr.append("enum {\n" + "".join(f"    {V}_Y_{n.upper()} = {i},\n" for i, n in enumerate(output_names))
+               + "};\n\n")
+    hdr.append(_PROTOS.replace("@v@", v).replace("@V@", V))
+    hdr.append("\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
+    return "".join(hdr), source
+
+
+_HEADER_DOC = r""" *
+ * Entry points (all thread-safe: no globals, no allocation; arrays are caller-owned):
+ *   @v@_rhs(t, x, p, dxdt)     dx/dt at (t, x) for parameters p             (binding ABI)
+ *   @v@_jac(t, x, p, J)        J = d(dx/dt)/dx, @V@_NX x @V@_NX, row-major  (binding ABI)
+ *   @v@_out(t, x, p, y)        derived outputs y (mesh deflection, force, energies, ...)
+ * Fast path (what the integrators use): parameters are prepared once, time signals once per
+ * distinct time, from phasors (sin, cos pairs) that a fixed-step loop advances by rotation:
+ *   @v@_prepare(p, pp)          pp[@V@_NPP] <- parameter-only subexpressions
+ *   @v@_phasors(t, pp, ph)      ph[@V@_NPH] <- sin/cos of every a*t + b in the model
+ *   @v@_excite(t, ph, pp, e)    e[@V@_NE]   <- excitation signals
+ *   @v@_rhs_prepared(x, pp, e, dxdt), @v@_jac_prepared(x, pp, e, J), @v@_out_prepared(...)
+ * Integrators (classic fixed-step RK4):
+ *   @v@_rk4_step(t, h, x, p)    one step in place (sin/cos evaluated directly)
+ *   @v@_rk4(t0, h, n_steps, every, x, p, out)
+ *       n_steps steps from x (in/out), storing x0 and every every-th state in out
+ *       (1 + n_steps/every rows of @V@_NX); returns the number of steps completed: less than
+ *       n_steps when the state became non-finite (x then holds that state).
+ *   @v@_rk4_events(t0, h, n_steps, every, x, p, out, n_events)
+ *       as _rk4, but a step in which the mesh deflection crosses +-sigma is split at the
+ *       crossing (located by bisection-safeguarded secant on the step's cubic Hermite
+ *       interpolant) so that accuracy does not collapse at contact loss or impact.
+ *   @v@_rk4_ensemble(n_members, t0, h, n_steps, every, x, p, out, status, n_threads)
+ *       n_members independent runs (x: n_members x NX, p: n_members x NP, out: n_members x
+ *       rows x NX, status[m] = steps completed); blocks of @V@_BLOCK members are integrated
+ *       as struct-of-arrays (vectorised) on n_threads OpenMP threads (0 = default); every
+ *       member is bit-identical to the same run through @v@_rk4.
+ *   @v@_rk4_monodromy(t0, period, n_steps, x, p, M)
+ *       integrates the state and the variational equations dPhi/dt = J Phi, Phi(t0) = I,
+ *       over one period with RK4; M (NX x NX, row-major) is the monodromy matrix.
+"""
+
+_PROTOS = r"""extern const char *const @v@_state_names[@V@_NX];
+extern const char *const @v@_param_names[@V@_NP];
+extern const char *const @v@_output_names[@V@_NY];
+
+void @v@_rhs(double t, const double *x, const double *p, double *dxdt);
+void @v@_jac(double t, const double *x, const double *p, double *J);
+void @v@_out(double t, const double *x, const double *p, double *y);
+
+void @v@_prepare(const double *p, double *pp);
+void @v@_phasors(double t, const double *pp, double *ph);
+void @v@_excite(double t, const double *ph, const double *pp, double *e);
+void @v@_rhs_prepared(const double *x, const double *pp, const double *e, double *dxdt);
+void @v@_jac_prepared(const double *x, const double *pp, const double *e, double *J);
+void @v@_out_prepared(const double *x, const double *pp, const double *e, double *y);
+
+void @v@_rk4_step(double t, double h, double *x, const double *p);
+long @v@_rk4(double t0, double h, long n_steps, long every, double *x, const double *p,
+             double *out);
+long @v@_rk4_events(double t0, double h, long n_steps, long every, double *x, const double *p,
+                    double *out, long *n_events);
+long @v@_rk4_ensemble(long n_members, double t0, double h, long n_steps, long every, double *x,
+                      const double *p, double *out, long *status, int n_threads);
+long @v@_rk4_monodromy(double t0, double period, long n_steps, double *x, const double *p,
+                       double *M);
+int @v@_mesh_index(void);  /* output index of the mesh deflection u */
+"""
+
+_RUNTIME = r"""
+/* ---------------------------------------------------------------- public simple calls */
+void @v@_rhs(double t, const double *x, const double *p, double *dxdt)
+{
+    double pp[@V@_NPP_], ph[@V@_NPH_], e[@V@_NE_];
+    @v@_prepare(p, pp);
+    @v@_phasors(t, pp, ph);
+    @v@_excite(t, ph, pp, e);
+    @v@_rhs_prepared(x, pp, e, dxdt);
+}
+
+void @v@_jac(double t, const double *x, const double *p, double *J)
+{
+    double pp[@V@_NPP_], ph[@V@_NPH_], e[@V@_NE_];
+    @v@_prepare(p, pp);
+    @v@_phasors(t, pp, ph);
+    @v@_excite(t, ph, pp, e);
+    @v@_jac_prepared(x, pp, e, J);
+}
+
+void @v@_out(double t, const double *x, const double *p, double *y)
+{
+    double pp[@V@_NPP_], ph[@V@_NPH_], e[@V@_NE_];
+    @v@_prepare(p, pp);
+    @v@_phasors(t, pp, ph);
+    @v@_excite(t, ph, pp, e);
+    @v@_out_prepared(x, pp, e, y);
+}
+
+int @v@_mesh_index(void) { return @V@_Y_U; }
+
+/* ---------------------------------------------------------------- RK4 */
+#define ROT(i) rot[i]
+#define PP(i) pp[i]
+static void @v@_rotations(const double *pp, double half_h, double *rot)
+{
+    (void)pp;
+@ROT@
+}
+#undef ROT
+#undef PP
+
+/* advance phasor pairs by the rotation (sin a, cos a): exact up to rounding */
+static void @v@_rotate(const double *ph, const double *rot, double *out)
+{
+    int k;
+    for (k = 0; k + 1 < @V@_NPH; k += 2) {
+        const double s = ph[k], c = ph[k + 1];
+        out[k] = s * rot[k + 1] + c * rot[k];
+        out[k + 1] = c * rot[k + 1] - s * rot[k];
+    }
+    (void)ph; (void)rot; (void)out;
+}
+
+/* one RK4 step with the excitations at t, t+h/2, t+h given */
+static void @v@_stages(double *x, const double *pp, const double *e0, const double *eh,
+                       const double *e1, double h)
+{
+    double k1[@V@_NX], k2[@V@_NX], k3[@V@_NX], k4[@V@_NX], xs[@V@_NX];
+    const double hh = 0.5 * h, h6 = h / 6.0;
+    int i;
+    @v@_rhs_prepared(x, pp, e0, k1);
+    for (i = 0; i < @V@_NX; ++i) xs[i] = x[i] + hh * k1[i];
+    @v@_rhs_prepared(xs, pp, eh, k2);
+    for (i = 0; i < @V@_NX; ++i) xs[i] = x[i] + hh * k2[i];
+    @v@_rhs_prepared(xs, pp, eh, k3);
+    for (i = 0; i < @V@_NX; ++i) xs[i] = x[i] + h * k3[i];
+    @v@_rhs_prepared(xs, pp, e1, k4);
+    for (i = 0; i < @V@_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+void @v@_rk4_step(double t, double h, double *x, const double *p)
+{
+    double pp[@V@_NPP_], ph[@V@_NPH_], e0[@V@_NE_], eh[@V@_NE_], e1[@V@_NE_];
+    @v@_prepare(p, pp);
+    @v@_phasors(t, pp, ph);
+    @v@_excite(t, ph, pp, e0);
+    @v@_phasors(t + 0.5 * h, pp, ph);
+    @v@_excite(t + 0.5 * h, ph, pp, eh);
+    @v@_phasors(t + h, pp, ph);
+    @v@_excite(t + h, ph, pp, e1);
+    @v@_stages(x, pp, e0, eh, e1, h);
+}
+
+static int @v@_finite(const double *x)
+{
+    int i;
+    for (i = 0; i < @V@_NX; ++i)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+long @v@_rk4(double t0, double h, long n_steps, long every, double *x, const double *p,
+             double *out)
+{
+    double pp[@V@_NPP_], rot[@V@_NPH_], ph0[@V@_NPH_], phh[@V@_NPH_], ph1[@V@_NPH_];
+    double e0[@V@_NE_], eh[@V@_NE_], e1[@V@_NE_];
+    long n, row = 1;
+    if (every < 1) every = 1;
+    @v@_prepare(p, pp);
+    @v@_rotations(pp, 0.5 * h, rot);
+    @v@_phasors(t0, pp, ph0);
+    @v@_excite(t0, ph0, pp, e0);
+    if (out) memcpy(out, x, sizeof(double) * @V@_NX);
+    for (n = 0; n < n_steps; ++n) {
+        const double t = t0 + (double)n * h;
+        if (n % @V@_RESYNC == 0 && n > 0) {
+            @v@_phasors(t, pp, ph0);
+            @v@_excite(t, ph0, pp, e0);
+        }
+        @v@_rotate(ph0, rot, phh);
+        @v@_excite(t + 0.5 * h, phh, pp, eh);
+        @v@_rotate(phh, rot, ph1);
+        @v@_excite(t + h, ph1, pp, e1);
+        @v@_stages(x, pp, e0, eh, e1, h);
+        if (!@v@_finite(x)) return n;
+        memcpy(ph0, ph1, sizeof ph0);
+        memcpy(e0, e1, sizeof e0);
+        if (out && (n + 1) % every == 0) {
+            memcpy(out + row * @V@_NX, x, sizeof(double) * @V@_NX);
+            ++row;
+        }
+    }
+    return n_steps;
+}
+
+/* ------------------------------------------------ RK4 with the backlash events located */
+static double @v@_mesh_u(const double *x, const double *pp, const double *e)
+{
+    double y[@V@_NY];
+    @v@_out_prepared(x, pp, e, y);
+    return y[@V@_Y_U];
+}
+
+/* the state along a step from its cubic Hermite interpolant */
+static void @v@_hermite(const double *x0, const double *f0, const double *x1, const double *f1,
+                        double h, double s, double *xs)
+{
+    const double s2 = s * s, s3 = s2 * s;
+    const double h00 = 2.0 * s3 - 3.0 * s2 + 1.0, h10 = s3 - 2.0 * s2 + s;
+    const double h01 = -2.0 * s3 + 3.0 * s2, h11 = s3 - s2;
+    int i;
+    for (i = 0; i < @V@_NX; ++i)
+        xs[i] = h00 * x0[i] + h10 * h * f0[i] + h01 * x1[i] + h11 * h * f1[i];
+}
+
+/* one RK4 substep of length h from (t, x) with exact sin/cos */
+static void @v@_substep(double t, double h, double *x, const double *pp)
+{
+    double ph[@V@_NPH_], e0[@V@_NE_], eh[@V@_NE_], e1[@V@_NE_];
+    @v@_phasors(t, pp, ph);
+    @v@_excite(t, ph, pp, e0);
+    @v@_phasors(t + 0.5 * h, pp, ph);
+    @v@_excite(t + 0.5 * h, ph, pp, eh);
+    @v@_phasors(t + h, pp, ph);
+    @v@_excite(t + h, ph, pp, e1);
+    @v@_stages(x, pp, e0, eh, e1, h);
+}
+
+/* root of u(s) - c on the Hermite interpolant, s in (0, 1); returns the bracket end past
+   the crossing, so that the substep lands just beyond the threshold */
+static double @v@_event_root(double ta, double hs, const double *xa, const double *fa,
+                             const double *xb, const double *fb, const double *pp,
+                             double ua, double ub, double c)
+{
+    double ph[@V@_NPH_], e[@V@_NE_], xs[@V@_NX];
+    double lo = 0.0, hi = 1.0, glo = ua - c, ghi = ub - c;
+    int k, side = 0;
+    for (k = 0; k < 100 && (hi - lo) * hs > 1e-13 * hs + 1e-300; ++k) {
+        double s = (lo * ghi - hi * glo) / (ghi - glo), g;
+        if (!(s > lo && s < hi)) s = 0.5 * (lo + hi);
+        @v@_hermite(xa, fa, xb, fb, hs, s, xs);
+        @v@_phasors(ta + s * hs, pp, ph);
+        @v@_excite(ta + s * hs, ph, pp, e);
+        g = @v@_mesh_u(xs, pp, e) - c;
+        if (g == 0.0) return s;
+        if ((g < 0.0) == (glo < 0.0)) {
+            lo = s; glo = g;
+            if (side == -1) ghi *= 0.5;  /* Illinois */
+            side = -1;
+        } else {
+            hi = s; ghi = g;
+            if (side == +1) glo *= 0.5;
+            side = +1;
+        }
+    }
+    return hi;
+}
+
+long @v@_rk4_events(double t0, double h, long n_steps, long every, double *x, const double *p,
+                    double *out, long *n_events)
+{
+    double pp[@V@_NPP_], ph[@V@_NPH_], e[@V@_NE_];
+    double xa[@V@_NX], xb[@V@_NX], fa[@V@_NX], fb[@V@_NX];
+    const double sig = p[@V@_P_sigma];
+    long n, row = 1, nev = 0;
+    if (every < 1) every = 1;
+    @v@_prepare(p, pp);
+    if (out) memcpy(out, x, sizeof(double) * @V@_NX);
+    for (n = 0; n < n_steps; ++n) {
+        const double t1 = t0 + (double)(n + 1) * h;
+        double ta = t0 + (double)n * h;
+        int guard;
+        memcpy(xa, x, sizeof xa);
+        for (guard = 0; guard < 8 && ta < t1; ++guard) {
+            const double hs = t1 - ta;
+            double ua, ub, s = 1.0;
+            int cp, cm;
+            memcpy(xb, xa, sizeof xb);
+            @v@_substep(ta, hs, xb, pp);
+            @v@_phasors(ta, pp, ph); @v@_excite(ta, ph, pp, e);
+            ua = @v@_mesh_u(xa, pp, e);
+            @v@_rhs_prepared(xa, pp, e, fa);
+            @v@_phasors(t1, pp, ph); @v@_excite(t1, ph, pp, e);
+            ub = @v@_mesh_u(xb, pp, e);
+            cp = (ua - sig) * (ub - sig) < 0.0;
+            cm = (ua + sig) * (ub + sig) < 0.0;
+            if (!cp && !cm) {
+                memcpy(xa, xb, sizeof xa);
+                ta = t1;
+                break;
+            }
+            @v@_rhs_prepared(xb, pp, e, fb);
+            if (cp) s = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, sig);
+            if (cm) {
+                const double s2 = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, -sig);
+                if (s2 < s) s = s2;
+            }
+            if (s >= 1.0) {
+                memcpy(xa, xb, sizeof xa);
+                ta = t1;
+                ++nev;
+                break;
+            }
+            @v@_substep(ta, s * hs, xa, pp);
+            ta = ta + s * hs;
+            ++nev;
+        }
+        if (ta < t1) @v@_substep(ta, t1 - ta, xa, pp);  /* more than 8 events in one step */
+        memcpy(x, xa, sizeof xa);
+        if (!@v@_finite(x)) { if (n_events) *n_events = nev; return n; }
+        if (out && (n + 1) % every == 0) {
+            memcpy(out + row * @V@_NX, x, sizeof(double) * @V@_NX);
+            ++row;
+        }
+    }
+    if (n_events) *n_events = nev;
+    return n_steps;
+}
+
+/* ---------------------------------------------------------------- ensembles */
+#define B_ @V@_BLOCK
+static void @v@_block_run(long m0, long n_members, double t0, double h, long n_steps,
+                          long every, double *x, const double *p, double *out, long *status)
+{
+    double xb[@V@_NX * B_], xs[@V@_NX * B_], k1[@V@_NX * B_], k2[@V@_NX * B_];
+    double k3[@V@_NX * B_], k4[@V@_NX * B_];
+    double ppb[@V@_NPP_ * B_], phb0[@V@_NPH_ * B_], phbh[@V@_NPH_ * B_], phb1[@V@_NPH_ * B_];
+    double rotb[@V@_NPH_ * B_], e0[@V@_NE_ * B_], eh[@V@_NE_ * B_], e1[@V@_NE_ * B_];
+    double pp[@V@_NPP_], ph[@V@_NPH_], rot[@V@_NPH_];
+    long alive[B_], n, row = 1;
+    const double hh = 0.5 * h, h6 = h / 6.0;
+    const long rows = n_steps / (every < 1 ? 1 : every) + 1;
+    int b, i;
+    if (every < 1) every = 1;
+    for (b = 0; b < B_; ++b) {
+        const long m = (m0 + b < n_members) ? m0 + b : n_members - 1;
+        @v@_prepare(p + m * @V@_NP, pp);
+        @v@_rotations(pp, 0.5 * h, rot);
+        @v@_phasors(t0, pp, ph);
+        for (i = 0; i < @V@_NPP; ++i) ppb[i * B_ + b] = pp[i];
+        for (i = 0; i < @V@_NPH; ++i) { phb0[i * B_ + b] = ph[i]; rotb[i * B_ + b] = rot[i]; }
+        for (i = 0; i < @V@_NX; ++i) xb[i * B_ + b] = x[m * @V@_NX + i];
+        alive[b] = (m0 + b < n_members) ? 1 : 0;
+        if (m0 + b < n_members && out) memcpy(out + m * rows * @V@_NX, x + m * @V@_NX, sizeof(double) * @V@_NX);
+    }
+    @v@_excite_block(t0, phb0, ppb, e0);
+    for (n = 0; n < n_steps; ++n) {
+        const double t = t0 + (double)n * h;
+        int j;
+        if (n % @V@_RESYNC == 0 && n > 0) {
+            for (b = 0; b < B_; ++b) {
+                for (i = 0; i < @V@_NPP; ++i) pp[i] = ppb[i * B_ + b];
+                @v@_phasors(t, pp, ph);
+                for (i = 0; i < @V@_NPH; ++i) phb0[i * B_ + b] = ph[i];
+            }
+            @v@_excite_block(t, phb0, ppb, e0);
+        }
+        for (j = 0; j + 1 < @V@_NPH; j += 2)
+            for (b = 0; b < B_; ++b) {
+                const double s = phb0[j * B_ + b], c = phb0[(j + 1) * B_ + b];
+                const double rs = rotb[j * B_ + b], rc = rotb[(j + 1) * B_ + b];
+                phbh[j * B_ + b] = s * rc + c * rs;
+                phbh[(j + 1) * B_ + b] = c * rc - s * rs;
+            }
+        @v@_excite_block(t + 0.5 * h, phbh, ppb, eh);
+        for (j = 0; j + 1 < @V@_NPH; j += 2)
+            for (b = 0; b < B_; ++b) {
+                const double s = phbh[j * B_ + b], c = phbh[(j + 1) * B_ + b];
+                const double rs = rotb[j * B_ + b], rc = rotb[(j + 1) * B_ + b];
+                phb1[j * B_ + b] = s * rc + c * rs;
+                phb1[(j + 1) * B_ + b] = c * rc - s * rs;
+            }
+        @v@_excite_block(t + h, phb1, ppb, e1);
+        @v@_rhs_block(xb, ppb, e0, k1);
+        for (i = 0; i < @V@_NX * B_; ++i) xs[i] = xb[i] + hh * k1[i];
+        @v@_rhs_block(xs, ppb, eh, k2);
+        for (i = 0; i < @V@_NX * B_; ++i) xs[i] = xb[i] + hh * k2[i];
+        @v@_rhs_block(xs, ppb, eh, k3);
+        for (i = 0; i < @V@_NX * B_; ++i) xs[i] = xb[i] + h * k3[i];
+        @v@_rhs_block(xs, ppb, e1, k4);
+        for (i = 0; i < @V@_NX * B_; ++i)
+            xb[i] = xb[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        memcpy(phb0, phb1, sizeof phb0);
+        memcpy(e0, e1, sizeof e0);
+        for (b = 0; b < B_; ++b) {
+            const long m = m0 + b;
+            int ok = 1;
+            if (!alive[b]) continue;
+            for (i = 0; i < @V@_NX; ++i) if (!isfinite(xb[i * B_ + b])) ok = 0;
+            if (!ok) {
+                alive[b] = 0;
+                status[m] = n;
+                for (i = 0; i < @V@_NX; ++i) x[m * @V@_NX + i] = xb[i * B_ + b];
+                continue;
+            }
+            if (out && (n + 1) % every == 0)
+                for (i = 0; i < @V@_NX; ++i) out[(m * rows + row) * @V@_NX + i] = xb[i * B_ + b];
+        }
+        if ((n + 1) % every == 0) ++row;
+    }
+    for (b = 0; b < B_; ++b) {
+        const long m = m0 + b;
+        if (!alive[b]) continue;
+        status[m] = n_steps;
+        for (i = 0; i < @V@_NX; ++i) x[m * @V@_NX + i] = xb[i * B_ + b];
+    }
+}
+#undef B_
+
+long @v@_rk4_ensemble(long n_members, double t0, double h, long n_steps, long every, double *x,
+                      const double *p, double *out, long *status, int n_threads)
+{
+    long blk, n_blocks = (n_members + @V@_BLOCK - 1) / @V@_BLOCK, ok = 0, m;
+#ifdef _OPENMP
+    if (n_threads <= 0) n_threads = omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
+#endif
+    for (blk = 0; blk < n_blocks; ++blk)
+        @v@_block_run(blk * @V@_BLOCK, n_members, t0, h, n_steps, every, x, p, out, status);
+    (void)n_threads;
+    for (m = 0; m < n_members; ++m) if (status[m] == n_steps) ++ok;
+    return ok;
+}
+
+/* ------------------------------------------------------- variational equations (Floquet) */
+static void @v@_var_rhs(const double *z, const double *pp, const double *e, double *dz)
+{
+    double J[@V@_NX * @V@_NX];
+    int i, j, k;
+    @v@_rhs_prepared(z, pp, e, dz);
+    @v@_jac_prepared(z, pp, e, J);
+    for (i = 0; i < @V@_NX; ++i)
+        for (j = 0; j < @V@_NX; ++j) {
+            double s = 0.0;
+            for (k = 0; k < @V@_NX; ++k) s += J[i * @V@_NX + k] * z[@V@_NX + k * @V@_NX + j];
+            dz[@V@_NX + i * @V@_NX + j] = s;
+        }
+}
+
+long @v@_rk4_monodromy(double t0, double period, long n_steps, double *x, const double *p,
+                       double *M)
+{
+    enum { NZ = @V@_NX + @V@_NX * @V@_NX };
+    double pp[@V@_NPP_], ph[@V@_NPH_], e0[@V@_NE_], eh[@V@_NE_], e1[@V@_NE_];
+    double z[NZ], zs[NZ], k1[NZ], k2[NZ], k3[NZ], k4[NZ];
+    const double h = period / (double)n_steps, hh = 0.5 * h, h6 = h / 6.0;
+    long n;
+    int i;
+    @v@_prepare(p, pp);
+    memcpy(z, x, sizeof(double) * @V@_NX);
+    for (i = 0; i < @V@_NX * @V@_NX; ++i) z[@V@_NX + i] = 0.0;
+    for (i = 0; i < @V@_NX; ++i) z[@V@_NX + i * @V@_NX + i] = 1.0;
+    for (n = 0; n < n_steps; ++n) {
+        const double t = t0 + (double)n * h;
+        @v@_phasors(t, pp, ph); @v@_excite(t, ph, pp, e0);
+        @v@_phasors(t + hh, pp, ph); @v@_excite(t + hh, ph, pp, eh);
+        @v@_phasors(t + h, pp, ph); @v@_excite(t + h, ph, pp, e1);
+        @v@_var_rhs(z, pp, e0, k1);
+        for (i = 0; i < NZ; ++i) zs[i] = z[i] + hh * k1[i];
+        @v@_var_rhs(zs, pp, eh, k2);
+        for (i = 0; i < NZ; ++i) zs[i] = z[i] + hh * k2[i];
+        @v@_var_rhs(zs, pp, eh, k3);
+        for (i = 0; i < NZ; ++i) zs[i] = z[i] + h * k3[i];
+        @v@_var_rhs(zs, pp, e1, k4);
+        for (i = 0; i < NZ; ++i) z[i] = z[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        for (i = 0; i < NZ; ++i) if (!isfinite(z[i])) return n;
+    }
+    memcpy(x, z, sizeof(double) * @V@_NX);
+    memcpy(M, z + @V@_NX, sizeof(double) * @V@_NX * @V@_NX);
+    return n_steps;
+}
+"""

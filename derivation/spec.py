@@ -1,0 +1,192 @@
+"""What a generated model is made of: the variants and their lowering to code-ready levels.
+
+A :class:`ModelSpec` is the derivation's hand-over to the code generators: the state and
+parameter symbols in ABI order, the right-hand side with the abstract backlash functions, its
+Jacobian and the named outputs. :func:`lower` turns it into a :class:`Lowered` model — the
+same expressions split into prepared parameters, phasors, excitation signals and the state
+level, concrete backlash forms substituted — which both the C and the CasADi printers use.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from . import backlash as bl
+from .lagrange import EquationsOfMotion
+from .physics import Options
+from .structure import KEY, Lifter, compact
+from .symbols import CORE_PARAMS, COORDS4, COORDS6, P, t
+
+VARIANTS = ("gear6", "gear4", "gear4-paper")
+
+#: option sets generated and committed in generated/ besides each variant's defaults
+SHIPPED_OPTIONS: dict[str, list[Options]] = {
+    "gear6": [Options()],
+    "gear4": [Options(), Options(backlash="smooth")],
+    "gear4-paper": [Options()],
+}
+
+
+@dataclass(frozen=True)
+class Switch:
+    """A printed error of ``gear4-paper`` that the runtime can switch off (1 = as printed)."""
+
+    name: str
+    finding: str
+    description: str
+    default: float = 1.0
+
+
+@dataclass
+class ModelSpec:
+    """A model ready for code generation."""
+
+    variant: str
+    options: Options
+    states: list[sp.Symbol]
+    params: list[sp.Symbol]
+    rhs: list[sp.Expr]
+    outputs: dict[str, sp.Expr]
+    switches: list[Switch] = field(default_factory=list)
+    description: str = ""
+
+    @property
+    def name(self) -> str:
+        """Artifact name: the variant, plus a tag for non-default options."""
+        return self.variant + self.options.tag()
+
+    @property
+    def prefix(self) -> str:
+        """C identifier prefix."""
+        return self.name.replace("-", "_")
+
+    @property
+    def param_names(self) -> list[str]:
+        return [str(s) for s in self.params]
+
+    @property
+    def state_names(self) -> list[str]:
+        return [str(s) for s in self.states]
+
+
+def _params_for(opts: Options, switches: list[Switch]) -> list[sp.Symbol]:
+    names = list(CORE_PARAMS) + list(opts.extra_params())
+    return [P[n] for n in names] + [sp.Symbol(s.name, real=True) for s in switches]
+
+
+def _from_eom(variant: str, eom: EquationsOfMotion, opts: Options, switches: list[Switch],
+              description: str) -> ModelSpec:
+    return ModelSpec(variant, opts, list(eom.states), _params_for(opts, switches),
+                     list(eom.rhs), dict(eom.outputs), switches, description)
+
+
+@functools.lru_cache(maxsize=32)
+def build_spec(variant: str, opts: Options = Options()) -> ModelSpec:
+    """The :class:`ModelSpec` of a variant with the given options."""
+    from . import lagrange
+
+    if variant == "gear6":
+        return _from_eom(variant, lagrange.gear6(opts), opts, [],
+                         "Lagrange's equations of the 6-DOF model (4 torsional + 2 axial DOF)")
+    if variant == "gear4":
+        return _from_eom(variant, lagrange.gear4(opts), opts, [],
+                         "Lagrange's equations with the no-slip constraint x2 = r2 th2, "
+                         "x3 = r3 th3")
+    if variant == "gear4-paper":
+        from . import paper
+
+        eom = paper.gear4_paper(opts=opts, switches=True)
+        sw = [Switch(r.switch, r.id, r.description) for r in paper.REPAIRS]
+        return _from_eom(variant, eom, opts, sw,
+                         "the paper's eqs. (16)-(19) as printed (eq. 19's left side read as "
+                         "th4''), every other printed error switchable")
+    raise ValueError(f"unknown variant {variant!r}")
+
+
+def coords_of(variant: str) -> tuple[str, ...]:
+    return COORDS6.names if variant == "gear6" else COORDS4.names
+
+
+# ---------------------------------------------------------------------------------------------
+# lowering
+# ---------------------------------------------------------------------------------------------
+BACKLASH_FUNCS = (bl.G, bl.f, bl.h, bl.hp)
+
+
+@dataclass
+class Lowered:
+    """A model split into levels, backlash concrete, ready to print.
+
+    ``prepared``: list of (symbol, expression in parameters);
+    ``phasors``: list of (a, b) with sin/cos(a t + b), a, b in prepared symbols;
+    ``excitation``: list of (symbol, expression in t, phasor and prepared symbols);
+    ``intermediates``: list of (symbol, expression) — the backlash arguments (mesh
+    deflections) computed once at the state level;
+    ``rhs``, ``jac`` (dense list of lists), ``outputs`` (name → expression) at the state level.
+    """
+
+    spec: ModelSpec
+    prepared: list[tuple[sp.Symbol, sp.Expr]]
+    phasors: list[tuple[sp.Expr, sp.Expr]]
+    phasor_symbols: list[tuple[sp.Symbol, sp.Symbol]]
+    excitation: list[tuple[sp.Symbol, sp.Expr]]
+    intermediates: list[tuple[sp.Symbol, sp.Expr]]
+    rhs: list[sp.Expr]
+    jac: list[list[sp.Expr]]
+    outputs: dict[str, sp.Expr]
+    # the concrete, unlifted expressions (for the oracle tests and CasADi)
+    rhs_plain: list[sp.Expr]
+    jac_plain: list[list[sp.Expr]]
+    outputs_plain: dict[str, sp.Expr]
+
+
+def _intermediate_args(exprs: list[sp.Expr]) -> list[sp.Expr]:
+    args = set()
+    for e in exprs:
+        for fn in BACKLASH_FUNCS:
+            for a in e.atoms(fn):
+                args.add(a.args[0])
+    return sorted(args, key=KEY)
+
+
+def lower(spec: ModelSpec) -> Lowered:
+    """Compact, differentiate, name the backlash arguments, concretise and lift ``spec``."""
+    states = spec.states
+    rhs = [compact(e, states) for e in spec.rhs]
+    jac = [[compact(sp.diff(e, x), states) if e.has(x) else sp.Integer(0) for x in states]
+           for e in rhs]
+    outs = {k: compact(v, states) for k, v in spec.outputs.items()}
+    flat = rhs + [e for row in jac for e in row] + list(outs.values())
+    args = _intermediate_args(flat)
+    usyms = [sp.Symbol(f"U{k}", real=True) for k in range(len(args))]
+    to_u = {}
+    for fn in BACKLASH_FUNCS:
+        for a, s in zip(args, usyms, strict=True):
+            to_u[fn(a)] = fn(s)
+
+    def conc(e: sp.Expr) -> sp.Expr:
+        return bl.concretize(e.xreplace(to_u), spec.options.backlash)
+
+    back = dict(zip(usyms, args, strict=True))
+
+    def plain(e: sp.Expr) -> sp.Expr:
+        return conc(e).xreplace(back)
+
+    rhs_c = [conc(e) for e in rhs]
+    jac_c = [[conc(e) for e in row] for row in jac]
+    outs_c = {k: conc(v) for k, v in outs.items()}
+
+    lf = Lifter(spec.params, t)
+    inter = [(s, lf.lift(a)) for s, a in zip(usyms, args, strict=True)]
+    rhs_l = [lf.lift(e) for e in rhs_c]
+    jac_l = [[lf.lift(e) for e in row] for row in jac_c]
+    outs_l = {k: lf.lift(v) for k, v in outs_c.items()}
+    prepared = [(s, e) for e, s in lf.pp.items()]
+    excitation = [(s, e) for e, s in lf.ex.items()]
+    ph_syms = [lf._ph_sym[k] for k in lf._ph_sym]
+    return Lowered(spec, prepared, list(lf.phasors), ph_syms, excitation, inter, rhs_l, jac_l,
+                   outs_l, [plain(e) for e in rhs], [[plain(e) for e in row] for row in jac],
+                   {k: plain(v) for k, v in outs.items()})
