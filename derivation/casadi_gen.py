@@ -143,7 +143,7 @@ def load(path: str) -> dict[str, ca.Function]:
     """Read the functions of a ``.casadi`` file back (no SymPy needed)."""
     d = ca.FileDeserializer(path)
     out = {}
-    for name in FUNCTION_NAMES:
+    for _ in FUNCTION_NAMES:
         f = d.unpack()
         out[f.name()] = f
     return out

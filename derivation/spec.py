@@ -18,7 +18,7 @@ from . import backlash as bl
 from .lagrange import EquationsOfMotion
 from .physics import Options
 from .structure import KEY, Lifter, compact
-from .symbols import CORE_PARAMS, COORDS4, COORDS6, P, t
+from .symbols import COORDS4, COORDS6, CORE_PARAMS, P, t
 
 VARIANTS = ("gear6", "gear4", "gear4-paper")
 

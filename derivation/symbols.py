@@ -13,10 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.physics.mechanics import dynamicsymbols
 from sympy.physics.units import length, mass, time
 from sympy.physics.units.systems.si import dimsys_SI
-
-from sympy.physics.mechanics import dynamicsymbols
 
 #: time, the same symbol sympy.physics.mechanics uses for dynamicsymbols
 t = dynamicsymbols._t

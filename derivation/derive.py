@@ -1,0 +1,217 @@
+"""Regenerate ``generated/`` from the derivation, deterministically, or check that it is fresh.
+
+``build_artifacts()`` returns every generated file as bytes (file name → content): per model
+``<prefix>.h``, ``<prefix>.c``, ``<prefix>.casadi``; ``AUDIT.md`` and ``audit.json``; and
+``manifest.json`` (names, orders, options, hashes of the derivation sources and of every
+artifact, and the versions of the generators). ``write`` puts them in a directory and removes
+stale generated files; ``check`` compares without writing and lists what differs.
+
+Determinism: no timestamps, sorted keys, canonical CSE order, and the command line runs this
+with ``PYTHONHASHSEED=0`` so that no set iteration order can leak into the output.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import sys
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from .physics import Options
+
+SOURCE_DIR = Path(__file__).resolve().parent
+MANAGED_SUFFIXES = (".c", ".h", ".casadi", ".json", ".md")
+
+
+def source_hashes() -> dict[str, str]:
+    """sha256 of every derivation source file (the inputs of the generated artifacts)."""
+    out = {}
+    for p in sorted(SOURCE_DIR.glob("*.py")):
+        out[f"derivation/{p.name}"] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+def _versions() -> dict[str, str]:
+    import casadi
+    import sympy
+
+    return {"sympy": sympy.__version__, "casadi": casadi.__version__,
+            "python": ".".join(platform.python_version_tuple()[:2])}
+
+
+def _stamp(src_hash: str, versions: dict[str, str]) -> str:
+    return (f"derivation sha256:{src_hash[:16]}; sympy {versions['sympy']}; "
+            f"casadi {versions['casadi']}")
+
+
+def _combined(hashes: dict[str, str]) -> str:
+    h = hashlib.sha256()
+    for k in sorted(hashes):
+        h.update(f"{k}:{hashes[k]}\n".encode())
+    return h.hexdigest()
+
+
+def _model_job(args: tuple[str, dict[str, str]]) -> tuple[str, dict, dict[str, bytes]]:
+    """Generate one model (runs in a worker process)."""
+    variant, optdict = args
+    from . import casadi_gen, cgen, symbols
+    from .spec import build_spec, lower
+
+    opts = Options(**optdict)
+    spec = build_spec(variant, opts)
+    lo = lower(spec)
+    versions = _versions()
+    stamp = _stamp(_combined(source_hashes()), versions)
+    outputs = list(lo.outputs)
+    units = {n: symbols.unit_string(symbols.DIMENSION[n]) for n in symbols.ALL_PARAMS}
+    desc = dict(symbols.DESCRIPTION)
+    for s in spec.switches:
+        units[s.name] = "1"
+        desc[s.name] = f"switch: 1 = as printed, 0 = repaired ({s.description})"
+    header, source = cgen.generate(lo, stamp, units, desc, outputs)
+    files = {
+        f"{spec.prefix}.h": header.encode(),
+        f"{spec.prefix}.c": source.encode(),
+        f"{spec.prefix}.casadi": casadi_gen.serialise(casadi_gen.functions(lo, outputs)),
+    }
+    entry = {
+        "variant": spec.variant,
+        "description": spec.description,
+        "options": {k: getattr(opts, k) for k in ("mesh_damping", "backlash", "generator",
+                                                  "turbine")},
+        "prefix": spec.prefix,
+        "coordinates": list(spec.state_names[: len(spec.states) // 2]),
+        "states": spec.state_names,
+        "params": spec.param_names,
+        "switches": [{"name": s.name, "finding": s.finding, "description": s.description,
+                      "default": s.default} for s in spec.switches],
+        "outputs": outputs,
+        "casadi_functions": list(casadi_gen.FUNCTION_NAMES),
+        "nx": len(spec.states),
+        "np": len(spec.params),
+        "n_prepared": len(lo.prepared),
+        "n_excitation": len(lo.excitation),
+        "n_phasors": len(lo.phasors),
+    }
+    return spec.name, entry, files
+
+
+def _audit_job(_: object = None) -> dict[str, bytes]:
+    import tempfile
+
+    from . import audit
+
+    findings = audit.run_audit()
+    with tempfile.TemporaryDirectory() as d:
+        audit.write_reports(findings, d)
+        return {p.name: p.read_bytes() for p in sorted(Path(d).iterdir()) if p.is_file()}
+
+
+def jobs() -> list[tuple[str, dict[str, str]]]:
+    """(variant, options) of every model shipped in generated/."""
+    from .spec import SHIPPED_OPTIONS
+
+    out = []
+    for variant, optsets in SHIPPED_OPTIONS.items():
+        for o in optsets:
+            out.append((variant, {k: getattr(o, k) for k in ("mesh_damping", "backlash",
+                                                              "generator", "turbine")}))
+    return out
+
+
+def build_artifacts(parallel: int | None = None,
+                    progress: Callable[[str], None] | None = None) -> dict[str, bytes]:
+    """Every generated file, by name, as bytes."""
+    from . import symbols
+
+    js = jobs()
+    workers = parallel if parallel is not None else min(len(js), os.cpu_count() or 1)
+    results = []
+    audit_files: dict[str, bytes] = {}
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            fut_audit = ex.submit(_audit_job)
+            for r in ex.map(_model_job, js):
+                results.append(r)
+                if progress:
+                    progress(r[0])
+            audit_files = fut_audit.result()
+    else:
+        for j in js:
+            r = _model_job(j)
+            results.append(r)
+            if progress:
+                progress(r[0])
+        audit_files = _audit_job()
+    files: dict[str, bytes] = {}
+    variants = {}
+    for name, entry, fl in results:
+        entry["files"] = {k: hashlib.sha256(v).hexdigest() for k, v in sorted(fl.items())}
+        variants[name] = entry
+        files.update(fl)
+    files.update(audit_files)
+    manifest = {
+        "format": 1,
+        "generator": _versions(),
+        "sources": source_hashes(),
+        "sources_sha256": _combined(source_hashes()),
+        "parameters": symbols.parameter_table(),
+        "variants": dict(sorted(variants.items())),
+        "default_models": {"gear6": "gear6", "gear4": "gear4", "gear4-paper": "gear4-paper"},
+        "audit": {k: hashlib.sha256(v).hexdigest() for k, v in sorted(audit_files.items())},
+    }
+    files["manifest.json"] = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode()
+    return dict(sorted(files.items()))
+
+
+def check(outdir: str | os.PathLike, files: dict[str, bytes] | None = None) -> list[str]:
+    """Names of files in ``outdir`` that are stale, missing or not produced by the derivation."""
+    outdir = Path(outdir)
+    files = build_artifacts() if files is None else files
+    bad = []
+    for name, content in files.items():
+        p = outdir / name
+        if not p.is_file():
+            bad.append(f"{name} (missing)")
+        elif p.read_bytes() != content:
+            bad.append(f"{name} (stale)")
+    for p in sorted(outdir.iterdir()) if outdir.is_dir() else []:
+        if p.suffix in MANAGED_SUFFIXES and p.name not in files:
+            bad.append(f"{p.name} (not produced by the derivation)")
+    return bad
+
+
+def write(outdir: str | os.PathLike, files: dict[str, bytes] | None = None) -> list[str]:
+    """Write the artifacts into ``outdir`` (atomically per file); return the names changed."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    files = build_artifacts() if files is None else files
+    changed = []
+    for name, content in files.items():
+        p = outdir / name
+        if p.is_file() and p.read_bytes() == content:
+            continue
+        tmp = p.with_name(p.name + f".tmp{os.getpid()}")
+        tmp.write_bytes(content)
+        os.replace(tmp, p)
+        changed.append(name)
+    for p in sorted(outdir.iterdir()):
+        if p.suffix in MANAGED_SUFFIXES and p.name not in files:
+            p.unlink()
+            changed.append(p.name + " (removed)")
+    init = outdir / "__init__.py"
+    if not init.exists():
+        init.write_text('"""Generated artifacts of gearsym (see manifest.json)."""\n')
+    return changed
+
+
+if __name__ == "__main__":  # pragma: no cover - debugging aid
+    import time
+
+    t0 = time.perf_counter()
+    fs = build_artifacts(progress=lambda n: print("built", n, file=sys.stderr))
+    print(f"{len(fs)} files in {time.perf_counter() - t0:.1f} s")

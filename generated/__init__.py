@@ -1,0 +1,1 @@
+"""Generated artifacts of gearsym (see manifest.json)."""
