@@ -539,7 +539,10 @@ def spectral_centroid(spectrum: Spectrum, *, band: tuple[float, float] | None = 
 
 
 def spectral_spread(spectrum: Spectrum, *, band: tuple[float, float] | None = None) -> float:
-    """Power-weighted standard deviation of frequency about the centroid [Hz]."""
+    """Power-weighted standard deviation of frequency about the centroid [Hz].
+
+    Like :func:`spectral_centroid`, over the bins above 0 Hz unless ``band`` says otherwise.
+    """
     mask = _band_mask(spectrum, band)
     p = spectrum.amplitude[mask] ** 2
     if p.sum() == 0:
@@ -555,7 +558,8 @@ def spectral_entropy(
     """Shannon entropy of the normalised power distribution ``p = A²/ΣA²``.
 
     ``normalized=True`` divides by ``ln(number of bins)``: 1 for a flat spectrum, near 0 for a
-    single tone. Low entropy ↔ periodic, high ↔ broadband (chaotic or noisy).
+    single tone. Low entropy ↔ periodic, high ↔ broadband (chaotic or noisy). Bins above
+    0 Hz unless ``band = (f_low, f_high)`` is given.
     """
     mask = _band_mask(spectrum, band)
     p = spectrum.amplitude[mask] ** 2
@@ -581,7 +585,8 @@ class HarmonicDistortion:
     harmonic_numbers : ndarray of int
         1, 2, …, the harmonics that lie below the Nyquist frequency.
     amplitudes : ndarray
-        Peak amplitude found within a main-lobe half width of ``k·fundamental_hz``.
+        Largest bin amplitude within a main-lobe half width of ``k·fundamental_hz`` (for an
+        absent harmonic: the local noise or leakage level, so THD has a noise floor).
     thd : float
         ``sqrt(Σ_{k≥2} A_k²) / A_1``.
     """
