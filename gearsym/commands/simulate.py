@@ -1,0 +1,96 @@
+"""``gearsym simulate``: integrate a model and save, plot or print the run."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import add_model_options, emit_json, resolve_params
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_model_options(parser)
+    g = parser.add_argument_group("integration")
+    g.add_argument("--t-end", type=float, default=200.0, help="end time [s] (default 200)")
+    g.add_argument("--dt", type=float, default=0.01, help="RK4 step [s] (default 0.01)")
+    g.add_argument("--every", type=int, default=10,
+                   help="store every N-th step (default 10)")
+    g.add_argument("--x0", default=None, metavar="VALUES|NAME=V,...",
+                   help="initial state: comma-separated values in state order, or "
+                        "NAME=VALUE pairs (default: rest)")
+    g.add_argument("--method", default="rk4",
+                   choices=["rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes"])
+    g.add_argument("--switch", action="append", default=[], metavar="NAME=0|1",
+                   help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
+    g.add_argument("--backend", choices=["c", "casadi"], default=None)
+    o = parser.add_argument_group("output")
+    o.add_argument("--out", metavar="FILE.npz|FILE.csv", help="save the run")
+    o.add_argument("--plot", metavar="FILE.png", help="plot the time series")
+
+
+def parse_x0(text: str | None) -> object:
+    """``1,2,3`` → list of floats; ``theta1_dot=1,x2=0`` → mapping."""
+    from ..errors import InputError
+    from ..params import parse_value
+
+    if text is None:
+        return None
+    items = [s.strip() for s in text.split(",") if s.strip()]
+    try:
+        if all("=" in s for s in items):
+            return {k.strip(): parse_value(v) for k, v in (s.split("=", 1) for s in items)}
+        return [parse_value(s) for s in items]
+    except (ValueError, TypeError) as err:
+        raise InputError(f"bad --x0 {text!r}: {err}") from err
+
+
+def parse_switches(items: list[str]) -> dict[str, float]:
+    from ..errors import InputError
+
+    out = {}
+    for s in items:
+        k, sep, v = s.partition("=")
+        if not sep or v.strip() not in ("0", "1"):
+            raise InputError(f"bad --switch {s!r}: use NAME=0 or NAME=1")
+        out[k.strip()] = float(v)
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..errors import SimulationError
+    from ..model import load_model
+    from ..simulate import simulate
+
+    params = resolve_params(args)
+    model = load_model(args.model, backend=args.backend)
+    try:
+        r = simulate(model, params, t_end=args.t_end, dt=args.dt, every=args.every,
+                     x0=parse_x0(args.x0), method=args.method,
+                     switches=parse_switches(args.switch))
+    except SimulationError as err:
+        if err.result is not None and args.out:
+            err.result.save(args.out)
+            raise SimulationError(f"{err} (partial run saved to {args.out})") from err
+        raise
+    if args.out:
+        r.save(args.out)
+    if args.plot:
+        r.plot(args.plot)
+    if args.json:
+        d = r.to_dict()
+        d["contact"] = r.contact().to_dict()
+        emit_json(d)
+        return 0
+    c = r.contact()
+    print(f"{model.name} ({model.backend}), {args.method}, dt = {args.dt:g} s, "
+          f"{r.stats.get('n_steps', len(r.t))} steps in {r.stats['wall_time_s'] * 1e3:.1f} ms")
+    print(f"t = {r.t[0]:g} … {r.t[-1]:g} s, {len(r.t)} samples")
+    for n, v in zip(r.state_names, r.x[-1], strict=True):
+        print(f"  {n:12s} {v: .6g}")
+    print(f"mesh: drive {c.fraction_drive:.1%}, gap {c.fraction_gap:.1%}, "
+          f"back {c.fraction_back:.1%}; {c.impacts} impacts; {c.regime}")
+    if args.out:
+        print(f"saved {args.out}", file=sys.stderr)
+    if args.plot:
+        print(f"plotted {args.plot}", file=sys.stderr)
+    return 0
