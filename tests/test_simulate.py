@@ -1,0 +1,195 @@
+"""Simulation against independent references: convergence order, energy balance, backends."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import gearsym
+from gearsym.errors import InputError, SimulationError
+from gearsym.simulate import load_run, simulate, simulate_ensemble, solve_reference
+
+
+@pytest.fixture(scope="module")
+def table1():
+    return gearsym.load_params("table1")
+
+
+@pytest.fixture(scope="module")
+def gear4():
+    return gearsym.load_model("gear4")
+
+
+def _in_contact_case(params):
+    # sigma = 0 makes the dead zone the identity: the mesh never leaves contact, the RHS is
+    # smooth, and RK4 must show its order. Start with a turbine speed so that all modes move.
+    return params.replace(sigma=0.0), np.r_[np.zeros(4), 0.1, 0.0, 0.0, 0.0]
+
+
+def test_rk4_fourth_order_against_dop853(gear4, table1):
+    p, x0 = _in_contact_case(table1)
+    ref = solve_reference(gear4, p, t_end=20.0, dt_out=0.1, x0=x0, rtol=1e-12, atol=1e-14)
+    errs = []
+    for dt in (4e-3, 2e-3, 1e-3):
+        r = simulate(gear4, p, t_end=20.0, dt=dt, every=int(round(0.1 / dt)), x0=x0)
+        errs.append(np.max(np.abs(r.x - ref.x)))
+    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
+    # fourth order: the error falls by 2^4 = 16 per halving of dt
+    assert all(13 <= q <= 19 for q in ratios), ratios
+    assert errs[-1] < 1e-8 * max(1.0, np.max(np.abs(ref.x))) or errs[-1] < 1e-8
+
+
+def _energy_balance(model, params, t_end, x0):
+    p = model.pack(params)
+    iy = {n: i for i, n in enumerate(model.output_names)}
+
+    def f(t, y):
+        x = y[:-1]
+        out = model.out(t, x, p)
+        power = out[iy["P_ext"]] - out[iy["P_diss"]] + out[iy["P_explicit"]]
+        return np.r_[model.rhs(t, x, p), power]
+
+    sol = solve_ivp(f, (0.0, t_end), np.r_[x0, 0.0], method="DOP853", rtol=1e-11,
+                    atol=1e-13, dense_output=False, t_eval=np.linspace(0, t_end, 51))
+    assert sol.success
+    e = np.array([model.out(t, y[:-1], p)[[iy["E_kin"], iy["E_pot"]]].sum()
+                  for t, y in zip(sol.t, sol.y.T, strict=True)])
+    work = sol.y[-1]
+    scale = np.max(np.abs(e - e[0])) + np.max(np.abs(work))
+    return np.max(np.abs((e - e[0]) - work)) / scale
+
+
+@pytest.mark.parametrize("name", ["gear6", "gear4"])
+def test_energy_balance(name, table1):
+    """Work of the external torques = Δ(kinetic + potential) + dissipated energy.
+
+    The power terms come from the derivation's energies (T, V, D, Q), the motion from
+    Lagrange's equations: they balance only if the equations are right. The case starts at
+    rest inside the backlash, so it includes the first impact and the time-varying stiffness.
+    """
+    model = gearsym.load_model(name)
+    rel = _energy_balance(model, table1, 10.0, np.zeros(model.nx))
+    assert rel < 1e-7
+
+
+def test_energy_balance_detects_a_wrong_equation(table1):
+    # the same check on gear4-paper (printed equations, not Lagrangian) must fail: it has no
+    # energy outputs at all, so build the balance from gear4's energy with gear4-paper's motion
+    m4 = gearsym.load_model("gear4")
+    if "gear4-paper" not in gearsym._manifest.manifest()["variants"]:
+        pytest.skip("gear4-paper not generated")
+    mp = gearsym.load_model("gear4-paper")
+    p4, pp = m4.pack(table1), mp.pack(table1)
+    iy = {n: i for i, n in enumerate(m4.output_names)}
+
+    def f(t, y):
+        x = y[:-1]
+        out = m4.out(t, x, p4)
+        return np.r_[mp.rhs(t, x, pp), out[iy["P_ext"]] - out[iy["P_diss"]] + out[iy["P_explicit"]]]
+
+    sol = solve_ivp(f, (0, 10.0), np.zeros(9), method="DOP853", rtol=1e-10, atol=1e-12)
+    y = sol.y[:, -1]
+    e = m4.out(10.0, y[:-1], p4)[[iy["E_kin"], iy["E_pot"]]].sum()
+    e0 = m4.out(0.0, np.zeros(8), p4)[[iy["E_kin"], iy["E_pot"]]].sum()
+    assert abs((e - e0) - y[-1]) / (abs(e - e0) + abs(y[-1])) > 1e-3
+
+
+def test_c_and_casadi_trajectories_agree(table1):
+    mc = gearsym.load_model("gear4", backend="c")
+    ma = gearsym.load_model("gear4", backend="casadi")
+    a = simulate(mc, table1, t_end=20.0, dt=0.01, every=10)
+    b = simulate(ma, table1, t_end=20.0, dt=0.01, every=10)
+    scale = np.max(np.abs(a.x), axis=0) + 1.0
+    # different summation order of the same expressions: rounding-level differences, amplified
+    # only mildly over 2000 steps of a damped system
+    assert np.max(np.abs(a.x - b.x) / scale) < 1e-9
+
+
+def test_ensemble_equals_members_bit_for_bit(gear4, table1):
+    betas = np.linspace(0.1, 0.7, 19)  # not a multiple of the SIMD block
+    members = [table1.replace(beta=b, K_l=1.0 + 0.1 * i) for i, b in enumerate(betas)]
+    for threads in (1, 2):
+        ens = simulate_ensemble(gear4, members, t_end=30.0, dt=0.01, every=7, n_threads=threads)
+        for i, pm in enumerate(members):
+            alone = simulate(gear4, pm, t_end=30.0, dt=0.01, every=7)
+            assert np.array_equal(ens.x[i], alone.x), (threads, i)
+            assert np.array_equal(ens.t, alone.t)
+
+
+def test_divergence_keeps_samples(gear4, table1, tmp_path):
+    with pytest.raises(SimulationError) as err:
+        simulate(gear4, table1, t_end=200.0, dt=5.0, every=1)
+    msg = str(err.value)
+    assert "non-finite at step" in msg and "t = " in msg and "theta" in msg
+    part = err.value.result
+    assert part is not None and len(part.t) >= 2 and np.all(np.isfinite(part.x))
+    assert part.t[-1] < 200.0
+
+
+def test_divergence_from_cli_saves_partial_run(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "partial.npz"
+    r = subprocess.run([sys.executable, "-m", "gearsym", "simulate", "--dt", "5", "--every",
+                        "1", "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.startswith("gearsym: error:") and "Traceback" not in r.stderr
+    assert "partial run saved" in r.stderr
+    run = load_run(out)
+    assert run.success is False and len(run.t) >= 2
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+def test_save_load_roundtrip(gear4, table1, tmp_path, suffix):
+    r = simulate(gear4, table1, t_end=5.0, dt=0.01, every=5)
+    path = r.save(tmp_path / f"run{suffix}")
+    back = load_run(path)
+    assert back.state_names == r.state_names
+    np.testing.assert_array_equal(back.t, r.t)
+    np.testing.assert_array_equal(back.x, r.x)  # repr() of floats round-trips exactly
+    assert back.params == r.params
+    if suffix == ".csv":
+        header = path.read_text().splitlines()[1]
+        assert header.split(",") == ["t", *r.state_names]
+
+
+def test_derived_signals(gear4, table1):
+    r = simulate(gear4, table1, t_end=5.0, dt=0.01, every=1)
+    p = table1
+    th2, th3 = r.signal("theta2"), r.signal("theta3")
+    e = p["e_0"] * np.sin(2 * np.pi * p["f_e"] * r.t)
+    c, s = np.cos(p["beta"]), np.sin(p["beta"])
+    # eq. (7) with the no-slip constraint substituted, minus e(t): typed here independently
+    u = p["r2"] * (c + s) * th2 + p["r3"] * (c - s) * th3 - e
+    np.testing.assert_allclose(r.signal("u"), u, rtol=1e-12, atol=1e-15)
+    contact = r.signal("contact")
+    assert set(np.unique(contact)) <= {-1, 0, 1}
+    assert np.all((contact == 1) == (u > p["sigma"]))
+
+
+def test_event_rk4_beats_plain_rk4_on_an_impacting_case(gear4, table1):
+    # a larger backlash: from rest the mesh impacts, separates and re-impacts (about ten
+    # impacts in 10 s); the reference is DOP853 at rtol 1e-12 (its own change from rtol 1e-10
+    # is 5e-5, far below the differences compared here)
+    p = table1.replace(sigma=0.01)
+    ref = solve_reference(gear4, p, t_end=10.0, dt_out=0.05, rtol=1e-12, atol=1e-14)
+    plain = simulate(gear4, p, t_end=10.0, dt=0.00125, every=40)
+    ev = simulate(gear4, p, t_end=10.0, dt=0.00125, every=40, method="rk4-events")
+    assert ev.contact().impacts >= 5
+    assert ev.stats["n_events"] >= 2
+    e_plain = np.max(np.abs(plain.x - ref.x))
+    e_ev = np.max(np.abs(ev.x - ref.x))
+    assert e_ev < e_plain / 5, (e_plain, e_ev)
+
+
+def test_bad_inputs(gear4, table1):
+    with pytest.raises(InputError):
+        simulate(gear4, table1, dt=-1.0)
+    with pytest.raises(InputError):
+        simulate(gear4, table1, x0=[0.0, 1.0])
+    with pytest.raises(InputError):
+        simulate(gear4, table1, x0={"nope": 1.0})
+    with pytest.raises(InputError):
+        simulate(gear4, table1, method="euler")
