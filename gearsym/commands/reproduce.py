@@ -1,0 +1,35 @@
+"""``gearsym reproduce --out DIR``: the paper's studies, printed vs. corrected, with a report."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="reproduce-out", metavar="DIR",
+                        help="output directory (default: reproduce-out)")
+    parser.add_argument("--t-end", type=float, default=1000.0)
+    parser.add_argument("--dt", type=float, default=0.01)
+    parser.add_argument("--discard", type=float, default=500.0)
+    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..errors import InputError
+    from ..reproduce import Settings, reproduce
+    from . import emit_json
+
+    if not (args.t_end > args.discard >= 0 and args.dt > 0):
+        raise InputError("need t_end > discard >= 0 and dt > 0")
+    res = reproduce(args.out, Settings(t_end=args.t_end, dt=args.dt, discard=args.discard),
+                    progress=not args.no_progress)
+    if args.json:
+        emit_json(res.to_dict())
+        return 0
+    print(f"wrote {res.report} and {len(res.figures)} figures in {res.wall_time_s:.1f} s")
+    for c in res.conclusions:
+        verdict = ", ".join(f"{v}: {'holds' if h else 'does not hold'}"
+                            for v, h in c.holds.items())
+        print(f"  {c.key:20s} {verdict}")
+    return 0
