@@ -23,12 +23,15 @@ from pathlib import Path
 
 from .errors import BuildError
 
-#: Flags measured on the development machine (see README, "Compiler flags"): -O3 with
-#: -march=native vectorises the ensemble blocks; the SLP vectoriser is switched off because it
-#: slowed the scalar RK4 loop; no FP contraction so that the scalar and the vectorised
-#: (ensemble) code perform identical IEEE operations; -fno-math-errno lets sqrt inline.
-DEFAULT_FLAGS = ("-std=c99", "-O3", "-march=native", "-fno-tree-slp-vectorize",
-                 "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared")
+#: Flags measured on the development machine (2-core AVX-512 Xeon, gcc 12; README "Compiler
+#: flags"): -O3 beats -O2 by 1.2x on the single trajectory; -march=native with 512-bit vectors
+#: makes the ensemble blocks 2.7x faster per member (the single run 7 % slower); switching the
+#: SLP vectoriser off made the single run 1.7x slower here, so it stays on. No FP contraction,
+#: so that the scalar and the vectorised (ensemble) code perform identical IEEE operations;
+#: -fno-math-errno lets sqrt inline. Machine-specific flags are used only where the compiler
+#: accepts them.
+DEFAULT_FLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared")
+OPTIONAL_FLAGS = (("-march=native",),)
 OPENMP_FLAG = "-fopenmp"
 
 
@@ -98,9 +101,27 @@ def _compiler_works(cc: tuple[str, ...]) -> bool:
         return r.returncode == 0
 
 
+@functools.lru_cache(maxsize=32)
+def _accepts(cc: tuple[str, ...], flag: tuple[str, ...]) -> bool:
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / "f.c"
+        src.write_text("double f(double x){return 2.0*x;}\n")
+        try:
+            r = subprocess.run([*cc, *flag, "-Werror", "-c", str(src), "-o",
+                                str(Path(d) / "f.o")], capture_output=True, text=True,
+                               timeout=60)
+        except (OSError, subprocess.SubprocessError):
+            return False
+        return r.returncode == 0
+
+
 def flags(cc: list[str]) -> list[str]:
-    """The full flag list for ``cc`` (OpenMP only where it works)."""
+    """The full flag list for ``cc`` (machine-specific and OpenMP flags only where accepted)."""
     f = list(DEFAULT_FLAGS)
+    if os.environ.get("GEARSYM_PORTABLE", "") in ("", "0"):
+        for extra in OPTIONAL_FLAGS:
+            if _accepts(tuple(cc), extra):
+                f += list(extra)
     if _openmp_works(tuple(cc)):
         f.append(OPENMP_FLAG)
     return f + extra_flags()
