@@ -11,7 +11,6 @@ the printed errors by how much each, switched on alone, changes the results.
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -27,6 +26,11 @@ from .simulate import Run, simulate
 from .spectra import Spectrum, amplitude_spectrum, broadband_level, find_peaks
 
 VARIANTS = ("gear4-paper", "gear4")
+STAGES = ("excitations", "fig5", "fig6", "fig7", "fig8", "fig9a", "fig9b", "fig10",
+          "conclusions", "printed errors")
+#: a spectral line counts as a distinct peak down to this fraction of the largest one (the
+#: numerical noise floor of the runs is ~1e-12 of it), and 10x above the local noise floor
+PEAK_REL_HEIGHT = 1e-5
 EXCITATIONS = {"gust (T_0)": "T_0", "transmission error (e_0)": "e_0",
                "mesh-stiffness variation (K_0)": "K_0", "back-EMF (T_j)": "T_j"}
 
@@ -86,19 +90,20 @@ class _Runner:
         if progress:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=0, desc="reproduce", unit="run", file=sys.stderr,
+            self.bar = tqdm(total=len(STAGES), desc="reproduce", unit="study", file=sys.stderr,
                             leave=False)
+
+    def stage(self, name: str) -> None:
+        """Mark the end of one stage on the progress bar."""
+        if self.bar is not None:
+            self.bar.set_postfix_str(name)
+            self.bar.update(1)
 
     def run(self, variant: str, params: Params, switches: dict | None = None) -> Run:
         key = (variant, tuple(sorted(params.items())), tuple(sorted((switches or {}).items())))
         if key not in self.cache:
-            if self.bar is not None:
-                self.bar.total += 1
-                self.bar.refresh()
             self.cache[key] = simulate(self.models[variant], params, t_end=self.s.t_end,
                                        dt=self.s.dt, every=self.s.every, switches=switches)
-            if self.bar is not None:
-                self.bar.update(1)
         return self.cache[key]
 
     def spectrum(self, run: Run, signal: str) -> Spectrum:
@@ -145,7 +150,7 @@ def _figure_cases(runner: _Runner, cases: list[tuple[str, Params]], signal: str,
                 r += 1
             ax = axes[r, j]
             spec = runner.spectrum(run, signal)
-            peaks = find_peaks(spec)
+            peaks = find_peaks(spec, rel_height=PEAK_REL_HEIGHT)
             spec.plot(ax=ax, peaks=peaks)
             ax.set_xlim(0, 2.0)
             ax.set_title(f"{v}: {label} — spectrum, {len(peaks)} peaks", fontsize=9)
@@ -201,7 +206,7 @@ def _bar(path: Path, title: str, data: dict[str, dict[str, float]], ylabel: str)
 
 # ---------------------------------------------------------------------------------- studies
 def _n_peaks(runner: _Runner, run: Run, signal: str) -> int:
-    return len(find_peaks(runner.spectrum(run, signal)))
+    return len(find_peaks(runner.spectrum(run, signal), rel_height=PEAK_REL_HEIGHT))
 
 
 def _conclusions(runner: _Runner) -> list[Conclusion]:
@@ -348,6 +353,7 @@ def reproduce(out_dir: str | Path, settings: Settings | None = None,
     try:
         figs += _figure_excitations(runner, out / "fig03_mesh_stiffness.png",
                                     out / "fig04_gust.png")
+        runner.stage("excitations")
         dmp = [("Table 1 (low damping)", load_params("fig5-low")),
                ("damping and stiffness x10", load_params("fig5-x10"))]
         hel = [("beta = pi/6", load_params("fig7-beta-pi6")),
@@ -358,26 +364,35 @@ def reproduce(out_dir: str | Path, settings: Settings | None = None,
               ("f_i = 0.2 Hz", load_params("fig10-fi-0.2"))]
         figs.append(_figure_cases(runner, dmp, "theta1_dot", "Fig. 5: turbine speed, damping",
                                   out / "fig05_turbine_damping.png"))
+        runner.stage("fig5")
         figs.append(_figure_cases(runner, dmp, "theta4_dot", "Fig. 6: generator speed, damping",
                                   out / "fig06_generator_damping.png"))
+        runner.stage("fig6")
         figs.append(_figure_cases(runner, hel, "theta1_dot", "Fig. 7: turbine speed, helix angle",
                                   out / "fig07_turbine_helix.png"))
+        runner.stage("fig7")
         figs.append(_figure_cases(runner, hel, "theta4_dot",
                                   "Fig. 8: generator speed, helix angle",
                                   out / "fig08_generator_helix.png"))
+        runner.stage("fig8")
         figs.append(_figure_cases(runner, fm, "theta1_dot", "Fig. 9a/c: turbine, mesh frequency",
                                   out / "fig09_turbine_mesh_frequency.png", time_series=False))
+        runner.stage("fig9a")
         figs.append(_figure_cases(runner, fm, "theta4_dot",
                                   "Fig. 9b/d: generator, mesh frequency",
                                   out / "fig09_generator_mesh_frequency.png", time_series=False))
+        runner.stage("fig9b")
         figs.append(_figure_cases(runner, fi, "theta1_dot",
                                   "Fig. 10: turbine, external frequency",
                                   out / "fig10_external_frequency.png", time_series=False))
+        runner.stage("fig10")
         concl = _conclusions(runner)
+        runner.stage("conclusions")
         abl = next(c for c in concl if c.key == "gust-dominates")
         figs.append(_bar(out / "ablation.png", "One-at-a-time ablation (Table 2): share of "
                          "theta1_dot variance", abl.values, "share"))
         effects, sw_info = _error_effects(runner)
+        runner.stage("printed errors")
         figs.append(_bar(out / "printed_errors.png", "Each printed error alone (Table 1): RMS "
                          "change of the speeds / their std", {"gear4-paper": effects},
                          "relative RMS change"))
@@ -434,5 +449,3 @@ def _report_text(s: Settings, concl: list[Conclusion], effects: dict[str, float]
     return "\n".join(L)
 
 
-def _is_finite(x: float) -> bool:  # pragma: no cover - helper for callers
-    return math.isfinite(x)
