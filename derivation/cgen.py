@@ -149,13 +149,15 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
     rhs_body = _state_body(lo, rhs_t, "w")
     jac_body = _state_body(lo, jac_t, "w")
     out_body = _state_body(lo, out_t, "w")
+    u_body = _state_body(lo, [("OUT(0)", lo.outputs["u"])], "w")
 
     pr = _Printer(_mapping(lo))
     prep_body = _cse_block([(f"PP({i})", e) for i, (_, e) in enumerate(lo.prepared)], pr, "q")
     pr = _Printer(_mapping(lo))
     exc_body = _cse_block([(f"E({i})", e) for i, (_, e) in enumerate(lo.excitation)], pr, "z")
     # the excitations the right-hand side needs (the integrators compute only those)
-    used = set().union(*[e.free_symbols for e in lo.rhs], *[e.free_symbols for _, e in lo.intermediates])
+    used = set().union(*[e.free_symbols for e in lo.rhs], lo.outputs["u"].free_symbols,
+                       *[e.free_symbols for _, e in lo.intermediates])
     pr = _Printer(_mapping(lo))
     exc_rhs_body = _cse_block([(f"E({i})", e) for i, (s, e) in enumerate(lo.excitation)
                                if s in used], pr, "z")
@@ -213,6 +215,8 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
                   "double *restrict out)", pre + rhs_body, scal))
     src.append(f"void {v}_rhs_prepared({cx} x, {cx} pp, {cx} e, double *restrict out)\n"
                f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n")
+    src.append(fn(f"static inline void {v}_u_core({cx} x, {cx} pp, {cx} e, double *out)",
+                  pre + u_body, scal))
     src.append(fn(f"static inline void {v}_excite_rhs(double t, {cx} ph, {cx} pp, "
                   "double *restrict e)", exc_pre + exc_rhs_body,
                   {"PP(i)": "pp[i]", "PH(i)": "ph[i]", "E(i)": "e[i]"}))
@@ -456,9 +460,9 @@ long @v@_rk4(double t0, double h, long n_steps, long every, double *x, const dou
 /* ------------------------------------------------ RK4 with the backlash events located */
 static double @v@_mesh_u(const double *x, const double *pp, const double *e)
 {
-    double y[@V@_NY];
-    @v@_out_prepared(x, pp, e, y);
-    return y[@V@_Y_U];
+    double u;
+    @v@_u_core(x, pp, e, &u);
+    return u;
 }
 
 /* the state along a step from its cubic Hermite interpolant */
@@ -516,58 +520,90 @@ static double @v@_event_root(double ta, double hs, const double *xa, const doubl
     return hi;
 }
 
+/* the rest of one step, from (ta, xa) to t1, split at every crossing of +-sigma (exact
+   sin/cos in the substeps); returns the number of events located */
+static long @v@_event_step(double ta, double t1, double *xa, const double *pp, double sig)
+{
+    double ph[@V@_NPH_], e[@V@_NE_];
+    double xb[@V@_NX], fa[@V@_NX], fb[@V@_NX];
+    long nev = 0;
+    int guard;
+    for (guard = 0; guard < 8 && ta < t1; ++guard) {
+        const double hs = t1 - ta;
+        double ua, ub, s = 1.0;
+        int cp, cm;
+        memcpy(xb, xa, sizeof xb);
+        @v@_substep(ta, hs, xb, pp);
+        @v@_phasors(ta, pp, ph); @v@_excite(ta, ph, pp, e);
+        ua = @v@_mesh_u(xa, pp, e);
+        @v@_rhs_core(xa, pp, e, fa);
+        @v@_phasors(t1, pp, ph); @v@_excite(t1, ph, pp, e);
+        ub = @v@_mesh_u(xb, pp, e);
+        cp = (ua - sig) * (ub - sig) < 0.0;
+        cm = (ua + sig) * (ub + sig) < 0.0;
+        if (!cp && !cm) {
+            memcpy(xa, xb, sizeof xb);
+            return nev;
+        }
+        @v@_rhs_core(xb, pp, e, fb);
+        if (cp) s = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, sig);
+        if (cm) {
+            const double s2 = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, -sig);
+            if (s2 < s) s = s2;
+        }
+        ++nev;
+        if (s >= 1.0) {
+            memcpy(xa, xb, sizeof xb);
+            return nev;
+        }
+        @v@_substep(ta, s * hs, xa, pp);
+        ta = ta + s * hs;
+    }
+    if (ta < t1) @v@_substep(ta, t1 - ta, xa, pp);  /* more than 8 events in one step */
+    return nev;
+}
+
 long @v@_rk4_events(double t0, double h, long n_steps, long every, double *x, const double *p,
                     double *out, long *n_events)
 {
-    double pp[@V@_NPP_], ph[@V@_NPH_], e[@V@_NE_];
-    double xa[@V@_NX], xb[@V@_NX], fa[@V@_NX], fb[@V@_NX];
+    /* the plain RK4 loop (phasor recurrences, excitations the RHS needs) with the mesh
+       deflection checked at the end of each step; only a step in which u crosses +-sigma is
+       redone with its events located */
+    double pp[@V@_NPP_], rot[@V@_NPH_], ph0[@V@_NPH_], phh[@V@_NPH_], ph1[@V@_NPH_];
+    double e0[@V@_NE_], eh[@V@_NE_], e1[@V@_NE_], xb[@V@_NX];
     const double sig = p[@V@_P_sigma];
+    double ua, ub;
     long n, row = 1, nev = 0;
     if (every < 1) every = 1;
     @v@_prepare(p, pp);
+    @v@_rotations(pp, 0.5 * h, rot);
+    @v@_phasors(t0, pp, ph0);
+    @v@_excite_rhs(t0, ph0, pp, e0);
+    ua = @v@_mesh_u(x, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * @V@_NX);
     for (n = 0; n < n_steps; ++n) {
-        const double t1 = t0 + (double)(n + 1) * h;
-        double ta = t0 + (double)n * h;
-        int guard;
-        memcpy(xa, x, sizeof xa);
-        for (guard = 0; guard < 8 && ta < t1; ++guard) {
-            const double hs = t1 - ta;
-            double ua, ub, s = 1.0;
-            int cp, cm;
-            memcpy(xb, xa, sizeof xb);
-            @v@_substep(ta, hs, xb, pp);
-            @v@_phasors(ta, pp, ph); @v@_excite(ta, ph, pp, e);
-            ua = @v@_mesh_u(xa, pp, e);
-            @v@_rhs_prepared(xa, pp, e, fa);
-            @v@_phasors(t1, pp, ph); @v@_excite(t1, ph, pp, e);
-            ub = @v@_mesh_u(xb, pp, e);
-            cp = (ua - sig) * (ub - sig) < 0.0;
-            cm = (ua + sig) * (ub + sig) < 0.0;
-            if (!cp && !cm) {
-                memcpy(xa, xb, sizeof xa);
-                ta = t1;
-                break;
-            }
-            @v@_rhs_prepared(xb, pp, e, fb);
-            if (cp) s = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, sig);
-            if (cm) {
-                const double s2 = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, -sig);
-                if (s2 < s) s = s2;
-            }
-            if (s >= 1.0) {
-                memcpy(xa, xb, sizeof xa);
-                ta = t1;
-                ++nev;
-                break;
-            }
-            @v@_substep(ta, s * hs, xa, pp);
-            ta = ta + s * hs;
-            ++nev;
+        const double t = t0 + (double)n * h;
+        if (n % @V@_RESYNC == 0 && n > 0) {
+            @v@_phasors(t, pp, ph0);
+            @v@_excite_rhs(t, ph0, pp, e0);
         }
-        if (ta < t1) @v@_substep(ta, t1 - ta, xa, pp);  /* more than 8 events in one step */
-        memcpy(x, xa, sizeof xa);
+        @v@_rotate(ph0, rot, phh);
+        @v@_excite_rhs(t + 0.5 * h, phh, pp, eh);
+        @v@_rotate(phh, rot, ph1);
+        @v@_excite_rhs(t + h, ph1, pp, e1);
+        memcpy(xb, x, sizeof xb);
+        @v@_stages(xb, pp, e0, eh, e1, h);
+        ub = @v@_mesh_u(xb, pp, e1);
+        if ((ua - sig) * (ub - sig) < 0.0 || (ua + sig) * (ub + sig) < 0.0) {
+            nev += @v@_event_step(t, t0 + (double)(n + 1) * h, x, pp, sig);
+            ub = @v@_mesh_u(x, pp, e1);
+        } else {
+            memcpy(x, xb, sizeof xb);
+        }
+        ua = ub;
         if (!@v@_finite(x)) { if (n_events) *n_events = nev; return n; }
+        memcpy(ph0, ph1, sizeof ph0);
+        memcpy(e0, e1, sizeof e0);
         if (out && (n + 1) % every == 0) {
             memcpy(out + row * @V@_NX, x, sizeof(double) * @V@_NX);
             ++row;
