@@ -1,0 +1,396 @@
+"""The generated code against independent evaluations of the derivation's expressions.
+
+Oracles
+-------
+* SymPy: ``sympy.lambdify`` of the derivation's concrete expressions (``lower(spec)``'s
+  ``rhs_plain``, ``jac_plain``, ``outputs_plain``), evaluated by NumPy — no code generator, no
+  CSE, no prepared parameters, no phasors in between.
+* Each backend's own right-hand side, differentiated by central finite differences, for its
+  Jacobian (the C Jacobian is symbolic, CasADi's ``jac_x`` is algorithmic differentiation).
+* A Python RK4 that calls ``model.rhs`` for the C RK4 entry points, and the single-run C loop
+  for the ensemble (bit for bit).
+
+Every model of ``generated/manifest.json`` is covered (``model_name`` is parametrized in
+conftest.py), every random draw is seeded.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import re
+
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gearsym import _manifest
+
+DP = ctypes.POINTER(ctypes.c_double)
+LP = ctypes.POINTER(ctypes.c_long)
+
+
+def ptr(a: np.ndarray):
+    assert a.flags.c_contiguous and a.dtype == np.float64
+    return a.ctypes.data_as(DP)
+
+
+# ---------------------------------------------------------------------------------------------
+# the SymPy oracle
+# ---------------------------------------------------------------------------------------------
+class SympyModel:
+    """NumPy-vectorised lambdas of the derivation's concrete expressions of one model."""
+
+    def __init__(self, name: str) -> None:
+        from gearsym.derivation.physics import Options
+        from gearsym.derivation.spec import build_spec, lower
+        from gearsym.derivation.symbols import t
+
+        entry = _manifest.manifest()["variants"][name]
+        spec = build_spec(entry["variant"], Options(**entry["options"]))
+        lo = lower(spec)
+        # the manifest (and so the C/CasADi ABI) and the derivation must agree on the orders
+        assert spec.state_names == entry["states"]
+        assert spec.param_names == entry["params"]
+        args = [t, *spec.states, *spec.params]
+        self.nx = len(spec.states)
+        self._rhs = sp.lambdify(args, lo.rhs_plain, "numpy", cse=True)
+        self._jac = sp.lambdify(args, [e for row in lo.jac_plain for e in row], "numpy",
+                                cse=True)
+        self._out = sp.lambdify(args, [lo.outputs_plain[n] for n in entry["outputs"]],
+                                "numpy", cse=True)
+
+    @staticmethod
+    def _stack(values: list, n: int) -> np.ndarray:
+        # lambdify returns a scalar for a constant entry (a 0 or 1 of the Jacobian)
+        return np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), (n,))
+                                for v in values])
+
+    def _call(self, f, T, X, P) -> np.ndarray:
+        with np.errstate(all="ignore"):  # numpy.select evaluates every Piecewise branch
+            return self._stack(f(T, *X.T, *P.T), len(T))
+
+    def rhs(self, T, X, P):
+        return self._call(self._rhs, T, X, P)
+
+    def jac(self, T, X, P):
+        return self._call(self._jac, T, X, P).reshape(len(T), self.nx, self.nx)
+
+    def out(self, T, X, P):
+        return self._call(self._out, T, X, P)
+
+
+_SYMPY: dict[str, SympyModel] = {}
+
+
+@pytest.fixture(scope="session")
+def sympy_model(model_name: str) -> SympyModel:
+    if model_name not in _SYMPY:
+        _SYMPY[model_name] = SympyModel(model_name)
+    return _SYMPY[model_name]
+
+
+# ---------------------------------------------------------------------------------------------
+# batch evaluation of the backends
+# ---------------------------------------------------------------------------------------------
+def c_eval(model, what: str, T, X, P) -> np.ndarray:
+    """The C function ``<prefix>_<what>`` (rhs, jac, out) at every (t, x, p) of the batch."""
+    f = model.cfunc(what)
+    size = {"rhs": model.nx, "jac": model.nx * model.nx, "out": len(model.output_names)}[what]
+    Y = np.empty((len(T), size))
+    for i in range(len(T)):
+        f(float(T[i]), ptr(X[i]), ptr(P[i]), ptr(Y[i]))
+    return Y.reshape(len(T), model.nx, model.nx) if what == "jac" else Y
+
+
+def ca_eval(model, what: str, T, X, P) -> np.ndarray:
+    """The CasADi function ``what`` (rhs, jac_x, out), mapped over the batch."""
+    n = len(T)
+    f = model.casadi_functions()[what].map(n)
+    Y = np.asarray(f(T[None, :], X.T, P.T), dtype=float)
+    if what == "jac_x":  # (nx, n*nx): the n Jacobians side by side
+        return Y.reshape(model.nx, n, model.nx).transpose(1, 0, 2)
+    return Y.T
+
+
+def assert_agree(got: np.ndarray, ref: np.ndarray, what: str) -> None:
+    """|got - ref| <= 1e-12 |ref| + 1e-12 * scale, per component.
+
+    The absolute floor: the backends sum the same terms in other orders (C: CSE, prepared
+    parameters, sin/cos from phasors; CasADi: its own graph) and form the sin/cos arguments
+    2*pi*f*t in other orders, which differ by an ulp of the phase (up to ~5e-14 absolute at
+    t = 100 s). Where terms cancel, a component is therefore only determined to a few ulps of
+    the size of its terms, not to 1e-12 of the cancelled result. The size of the terms is
+    measured as the component's scale: its largest |value| over the batch. Measured: below
+    1e-13 * scale for every component (energies and powers, which cancel most, the worst).
+    Entries that are zero throughout (the Jacobian's structural zeros) must be exactly zero.
+    """
+    scale = np.abs(ref).max(axis=0)
+    bad = np.abs(got - ref) > 1e-12 * np.abs(ref) + 1e-12 * scale
+    if bad.any():
+        k = np.argwhere(bad)[0]
+        i = tuple(k)
+        raise AssertionError(
+            f"{what}: {bad.sum()} of {bad.size} values disagree; first at point {k[0]}, "
+            f"component {tuple(k[1:])}: {got[i]!r} vs {ref[i]!r} (scale {scale[tuple(k[1:])]!r})")
+
+
+def assert_close(got, ref, rtol: float, atol, what: str = "") -> None:
+    """|got - ref| <= rtol |ref| + atol elementwise (atol may be an array), with a useful message."""
+    got, ref = np.asarray(got), np.asarray(ref)
+    atol = np.broadcast_to(atol, ref.shape)
+    err = np.abs(got - ref)
+    bad = ~(err <= rtol * np.abs(ref) + atol)
+    if bad.any():
+        i = tuple(np.argwhere(bad)[0])
+        raise AssertionError(f"{what}: {bad.sum()} of {bad.size} differ; first at {i}: "
+                             f"{got[i]!r} vs {ref[i]!r}; max |err|/atol "
+                             f"{np.max(err / np.where(atol > 0, atol, np.inf)):.3g}")
+
+
+def mesh_u(model, T, X, P) -> np.ndarray:
+    return c_eval(model, "out", T, X, P)[:, model.output_names.index("u")]
+
+
+def draw_batch(model, draw_params, draw_states, seed: int, n: int):
+    rng = np.random.default_rng(seed)
+    P = draw_params(model, rng, n)
+    X = draw_states(model, P, rng)
+    T = rng.uniform(0.0, 100.0, n)
+    return T, X, P
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. C, CasADi and SymPy agree
+# ---------------------------------------------------------------------------------------------
+BATCH = 1024  # points per hypothesis example: one example alone covers >= 1000 points
+
+
+@settings(max_examples=2, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(min_value=0, max_value=2**32 - 1))
+def test_c_casadi_sympy_agree(seed, c_model, ca_model, sympy_model, draw_params, draw_states):
+    T, X, P = draw_batch(c_model, draw_params, draw_states, seed, BATCH)
+    ix = {n: i for i, n in enumerate(c_model.param_names)}
+    u, sig = mesh_u(c_model, T, X, P), P[:, ix["sigma"]]
+    drive, gap, back = (u > sig).sum(), (np.abs(u) <= sig).sum(), (u < -sig).sum()
+    # every backlash branch (and both contact sides) occurs many times in every batch
+    assert min(drive, gap, back) >= BATCH // 10, (drive, gap, back)
+    for sw in c_model.switch_names:  # gear4-paper: every printed error both on and off
+        assert 0 < P[:, ix[sw]].sum() < BATCH, sw
+
+    ref = {"rhs": sympy_model.rhs(T, X, P), "jac": sympy_model.jac(T, X, P),
+           "out": sympy_model.out(T, X, P)}
+    assert all(np.isfinite(v).all() for v in ref.values())
+    for what in ("rhs", "jac", "out"):
+        assert_agree(c_eval(c_model, what, T, X, P), ref[what], f"C {what} vs SymPy")
+    for what, key in (("rhs", "rhs"), ("jac_x", "jac"), ("out", "out")):
+        assert_agree(ca_eval(ca_model, what, T, X, P), ref[key], f"CasADi {what} vs SymPy")
+
+
+def test_model_methods_are_the_c_functions(c_model, ca_model, table1):
+    """``Model.rhs/jac/out`` of both backends at Table 1 (the wrappers, not only the raw calls)."""
+    rng = np.random.default_rng(7)
+    p = c_model.pack(table1)
+    x = rng.normal(size=c_model.nx) * 1e-3
+    for f in ("rhs", "jac", "out"):
+        a, b = getattr(c_model, f)(1.25, x, p), getattr(ca_model, f)(1.25, x, p)
+        assert_close(a, b, 1e-12, 1e-12 * np.abs(b).max(), f)
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. each Jacobian is the derivative of its own right-hand side
+# ---------------------------------------------------------------------------------------------
+def _fd_setup(model, draw_params, draw_states, n=256, seed=11):
+    T, X, P = draw_batch(model, draw_params, draw_states, seed, n)
+    nx = model.nx
+    s = np.maximum(np.abs(X), np.abs(X).max(axis=0))  # per-state scale
+    H = 1e-6 * s  # step ~1e-6 relative
+    # perturbed batches: point i, column j, sign +/- -> row (i*nx + j)*2 + {0, 1}
+    E = np.eye(nx)
+    Xp = (X[:, None, :] + H[:, :, None] * E[None]).reshape(-1, nx)
+    Xm = (X[:, None, :] - H[:, :, None] * E[None]).reshape(-1, nx)
+    rep = lambda a: np.repeat(a, nx, axis=0)  # noqa: E731
+    return T, X, P, H, Xp, Xm, rep
+
+
+def _away_from_kinks(model, T, X, P, Xp, rep):
+    """Points whose mesh deflection is more than a few FD steps away from +-sigma."""
+    nx = model.nx
+    ix = model.param_names.index("sigma")
+    u = mesh_u(model, T, X, P)
+    du = np.abs(mesh_u(model, rep(T), Xp, rep(P)) - rep(u)).reshape(-1, nx).sum(axis=1)
+    dist = np.minimum(np.abs(u - P[:, ix]), np.abs(u + P[:, ix]))
+    return dist > 5.0 * du
+
+
+def _check_fd(J, Fp, Fm, H, F, keep, what):
+    """Compare J with (F(x+h e_j) - F(x-h e_j)) / 2h in units scaled by the state and RHS sizes:
+    Jn_ij = J_ij * s_j / Fs_i. Within a backlash branch the exact models are affine in the
+    rates and piecewise linear in u, so the only FD error is rounding, ~eps * |F| / h
+    = 1e-10 in these units; 1e-7 leaves room for the smooth variant's curvature."""
+    n, nx = F.shape
+    fd = ((Fp - Fm).reshape(n, nx, nx) / (2.0 * H[:, :, None])).transpose(0, 2, 1)
+    Fs = np.maximum(np.abs(F).max(axis=0), 1e-300)
+    Sx = H / 1e-6
+    Jn = J * Sx[:, None, :] / Fs[None, :, None]
+    Fn = fd * Sx[:, None, :] / Fs[None, :, None]
+    err = np.abs(Jn - Fn)[keep]
+    bad = err > 1e-6 * np.abs(Jn[keep]) + 1e-7
+    assert not bad.any(), (what, np.argwhere(bad)[:5], err.max())
+
+
+def test_c_jacobian_matches_finite_differences(c_model, draw_params, draw_states):
+    T, X, P, H, Xp, Xm, rep = _fd_setup(c_model, draw_params, draw_states)
+    keep = _away_from_kinks(c_model, T, X, P, Xp, rep)
+    assert keep.sum() > 0.8 * len(T)
+    F = c_eval(c_model, "rhs", T, X, P)
+    Fp = c_eval(c_model, "rhs", rep(T), Xp, rep(P))
+    Fm = c_eval(c_model, "rhs", rep(T), Xm, rep(P))
+    _check_fd(c_eval(c_model, "jac", T, X, P), Fp, Fm, H, F, keep, "C jac")
+
+
+def test_casadi_jacobian_matches_finite_differences(c_model, ca_model, draw_params,
+                                                     draw_states):
+    T, X, P, H, Xp, Xm, rep = _fd_setup(ca_model, draw_params, draw_states)
+    keep = _away_from_kinks(c_model, T, X, P, Xp, rep)
+    F = ca_eval(ca_model, "rhs", T, X, P)
+    Fp = ca_eval(ca_model, "rhs", rep(T), Xp, rep(P))
+    Fm = ca_eval(ca_model, "rhs", rep(T), Xm, rep(P))
+    _check_fd(ca_eval(ca_model, "jac_x", T, X, P), Fp, Fm, H, F, keep, "CasADi jac_x")
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. the RK4 entry points
+# ---------------------------------------------------------------------------------------------
+DT = 1e-3  # s: well inside RK4's stability limit for the stiffest mode (mesh, ~300 rad/s)
+
+
+@pytest.fixture
+def start(table1, draw_states):
+    """``start(model, seed)`` -> (p, x0): Table 1 (switches mixed 0/1) and a random state."""
+
+    def make(model, seed):
+        rng = np.random.default_rng(seed)
+        p = model.pack(table1)
+        for sw in model.switch_names:  # a mixture of printed and repaired errors
+            p[model.param_names.index(sw)] = float(rng.integers(0, 2))
+        return p, draw_states(model, p[None, :], rng)[0]
+
+    return make
+
+
+def python_rk4_step(model, t, h, x, p):
+    k1 = model.rhs(t, x, p)
+    k2 = model.rhs(t + 0.5 * h, x + 0.5 * h * k1, p)
+    k3 = model.rhs(t + 0.5 * h, x + 0.5 * h * k2, p)
+    k4 = model.rhs(t + h, x + h * k3, p)
+    return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def test_rk4_step_is_rk4_on_rhs(c_model, start):
+    p, x0 = start(c_model, 3)
+    step = c_model.cfunc("rk4_step")
+    rng = np.random.default_rng(4)
+    for t in rng.uniform(0.0, 100.0, 20):
+        x = x0.copy()
+        step(float(t), DT, ptr(x), ptr(p))
+        ref = python_rk4_step(c_model, float(t), DT, x0, p)
+        # same stages, same excitations: the only difference is the order of the final sum
+        assert_close(x, ref, 1e-13, 1e-15 * np.abs(ref).max(), "rk4_step")
+        assert not np.array_equal(x, x0)
+
+
+def run_rk4(model, t0, h, n_steps, every, x0, p):
+    x = np.array(x0, dtype=float)
+    out = np.full((n_steps // every + 1, model.nx), np.nan)
+    done = model.cfunc("rk4")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out))
+    return done, x, out
+
+
+def test_rk4_loop_matches_repeated_steps(c_model, start):
+    p, x0 = start(c_model, 5)
+    t0, n_steps, every = 3.7, 1500, 10  # crosses the phasor resynchronisations (every 256)
+    done, x_end, out = run_rk4(c_model, t0, DT, n_steps, every, x0, p)
+    assert done == n_steps
+    step = c_model.cfunc("rk4_step")
+    x = x0.copy()
+    ref = [x0.copy()]
+    for n in range(n_steps):
+        step(t0 + n * DT, DT, ptr(x), ptr(p))
+        if (n + 1) % every == 0:
+            ref.append(x.copy())
+    ref = np.array(ref)
+    # the loop advances sin/cos by rotations (phasors) instead of calling sin/cos: rounding
+    # differences only, relative to each state's size along the run
+    scale = np.abs(ref).max(axis=0)
+    assert_close(out, ref, 1e-12, 1e-12 * scale, "rk4 vs rk4_step")
+    np.testing.assert_array_equal(x_end, out[-1])
+    assert np.ptp(ref[:, 0]) > 0
+
+
+def ensemble_block(model) -> int:
+    """Ensemble members per SIMD block (``<V>_BLOCK`` in the generated header)."""
+    header = (model.directory / f"{model.prefix}.h").read_text()
+    m = re.search(rf"#define {model.prefix.upper()}_BLOCK (\d+)", header)
+    assert m, "no _BLOCK in the header"
+    return int(m.group(1))
+
+
+@pytest.mark.parametrize("n_threads", [1, 2])
+def test_rk4_ensemble_is_bit_identical_to_single_runs(c_model, draw_params, draw_states,
+                                                      n_threads):
+    rng = np.random.default_rng(17)
+    nm, t0, n_steps, every = 19, 0.3, 400, 7
+    block = ensemble_block(c_model)
+    assert nm > block and nm % block != 0  # a full SIMD block and a partly filled one
+    P = draw_params(c_model, rng, nm, spread=0.2)  # a different parameter set per member
+    X0 = draw_states(c_model, P, rng)
+    rows = n_steps // every + 1
+    X = X0.copy()
+    out = np.full((nm, rows, c_model.nx), np.nan)
+    status = np.zeros(nm, dtype=np.int64)
+    assert ctypes.sizeof(ctypes.c_long) == 8
+    ok = c_model.cfunc("rk4_ensemble")(nm, t0, DT, n_steps, every, ptr(X), ptr(P), ptr(out),
+                                       status.ctypes.data_as(LP), n_threads)
+    assert ok == nm
+    assert (status == n_steps).all()
+    for m in range(nm):
+        done, x1, out1 = run_rk4(c_model, t0, DT, n_steps, every, X0[m], P[m])
+        assert done == n_steps
+        assert np.array_equal(out[m], out1), f"member {m}: trajectory differs"
+        assert np.array_equal(X[m], x1), f"member {m}: final state differs"
+    assert not np.array_equal(out[0], out[1])  # the members really are different runs
+
+
+def test_rk4_divergence_is_reported(c_model, start):
+    p, x0 = start(c_model, 9)
+    n_steps = 1000
+    done, x, out = run_rk4(c_model, 0.0, 10.0, n_steps, 1, x0, p)  # dt far beyond stability
+    assert 0 <= done < n_steps
+    assert not np.isfinite(x).all()
+    assert np.isfinite(out[: done + 1]).all()  # stored rows are the finite states before it
+
+
+def test_rk4_ensemble_divergence_of_one_member(c_model, start):
+    """One unstable member stops alone, with the same step count and state as its single run."""
+    p, x0 = start(c_model, 10)
+    P = np.tile(p, (3, 1))
+    P[1, c_model.param_names.index("K_m0")] *= 1e6  # mesh mode far beyond RK4's limit at DT
+    X0 = np.tile(x0, (3, 1))
+    n_steps, every = 500, 5
+    X = X0.copy()
+    out = np.zeros((3, n_steps // every + 1, c_model.nx))
+    status = np.zeros(3, dtype=np.int64)
+    ok = c_model.cfunc("rk4_ensemble")(3, 0.0, DT, n_steps, every, ptr(X), ptr(P), ptr(out),
+                                       status.ctypes.data_as(LP), 1)
+    assert ok == 2
+    assert status[0] == status[2] == n_steps and status[1] < n_steps
+    assert not np.isfinite(X[1]).all() and np.isfinite(X[[0, 2]]).all()
+    x1 = X0[1].copy()
+    out1 = np.zeros((n_steps // every + 1, c_model.nx))
+    done = c_model.cfunc("rk4")(0.0, DT, n_steps, every, ptr(x1), ptr(P[1]), ptr(out1))
+    assert done == status[1]
+    assert np.array_equal(x1, X[1], equal_nan=True)
+    assert np.array_equal(out1, out[1], equal_nan=True)
