@@ -1,0 +1,221 @@
+"""``gearsym derive``: fresh, deterministic, staleness detected; the generated C is clean C99.
+
+The derivation (SymPy, ~9 s of CPU) runs twice, in two interpreters with different
+``PYTHONHASHSEED`` started at once by one module fixture, each writing ``build_artifacts()``
+to its own directory: the two must be byte-identical (no set or dict order may leak into the
+output). ``gearsym derive --check`` then runs in-process (``cli.main``) with its derivation
+replaced by those files — on the checkout (it must pass on a clean checkout) and on a copy
+with one byte changed (it must fail with exit 1 and name the file). A third derivation for the
+command's own subprocess would only cost time; CI also runs the real ``gearsym derive --check``
+(.ci/run). A non-editable install into a fresh virtual environment must find the artifacts.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gearsym import _manifest
+
+REPO = Path(__file__).resolve().parents[1]
+GENERATED = REPO / "generated"
+
+BUILD = """
+import sys
+from pathlib import Path
+from gearsym.derivation import derive as dv
+out = Path(sys.argv[1])
+out.mkdir(parents=True, exist_ok=True)
+for name, content in dv.build_artifacts(parallel=1).items():
+    (out / name).write_bytes(content)
+"""
+
+
+def _flip_one_byte(path: Path) -> None:
+    """Change one byte in the middle of a file (a digit to another digit: still valid C)."""
+    data = bytearray(path.read_bytes())
+    mid = len(data) // 2
+    i = next(k for k in range(mid, len(data)) if chr(data[k]).isdigit())
+    data[i] = ord("7") if data[i] != ord("7") else ord("3")
+    path.write_bytes(bytes(data))
+
+
+def _files(directory: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(directory.iterdir()) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def derived(tmp_path_factory) -> dict[str, Path]:
+    """Directories build1, build2 holding ``build_artifacts()`` of two hash seeds."""
+    d = tmp_path_factory.mktemp("derive")
+    procs = {seed: subprocess.Popen([sys.executable, "-c", BUILD, str(d / f"build{seed}")],
+                                    cwd=d, env=dict(os.environ, PYTHONHASHSEED=seed),
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for seed in ("1", "2")}
+    for seed, p in procs.items():
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, f"build_artifacts() (PYTHONHASHSEED={seed}) failed:\n{err}"
+    return {f"build{seed}": d / f"build{seed}" for seed in procs}
+
+
+@pytest.fixture
+def derive_cli(derived, monkeypatch, capsys):
+    """``derive_cli(*args)`` -> (exit code, stdout, stderr) of ``gearsym derive ARGS`` run in
+    this process, its derivation replaced by the fixture's fresh build."""
+    from gearsym.derivation import derive as dv
+
+    from gearsym import cli
+
+    files = _files(derived["build1"])
+    monkeypatch.setenv("PYTHONHASHSEED", "0")  # the command runs here instead of re-executing
+    monkeypatch.setattr(dv, "build_artifacts", lambda **kw: files)
+
+    def run(*args: str) -> tuple[int, str, str]:
+        capsys.readouterr()
+        rc = cli.main(["derive", *args])
+        out, err = capsys.readouterr()
+        return rc, out, err
+
+    return run
+
+
+@pytest.mark.slow  # runs the SymPy derivation (shared fixture, ~10 s)
+def test_build_artifacts_is_byte_identical_across_processes_and_hash_seeds(derived):
+    a, b = _files(derived["build1"]), _files(derived["build2"])
+    assert sorted(a) == sorted(b)
+    differ = [name for name in a if a[name] != b[name]]
+    assert not differ, f"not reproducible: {differ}"
+    for name in ("manifest.json", "gear4.c", "gear4.h", "gear4.casadi"):
+        assert name in a
+    # every model of the committed manifest is produced
+    for name, entry in _manifest.manifest()["variants"].items():
+        for f in entry["files"]:
+            assert f in a, (name, f)
+
+
+@pytest.mark.slow  # runs the SymPy derivation (shared fixture, ~10 s)
+def test_derive_check_passes_on_the_checkout(derive_cli):
+    rc, out, err = derive_cli("--check")
+    assert rc == 0, f"gearsym derive --check failed (rc {rc}):\n{out}\n{err}"
+    assert "up to date" in out
+
+
+@pytest.mark.slow  # runs the SymPy derivation (shared fixture, ~10 s)
+def test_derive_check_fails_on_a_hand_modified_file(derived, derive_cli, tmp_path):
+    copy = tmp_path / "generated"
+    shutil.copytree(derived["build1"], copy)
+    assert derive_cli("--check", "--out", str(copy))[0] == 0
+    _flip_one_byte(copy / "gear4.c")
+    rc, _, err = derive_cli("--check", "--out", str(copy))
+    assert rc == 1
+    assert "gear4.c (stale)" in err
+    assert err.count("(stale)") == 1
+
+
+@pytest.mark.slow  # runs the SymPy derivation (shared fixture, ~10 s)
+def test_check_names_exactly_the_changed_files(derived, tmp_path):
+    """``check()`` on a copy of freshly built artifacts: one flipped byte, one missing file and
+    one stray file are each named, and nothing else is."""
+    from gearsym.derivation import derive as dv
+
+    files = _files(derived["build1"])
+    copy = tmp_path / "generated"
+    shutil.copytree(derived["build1"], copy)
+    assert dv.check(copy, files) == []
+    _flip_one_byte(copy / "gear4.c")
+    assert dv.check(copy, files) == ["gear4.c (stale)"]
+    (copy / "gear6.h").unlink()
+    (copy / "stray.c").write_text("int x;\n")
+    assert sorted(dv.check(copy, files)) == sorted(
+        ["gear4.c (stale)", "gear6.h (missing)", "stray.c (not produced by the derivation)"])
+
+
+# ---------------------------------------------------------------------------------------------
+# the generated C is clean C99
+# ---------------------------------------------------------------------------------------------
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror"]
+
+
+@pytest.mark.parametrize("extra", [["-O0"], ["-O2"], ["-O2", "-fopenmp"]],
+                         ids=["O0", "O2", "O2-openmp"])
+def test_generated_c_compiles_without_warnings(tmp_path, extra):
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("gcc not installed")
+    for name, entry in sorted(_manifest.manifest()["variants"].items()):
+        src = GENERATED / f"{entry['prefix']}.c"
+        cmd = [gcc, *STRICT, *extra, f"-I{GENERATED}", "-c", str(src), "-o",
+               str(tmp_path / f"{entry['prefix']}.o")]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        assert r.returncode == 0 and not r.stderr, f"{name}: {' '.join(cmd)}\n{r.stderr}"
+
+
+def test_generated_headers_compile_as_cxx(tmp_path):
+    """The headers are usable from C++ (extern "C" guard) with every warning on."""
+    gxx = shutil.which("g++")
+    if gxx is None:
+        pytest.skip("g++ not installed")
+    entries = sorted(_manifest.manifest()["variants"].values(), key=lambda e: e["prefix"])
+    src = tmp_path / "all.cpp"
+    src.write_text("".join(f'#include "{e["prefix"]}.h"\n' for e in entries)
+                   + "int main() { return 0; }\n")
+    r = subprocess.run([gxx, "-std=c++11", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                        f"-I{GENERATED}", "-c", str(src), "-o", str(tmp_path / "all.o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# a non-editable install finds the generated artifacts
+# ---------------------------------------------------------------------------------------------
+INSTALLED_PROBE = """
+import json, sys
+import gearsym
+from gearsym import _manifest
+p = gearsym.load_params("table1")
+m = gearsym.load_model("gear4")
+mc = gearsym.load_model("gear4", backend="casadi")
+print(json.dumps({"gearsym": gearsym.__file__, "generated": str(_manifest.generated_dir()),
+                  "backend": m.backend, "models": sorted(_manifest.manifest()["variants"]),
+                  "rhs": m.rhs(0, [0] * 8, p).tolist(), "rhs_casadi": mc.rhs(0, [0] * 8, p).tolist()}))
+"""
+
+
+@pytest.mark.slow  # builds a wheel and installs it into a new virtual environment (~10 s)
+def test_non_editable_install_finds_the_artifacts(tmp_path, load_c, table1):
+    src = tmp_path / "src"  # a copy: building in-tree would write build/ and *.egg-info here
+    shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(
+        ".git", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis",
+        ".ruff_cache", ".venv", "out", "reproduce-out", "*.so", "*.o"))
+    venv = tmp_path / "venv"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    # --system-site-packages: NumPy, SymPy, CasADi (and pip) come from this interpreter
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip",
+                    str(venv)], check=True, env=env)
+    py = venv / "bin" / "python"
+    r = subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation",
+                        "--quiet", "--disable-pip-version-check", str(src)],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    r = subprocess.run([str(py), "-c", INSTALLED_PROBE], capture_output=True, text=True,
+                       env=env, cwd=elsewhere)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    site = venv.resolve()
+    # the installed copy is used, not the checkout (the editable install is also visible)
+    assert Path(info["gearsym"]).resolve().is_relative_to(site), info["gearsym"]
+    assert Path(info["generated"]).resolve().is_relative_to(site), info["generated"]
+    assert info["backend"] == "c"
+    assert info["models"] == sorted(_manifest.manifest()["variants"])
+    want = load_c("gear4").rhs(0.0, np.zeros(8), table1)
+    assert info["rhs"] == want.tolist()
+    np.testing.assert_allclose(info["rhs_casadi"], want, rtol=1e-12, atol=1e-12)
