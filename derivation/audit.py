@@ -110,7 +110,8 @@ def num(x: object, sig: int = 4) -> str:
     return s
 
 
-_PLAIN = [(r"\*\*2\b", "²"), (r"\*\*3\b", "³"), (r"\*", " "), (r"\bbeta\b", "β"),
+_PLAIN = [(r"\bbeta(\d)\b", "β\\1"), (r"\balpha(\d)\b", "α\\1"), (r"\bdelta(\d)\b", "δ\\1"),
+          (r"\*\*2\b", "²"), (r"\*\*3\b", "³"), (r"\*", " "), (r"\bbeta\b", "β"),
           (r"\bsigma\b", "σ"), (r"\bpi\b", "π"), (r"\btheta(\d)_ddot\b", "θ̈\\1"),
           (r"\btheta(\d)_dot\b", "θ̇\\1"), (r"\btheta(\d)\b", "θ\\1"), (r"\bx(\d)_dot\b", "ẋ\\1")]
 
@@ -1414,9 +1415,9 @@ def _pretty(name: str) -> str:
 
 
 def _where_eqs(refs: dict[str, list[pp.Statement]]) -> str:
-    eqs = sorted({f for lst in refs.values() for s in lst for f in s.follows}, key=_eqkey)
-    other = sorted({s.where.split(",")[0] for lst in refs.values() for s in lst if not s.follows})
-    return "; ".join(filter(None, [_eqs(eqs) if eqs else "", ", ".join(other)]))
+    wheres = [f"eq. ({f})" for lst in refs.values() for s in lst for f in s.follows]
+    wheres += [s.where for lst in refs.values() for s in lst if not s.follows]
+    return _places(wheres)
 
 
 def _referent_text(ref: str) -> str:
@@ -1504,9 +1505,30 @@ def _names_to_refs(tr: pp.Transcription) -> dict[str, set[str]]:
     return out
 
 
+def _places(wheres: Iterable[str]) -> str:
+    """Short 'where' field: the equation numbers, then the kinds of other places."""
+    eqs, kinds = set(), set()
+    for w in wheres:
+        m = re.fullmatch(r"eq\. \((\d+)\)", w.strip())
+        if m:
+            eqs.add(m.group(1))
+        elif w.startswith("Table"):
+            kinds.add("tables")
+        elif w.startswith("Fig") and "text" in w:
+            kinds.add("text")
+        elif w.startswith("Fig"):
+            kinds.add("captions")
+        elif w.startswith("Abbrev"):
+            kinds.add("glossary")
+        else:
+            kinds.add("text")
+    order = ["text", "glossary", "tables", "captions"]
+    return "; ".join(filter(None, [_eqs(eqs) if eqs else "",
+                                   ", ".join(k for k in order if k in kinds)]))
+
+
 def _table_or_eq(names: dict[str, set[str]]) -> str:
-    places = sorted({w for ws in names.values() for w in ws}, key=_eqkey)
-    return ", ".join(places)
+    return _places(w for ws in names.values() for w in ws)
 
 
 def _shift(name: str) -> str:
