@@ -834,40 +834,94 @@ def _split_ops(ops: Mapping[str, int], arith: Sequence[str]) -> dict[str, int]:
 
 
 def flop_analysis(probe: Mapping[str, Any], casadi_ops: Mapping[str, int] | None,
-                  clock_ghz: float) -> dict[str, Any]:
+                  clock_ghz: float, measured_ghz: float = math.nan) -> dict[str, Any]:
     """Flops of each RHS and per RK4 step, and the scalar arithmetic limit on this CPU.
 
-    The limit is ``flops per step / SCALAR_FLOPS_PER_CYCLE / clock``; transcendental calls,
-    comparisons, selects, loads and stores are not in it (it is a floor, not a prediction).
+    The limit is ``flops per step / SCALAR_FLOPS_PER_CYCLE / clock``, at the clock of
+    /proc/cpuinfo (``limit_ns``) and at the clock measured by :func:`measure_clock_ghz`
+    (``limit_ns_measured``); transcendental calls, comparisons, selects, loads and stores are
+    not in it (it is a floor, not a prediction).
     """
     out: dict[str, Any] = {"flops_per_cycle": SCALAR_FLOPS_PER_CYCLE, "clock_ghz": clock_ghz,
+                           "measured_clock_ghz": measured_ghz,
                            "rk4_combination_flops": RK4_COMBINATION_FLOPS}
 
-    def limit_ns(flops_step: float) -> float:
-        return flops_step / SCALAR_FLOPS_PER_CYCLE / clock_ghz if clock_ghz > 0 else math.nan
+    def limits(flops_step: float) -> dict[str, float]:
+        cyc = flops_step / SCALAR_FLOPS_PER_CYCLE
+        return {"limit_cycles": cyc,
+                "limit_ns": cyc / clock_ghz if clock_ghz > 0 else math.nan,
+                "limit_ns_measured": cyc / measured_ghz if measured_ghz > 0 else math.nan}
 
     plain = _split_ops(probe.get("ops_plain_rhs", {}), ARITH)
     step = 4 * plain["arith"] + RK4_COMBINATION_FLOPS
     out["sympy-c"] = {"rhs": plain, "ops": probe.get("ops_plain_rhs", {}),
-                      "per_step_arith": step, "per_step_transcendental": 4 * plain["transcendental"],
-                      "limit_ns": limit_ns(step)}
+                      "per_step_arith": step,
+                      "per_step_transcendental": 4 * plain["transcendental"], **limits(step)}
     if casadi_ops is not None:
         ca_ = _split_ops(casadi_ops, _CASADI_ARITH)
         step = 4 * ca_["arith"] + RK4_COMBINATION_FLOPS
         out["casadi-c"] = {"rhs": ca_, "ops": dict(casadi_ops), "per_step_arith": step,
-                           "per_step_transcendental": 4 * ca_["transcendental"],
-                           "limit_ns": limit_ns(step)}
+                           "per_step_transcendental": 4 * ca_["transcendental"], **limits(step)}
     st = _split_ops(probe.get("ops_gearsym_state_rhs", {}), ARITH)
     ex = _split_ops(probe.get("ops_gearsym_excitation", {}), ARITH)
     rot = 6 * int(probe.get("n_phasor_pairs", 0))
     # per step: 4 state-level RHS, the excitations at t + h/2 and t + h (those at t are the
     # previous step's t + h), two phasor rotations, the RK4 combination
     step = 4 * st["arith"] + 2 * ex["arith"] + 2 * rot + RK4_COMBINATION_FLOPS
+    lim = limits(step)
     out["gearsym"] = {"rhs": st, "ops": probe.get("ops_gearsym_state_rhs", {}),
                       "excitation": ex, "rotation_flops": rot, "per_step_arith": step,
-                      "per_step_transcendental": 0, "limit_ns": limit_ns(step),
-                      "limit_ns_ensemble_avx512": limit_ns(step) / 8}
+                      "per_step_transcendental": 0, **lim,
+                      "limit_ns_ensemble_avx512": lim["limit_ns"] / 8,
+                      "limit_ns_ensemble_avx512_measured": lim["limit_ns_measured"] / 8}
     return out
+
+
+CLOCK_C = r"""
+#include <time.h>
+/* the effective core clock: a chain of dependent 64-bit integer multiplies, 3 cycles each
+   (Intel since Nehalem, AMD Zen) -- immune to turbo guessing, unlike /proc/cpuinfo */
+double bench_clock_ghz(long n, int repeats)
+{
+#if defined(__x86_64__)
+    double best = 1e300;
+    int r;
+    for (r = 0; r < repeats; ++r) {
+        struct timespec a, b;
+        long i, x = 3;
+        double s;
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        for (i = 0; i < n; ++i) {
+            __asm__ volatile(".rept 100\n\timulq %0, %0\n\t.endr" : "+r"(x));
+        }
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        s = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
+        if (s < best) best = s;
+    }
+    return 3.0 * 100.0 * (double)n / best / 1e9;
+#else
+    (void)n; (void)repeats;
+    return -1.0;
+#endif
+}
+"""
+
+
+def measure_clock_ghz(workdir: Path, seconds: float = 0.01, repeats: int = 30) -> float:
+    """The effective clock [GHz] from a dependent ``imul`` chain: the best of ``repeats``
+    short runs (the least disturbed on a shared machine); NaN where not measurable."""
+    src = workdir / "bench_clock.c"
+    src.write_text(CLOCK_C)
+    try:
+        compile_shared(src, workdir / "bench_clock.so", ["-O2"])
+        lib = ctypes.CDLL(str(workdir / "bench_clock.so"))
+    except (BuildError, OSError):
+        return math.nan
+    f = lib.bench_clock_ghz
+    f.argtypes, f.restype = [ctypes.c_long, ctypes.c_int], ctypes.c_double
+    n = max(1, int(seconds * 4e9 / 300))
+    ghz = f(n, repeats)
+    return ghz if ghz > 0 else math.nan
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1539,7 +1593,10 @@ def _run(settings: Settings, keys: list[str], skip: Sequence[str], command: str,
     steps = {c.key: calibrate(c, settings) for c in timed}
     samples = time_rounds(timed, steps, settings.rounds, say)
 
-    flops = flop_analysis(probe, casadi_ops, clock)
+    say("measuring the effective clock (dependent imul chain)")
+    measured_clock = measure_clock_ghz(work)
+    machine["measured_clock_ghz"] = measured_clock
+    flops = flop_analysis(probe, casadi_ops, clock, measured_clock)
     results = []
     for c in built:
         fl = flops.get(c.key) or (flops["gearsym"] if c.key.startswith("gearsym") else None)
@@ -1703,12 +1760,18 @@ def format_markdown(r: BenchReport) -> str:
     if fl:
         lines += ["", "#### Arithmetic per RK4 step and the scalar limit", ""]
         lines.append(f"Assumptions: {fl['flops_per_cycle']} scalar double flops per cycle (two "
-                     f"FMA-capable ports, no contraction, no SIMD), clock {fl['clock_ghz']:.2f} "
-                     "GHz (/proc/cpuinfo; the VM does not expose turbo), 4 RHS evaluations + "
+                     "FMA-capable ports, one add or multiply each, no contraction, no SIMD; a "
+                     "core with a third FP-add port could do up to 1.5x better); clock "
+                     f"{fl['clock_ghz']:.2f} GHz from /proc/cpuinfo ('cpu MHz', nominal in "
+                     f"this VM) and {fl['measured_clock_ghz']:.2f} GHz measured (a chain of "
+                     "dependent imul, 3 cycles each: the clock the code really runs at); "
+                     "4 RHS evaluations + "
                      f"{fl['rk4_combination_flops']} flops of RK4 combination per step; "
                      "transcendental calls, compares, selects, loads and stores are not counted.")
-        lines += ["", "| code | flops / RHS | sin/cos / RHS | flops / step | scalar limit ns/step |"
-                  " measured ÷ limit |", "|---|---:|---:|---:|---:|---:|"]
+        lines += ["", "| code | flops / RHS | sin/cos / RHS | flops / step | cycles / step | "
+                  "limit ns/step (cpuinfo clock) | limit ns/step (measured clock) | "
+                  "measured ÷ limit (measured clock) |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|"]
         for key, name in (("gearsym", "gearsym (state level + excitations + rotations)"),
                           ("sympy-c", "SymPy CSE C (plain)"),
                           ("casadi-c", "CasADi SX (hand-written)")):
@@ -1716,18 +1779,24 @@ def format_markdown(r: BenchReport) -> str:
                 continue
             e = fl[key]
             res = r.result(key)
-            meas = res.median_ns / e["limit_ns"] if res is not None and res.samples_ns else math.nan
+            lim = e["limit_ns_measured"] if math.isfinite(e["limit_ns_measured"]) else \
+                e["limit_ns"]
+            meas = res.median_ns / lim if res is not None and res.samples_ns else math.nan
             lines.append(f"| {name} | {e['rhs']['arith']} | {e['rhs']['transcendental']} | "
-                         f"{e['per_step_arith']} | {e['limit_ns']:.1f} | {_s(meas)} |")
+                         f"{e['per_step_arith']} | {e['limit_cycles']:.0f} | "
+                         f"{e['limit_ns']:.1f} | {e['limit_ns_measured']:.1f} | {_s(meas)} |")
         ge = fl.get("gearsym")
         if ge:
             lines.append("")
             lines.append(f"gearsym per step: 4 × {ge['rhs']['arith']} (state level) + 2 × "
                          f"{ge['excitation']['arith']} (excitations at t+h/2, t+h) + 2 × "
                          f"{ge['rotation_flops']} (phasor rotations) + "
-                         f"{fl['rk4_combination_flops']} = {ge['per_step_arith']} flops; "
-                         f"a 8-wide (AVX-512) ensemble has the floor "
-                         f"{ge['limit_ns_ensemble_avx512']:.1f} ns per member-step.")
+                         f"{fl['rk4_combination_flops']} = {ge['per_step_arith']} flops, no "
+                         "sin/cos (the phasors are rotated, resynchronised every 256 steps); "
+                         "an 8-wide (AVX-512) ensemble has the floor "
+                         f"{ge['limit_ns_ensemble_avx512_measured']:.1f} ns per member-step at "
+                         "the measured clock. The plain and CasADi codes also call "
+                         "sin/cos 4 × 7 times per step.")
     lines += ["", "#### Targets (issue 6)", "", "| target | measured | required | verdict |",
               "|---|---:|---:|---|"]
     for t in r.targets:

@@ -1,0 +1,225 @@
+"""Where the instructions of an RK4 step go: callgrind on small C drivers of the RK4 loops.
+
+Usage::
+
+    python benchmarks/profile_hot_loop.py [--out FILE.md] [--keep DIR]
+
+Builds, in a temporary directory, a ``main()`` around
+
+* gearsym's generated ``gear4_rk4`` (``generated/gear4.c``) with the runtime's flags
+  (``gearsym.build.flags()``), and once more with ``-O3`` alone;
+* the two C contenders of ``gearsym bench``: the plain SymPy CSE print at ``-O2`` and CasADi's
+  generated C at ``-O3``, each driven by the harness's C RK4 loop;
+
+runs each under ``valgrind --tool=callgrind --branch-sim=yes`` for N1 and N2 steps (Table 1,
+from rest) and reports instructions, conditional branches and mispredictions per step from
+the difference (start-up cancels). For gearsym it also splits the instructions of the loop by
+the generated function each source line belongs to (inlined code keeps its line numbers), and
+lists the hottest lines.
+
+Valgrind 3.19 cannot decode AVX-512 (EVEX) instructions, so ``-mno-avx512f`` is appended
+where ``-march=native`` selects AVX-512: the scalar loop is then VEX-encoded (AVX2/FMA), with
+the same instruction count to within a few per cent. perf is not usable in this VM
+(``perf stat -e instructions`` reports "not supported").
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections import defaultdict
+from pathlib import Path
+
+N1, N2 = 1_000, 11_000
+
+DRIVER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+long %(loop)s(double t0, double h, long n_steps, long every, double *x, const double *p,
+              double *out);
+static const double P[%(np)d] = {%(params)s};
+int main(int argc, char **argv)
+{
+    long n = argc > 1 ? atol(argv[1]) : 1000;
+    double x[8] = {0};
+    long done = %(loop)s(0.0, 0.01, n, n, x, P, 0);
+    printf("%%ld %%.17g %%.17g\n", done, x[0], x[7]);
+    return 0;
+}
+"""
+
+_ROW = re.compile(r"^\s*((?:[\d,]+|\.)\s+){5}\s*")
+_COUNT = re.compile(r"[\d,]+|\.")
+
+
+def _cc(cmd: list[str]) -> None:
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"compile failed: {' '.join(cmd)}\n{r.stderr}")
+
+
+def _callgrind(exe: Path, n: int, out: Path) -> dict[str, int]:
+    r = subprocess.run(["valgrind", "--tool=callgrind", "--branch-sim=yes",
+                        f"--callgrind-out-file={out}", str(exe), str(n)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"valgrind failed on {exe.name}:\n{r.stderr[-3000:]}")
+    totals = None
+    for line in out.read_text().splitlines():
+        if line.startswith("totals:") or line.startswith("summary:"):
+            totals = [int(v) for v in line.split()[1:]]
+    if totals is None:
+        sys.exit(f"no totals in {out}")
+    return dict(zip(("Ir", "Bc", "Bcm", "Bi", "Bim"), totals, strict=False))
+
+
+def _function_ranges(source: Path) -> list[tuple[int, int, str]]:
+    """(first line, last line, name) of every function defined at column 0 in ``source``."""
+    start = re.compile(r"^(?:GEARSYM_WIDE\s+)?(?:static\s+)?(?:inline\s+)?"
+                       r"(?:void|long|int|double)\s+(\w+)\s*\(")
+    ranges, cur, first = [], None, 0
+    for i, line in enumerate(source.read_text().splitlines(), 1):
+        m = start.match(line)
+        if m and not line.rstrip().endswith(";"):
+            cur, first = m.group(1), i
+        elif line.startswith("}") and cur is not None:
+            ranges.append((first, i, cur))
+            cur = None
+    return ranges
+
+
+def _line_costs(cg_out: Path, source_name: str) -> dict[int, int]:
+    """Ir per source line of ``source_name`` from ``callgrind_annotate --auto=yes``."""
+    r = subprocess.run(["callgrind_annotate", "--auto=yes", "--show-percs=no",
+                        "--context=100000", str(cg_out)], capture_output=True, text=True)
+    costs: dict[int, int] = {}
+    in_file, started, line_no = False, False, 1
+    for raw in r.stdout.splitlines():
+        if raw.startswith("-- Auto-annotated source:"):
+            in_file = raw.split(":", 1)[1].strip().endswith(source_name)
+            started, line_no = False, 1
+            continue
+        if not in_file:
+            continue
+        if raw.startswith("-----"):
+            if started:          # the end of the annotated file
+                in_file = False
+            continue
+        started = True
+        m = re.match(r"^-- line (\d+) -+", raw)
+        if m:
+            line_no = int(m.group(1))
+            continue
+        if "=>" in raw[:60] or not _ROW.match(raw):
+            continue
+        first = _COUNT.match(raw.strip())
+        ir = 0 if first is None or first.group(0) == "." else int(first.group(0).replace(",", ""))
+        if ir:
+            costs[line_no] = costs.get(line_no, 0) + ir
+        line_no += 1
+    return costs
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", help="write the markdown summary here too")
+    ap.add_argument("--keep", help="build in this directory and keep it")
+    args = ap.parse_args(argv)
+    if shutil.which("valgrind") is None:
+        sys.exit("valgrind is not installed")
+
+    from gearsym import bench, build
+    from gearsym.model import load_model
+    from gearsym.params import load_params
+
+    model = load_model("gear4", backend="c")
+    p = model.pack(load_params("table1"))
+    work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="gearsym-prof-"))
+    work.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(model.c_source, work / "gear4.c")
+    shutil.copy2(model.c_source.with_suffix(".h"), work / "gear4.h")
+    cc = build.compiler()
+    runtime = [f for f in build.flags(cc) if f not in ("-fPIC", "-shared")]
+    if "-march=native" in runtime:
+        runtime.append("-mno-avx512f")
+    params = ", ".join(repr(float(v)) for v in p)
+
+    def driver(loop: str) -> Path:
+        d = work / f"main_{loop}.c"
+        d.write_text(DRIVER % {"loop": loop, "np": len(p), "params": params})
+        return d
+
+    print("building drivers in", work, file=sys.stderr)
+    builds: dict[str, tuple[Path, str]] = {}
+    exe = work / "gearsym_runtime"
+    _cc([*cc, *runtime, "-g", str(work / "gear4.c"), str(driver("gear4_rk4")), "-o", str(exe),
+         "-lm"])
+    builds["gearsym gear4_rk4, runtime flags"] = (exe, " ".join(runtime))
+    exe = work / "gearsym_O3"
+    fl = ["-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno"]
+    _cc([*cc, *fl, "-g", str(work / "gear4.c"), str(driver("gear4_rk4")), "-o", str(exe), "-lm"])
+    builds["gearsym gear4_rk4, -O3 only"] = (exe, " ".join(fl))
+    bench.setup_probe(str(work))   # writes sympy_rhs.c
+    src = bench.write_c_contender(work, "sympy_c", (work / "sympy_rhs.c").read_text())
+    exe = work / "sympy_c"
+    _cc([*cc, *bench.SYMPY_C_FLAGS, "-g", str(src), str(driver("bench_rk4")), "-o", str(exe),
+         "-lm"])
+    builds["SymPy CSE C, C RK4 loop"] = (exe, " ".join(bench.SYMPY_C_FLAGS))
+    fn = bench.casadi_rhs_function(model.param_names)
+    src = bench.write_c_contender(work, "casadi_c", bench.casadi_c_rhs(fn, work))
+    exe = work / "casadi_c"
+    _cc([*cc, *bench.CASADI_C_FLAGS, f"-I{work}", "-g", str(src), str(driver("bench_rk4")),
+         "-o", str(exe), "-lm"])
+    builds["CasADi C, C RK4 loop"] = (exe, " ".join(bench.CASADI_C_FLAGS))
+
+    lines = ["| code | flags | instructions / step | cond. branches / step | "
+             "mispredicted / step |", "|---|---|---:|---:|---:|"]
+    per_step: dict[str, float] = {}
+    for name, (exe, flags) in builds.items():
+        print("callgrind:", name, file=sys.stderr)
+        a = _callgrind(exe, N1, work / f"{exe.name}.{N1}.out")
+        b = _callgrind(exe, N2, work / f"{exe.name}.{N2}.out")
+        d = {k: (b[k] - a[k]) / (N2 - N1) for k in a}
+        per_step[name] = d["Ir"]
+        lines.append(f"| {name} | `{flags}` | {d['Ir']:.0f} | {d['Bc']:.1f} | {d['Bcm']:.2f} |")
+
+    # where gearsym's instructions go, by generated function (inlined code keeps its lines)
+    diff_costs: dict[int, int] = defaultdict(int)
+    big = _line_costs(work / f"gearsym_runtime.{N2}.out", "gear4.c")
+    small = _line_costs(work / f"gearsym_runtime.{N1}.out", "gear4.c")
+    for ln in set(big) | set(small):
+        diff_costs[ln] = big.get(ln, 0) - small.get(ln, 0)
+    ranges = _function_ranges(work / "gear4.c")
+    by_fn: dict[str, float] = defaultdict(float)
+    for ln, ir in diff_costs.items():
+        owner = next((nm for a_, b_, nm in ranges if a_ <= ln <= b_), f"line {ln}")
+        by_fn[owner] += ir / (N2 - N1)
+    total = sum(by_fn.values())
+    src_lines = (work / "gear4.c").read_text().splitlines()
+    lines += ["", f"gearsym (runtime flags): {per_step['gearsym gear4_rk4, runtime flags']:.0f} "
+              f"instructions per step; of those in gear4.c ({total:.0f}), by the generated "
+              "function their source line belongs to:", "",
+              "| generated function | instructions / step | share |", "|---|---:|---:|"]
+    for nm, ir in sorted(by_fn.items(), key=lambda kv: -kv[1]):
+        if ir >= 0.5:
+            lines.append(f"| `{nm}` | {ir:.1f} | {100 * ir / total:.0f} % |")
+    lines += ["", "Hottest lines (instructions per step):", "", "```"]
+    for ln, ir in sorted(diff_costs.items(), key=lambda kv: -kv[1])[:12]:
+        text = src_lines[ln - 1].strip() if 0 < ln <= len(src_lines) else "?"
+        lines.append(f"{ir / (N2 - N1):7.1f}  {ln:4d}  {text[:110]}")
+    lines.append("```")
+    text = "\n".join(lines) + "\n"
+    sys.stdout.write(text)
+    if args.out:
+        Path(args.out).write_text(text)
+    if not args.keep:
+        shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
