@@ -1,0 +1,86 @@
+"""``gearsym linearize``: operating point and state-space model (A, B, C, D).
+
+Also holds the helpers the other linear-analysis verbs (``modes``, ``mac``, ``campbell``,
+``frf``, ``floquet``) share: ``--switch``/``--backend`` options, loading the model and the
+parameters, and parsing ``NAME=START:STOP:N`` sweeps.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from . import add_model_options, emit_json, resolve_params
+
+
+def add_linear_options(parser: argparse.ArgumentParser, suffix: str = "") -> None:
+    """``--switch[-b] NAME=0|1`` (repeatable) and ``--backend``."""
+    g = parser.add_argument_group("model options")
+    g.add_argument(f"--switch{suffix}", action="append", default=[],
+                   dest=f"switch{suffix.replace('-', '_')}", metavar="NAME=0|1",
+                   help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
+    if not suffix:
+        g.add_argument("--backend", choices=["c", "casadi"], default=None,
+                       help="model backend (default: C, CasADi if no compiler)")
+
+
+def load(args: argparse.Namespace) -> tuple[Any, Any, dict[str, float]]:
+    """(model, params, switches) from the common options."""
+    from ..model import load_model
+    from .simulate import parse_switches
+
+    params = resolve_params(args)
+    model = load_model(args.model, backend=args.backend)
+    return model, params, parse_switches(args.switch)
+
+
+def parse_sweep(text: str, option: str = "--sweep") -> tuple[str, float, float, int]:
+    """``NAME=START:STOP:N`` → ``(name, start, stop, n)`` (values may use ``pi``)."""
+    from ..errors import InputError
+    from ..params import parse_value
+
+    name, eq, rest = text.partition("=")
+    parts = rest.split(":")
+    if not eq or not name.strip() or len(parts) != 3:
+        raise InputError(f"bad {option} {text!r}: expected NAME=START:STOP:N")
+    try:
+        start, stop = parse_value(parts[0]), parse_value(parts[1])
+        n = int(parts[2])
+    except ValueError as err:
+        raise InputError(f"bad {option} {text!r}: {err}") from err
+    if n < 1:
+        raise InputError(f"bad {option} {text!r}: N must be at least 1")
+    return name.strip(), start, stop, n
+
+
+def _matrix(name: str, a: Any, rows: list[str], cols: list[str]) -> str:
+    width = max(10, *(len(c) + 1 for c in cols))
+    head = " " * 12 + "".join(f"{c:>{width}}" for c in cols)
+    lines = [f"{name}:", head]
+    for r, row in zip(rows, a, strict=True):
+        lines.append(f"{r:>12}" + "".join(f"{v:>{width}.4g}" for v in row))
+    return "\n".join(lines)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``gearsym linearize``."""
+    add_model_options(parser)
+    add_linear_options(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..linear import linearize
+
+    model, params, switches = load(args)
+    lin = linearize(model, params, switches=switches)
+    if args.json:
+        emit_json(lin)
+        return 0
+    print(lin.operating_point.summary())
+    print("(averaged system: T_0 = e_0 = T_j = 0, K_m0 -> K_m0 + K_0/2, K_0 -> 0)")
+    states, ins, outs = list(lin.state_names), list(lin.input_names), list(lin.output_names)
+    print(_matrix("A", lin.A, states, states))
+    print(_matrix("B", lin.B, states, ins))
+    print(_matrix("C", lin.C, outs, states))
+    print(_matrix("D", lin.D, outs, ins))
+    return 0
