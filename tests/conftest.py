@@ -31,8 +31,14 @@ def manifest_models() -> list[str]:
 
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
-    if "model_name" in metafunc.fixturenames:
-        metafunc.parametrize("model_name", manifest_models(), scope="session")
+    if "model_name" not in metafunc.fixturenames:
+        return
+    for mark in metafunc.definition.iter_markers("parametrize"):
+        names = mark.args[0] if mark.args else mark.kwargs.get("argnames", "")
+        if "model_name" in (names.replace(" ", "").split(",") if isinstance(names, str)
+                            else names):
+            return  # the test chose its own models
+    metafunc.parametrize("model_name", manifest_models(), scope="session")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -394,3 +394,55 @@ def test_rk4_ensemble_divergence_of_one_member(c_model, start):
     assert done == status[1]
     assert np.array_equal(x1, X[1], equal_nan=True)
     assert np.array_equal(out1, out[1], equal_nan=True)
+
+
+def test_rk4_monodromy_is_the_derivative_of_the_rk4_map(c_model, start):
+    """The variational equations integrated alongside (RK4 on (x, Phi)) give exactly the
+    derivative of the discrete RK4 map, so M must match central differences of ``rk4`` runs."""
+    p, x0 = start(c_model, 21)
+    nx, t0, period, n = c_model.nx, 0.2, 0.5, 500
+    h = period / n
+    x = x0.copy()
+    M = np.empty((nx, nx))
+    assert c_model.cfunc("rk4_monodromy")(t0, period, n, ptr(x), ptr(p), ptr(M)) == n
+    x_ref = x0.copy()
+    assert c_model.cfunc("rk4")(t0, h, n, n, ptr(x_ref), ptr(p), None) == n
+    assert_close(x, x_ref, 1e-11, 1e-12 * np.abs(x_ref).max(), "monodromy's state")
+
+    s = np.maximum(np.abs(x0), 1e-3 * np.abs(x0).max())
+    fd = np.empty((nx, nx))
+    for j in range(nx):
+        cols = []
+        for sign in (1.0, -1.0):
+            xj = x0.copy()
+            xj[j] += sign * 1e-6 * s[j]
+            assert c_model.cfunc("rk4")(t0, h, n, n, ptr(xj), ptr(p), None) == n
+            cols.append(xj)
+        fd[:, j] = (cols[0] - cols[1]) / (2e-6 * s[j])
+    # scaled like the Jacobian test: M_ij s_j / S_i, S_i the size of the flow's column sums
+    S = np.abs(fd * s[None, :]).max(axis=1)
+    err = np.abs((M - fd) * s[None, :]) / S[:, None]
+    assert err.max() < 1e-6, err.max()
+
+
+def test_outputs_along_a_trajectory_use_the_models_backend(load_c, table1):
+    """``Model.outputs`` of a C model must evaluate the C ``out``, whatever was called before.
+
+    Fails: gearsym/model.py ``Model.outputs`` tests ``self._ca is None`` to choose the C path,
+    so once anything has loaded the CasADi functions of a C model (``jac_p``,
+    ``casadi_functions()``), ``outputs`` silently switches to CasADi's mapped ``out`` (values
+    differ from the C backend by rounding, and the speed by the CasADi overhead)."""
+    import gearsym
+
+    m = gearsym.load_model("gear4", backend="c")
+    p = m.pack(table1)
+    rng = np.random.default_rng(2)
+    T = rng.uniform(0, 50, 200)
+    X = np.ascontiguousarray(rng.normal(size=(200, m.nx)) * 1e-3)
+    ref = c_eval(m, "out", T, X, np.tile(p, (200, 1)))
+    before = m.outputs(T, X, p)
+    m.jac_p(0.0, X[0], p)  # loads the CasADi functions of this C model
+    after = m.outputs(T, X, p)
+    for i, name in enumerate(m.output_names):
+        assert np.array_equal(before[name], ref[:, i]), name
+        assert np.array_equal(after[name], ref[:, i]), f"{name}: outputs() left the C backend"

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -170,6 +171,68 @@ def test_generated_headers_compile_as_cxx(tmp_path):
                         f"-I{GENERATED}", "-c", str(src), "-o", str(tmp_path / "all.o")],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def _entries() -> list[dict]:
+    return sorted(_manifest.manifest()["variants"].values(), key=lambda e: e["prefix"])
+
+
+@pytest.mark.parametrize("entry", _entries(), ids=lambda e: e["prefix"])
+def test_header_declares_the_manifest_abi(entry):
+    """Sizes, enums and the documenting comment of ``<v>.h`` follow the manifest's orders."""
+    v, V = entry["prefix"], entry["prefix"].upper()
+    h = (GENERATED / f"{v}.h").read_text()
+    defines = dict(re.findall(rf"#define {V}_(NX|NP|NY) (\d+)", h))
+    assert defines == {"NX": str(entry["nx"]), "NP": str(entry["np"]),
+                       "NY": str(len(entry["outputs"]))}
+    penum = re.findall(rf"^    {V}_P_(\w+) = (\d+),$", h, flags=re.M)
+    assert penum == [(n, str(i)) for i, n in enumerate(entry["params"])]
+    xenum = re.findall(rf"^    {V}_X_(\w+) = (\d+),$", h, flags=re.M)
+    assert [int(i) for _, i in xenum] == list(range(entry["nx"]))
+    assert [n for n, _ in xenum] == [s.upper() for s in entry["states"]]
+    comment = h[: h.index("*/")]
+    for i, n in enumerate(entry["states"]):
+        assert f" *   {i:2d}  {n}\n" in comment, n
+    for i, n in enumerate(entry["params"]):
+        assert re.search(rf"^ \*   {i:2d}  {re.escape(n)} \[[^]]*\] \S", comment, re.M), n
+    for f in ("rhs", "jac"):  # the binding ABI
+        assert (f"void {v}_{f}(double t, const double *x, const double *p, double *"
+                in h), f
+    assert "Not supported" not in (GENERATED / f"{v}.c").read_text()
+
+
+@pytest.mark.parametrize("extra", [[], ["-fopenmp"]], ids=["plain", "openmp"])
+def test_generated_c_has_no_mutable_globals(tmp_path, extra):
+    """Thread safety: no object in a writable section (.data, .bss) of any compiled model."""
+    gcc, objdump = shutil.which("gcc"), shutil.which("objdump")
+    if gcc is None or objdump is None:
+        pytest.skip("gcc/objdump not installed")
+    for entry in _entries():
+        obj = tmp_path / f"{entry['prefix']}.o"
+        subprocess.run([gcc, "-std=c99", "-O2", "-fPIC", *extra, f"-I{GENERATED}", "-c",
+                        str(GENERATED / f"{entry['prefix']}.c"), "-o", str(obj)], check=True)
+        table = subprocess.run([objdump, "-t", str(obj)], capture_output=True, text=True,
+                               check=True).stdout
+        writable = [ln for ln in table.splitlines()
+                    if re.search(r"\s\.(data|bss)(\.\S*)?\s", ln)
+                    and not re.search(r"\s\.data\.rel\.ro", ln) and " O " in ln]
+        assert not writable, (entry["prefix"], writable)
+
+
+@pytest.mark.slow  # runs the SymPy derivation (shared fixture, ~10 s)
+def test_write_produces_what_check_accepts(derived, tmp_path):
+    from gearsym.derivation import derive as dv
+
+    files = _files(derived["build1"])
+    out = tmp_path / "gen"
+    (out).mkdir()
+    (out / "old.c").write_text("stale\n")  # a generated file the derivation no longer makes
+    changed = dv.write(out, files)
+    assert sorted(changed) == sorted([*files, "old.c (removed)"])
+    assert dv.check(out, files) == []
+    assert (out / "__init__.py").is_file()
+    assert dv.write(out, files) == []  # nothing to do the second time
+    assert not [p.name for p in out.iterdir() if ".tmp" in p.name]
 
 
 # ---------------------------------------------------------------------------------------------
