@@ -125,10 +125,10 @@ class Settings:
         repeats of the subprocess timings and of the flag sweep.
     """
 
-    rounds: int = 9
-    target_s: float = 0.15
+    rounds: int = 15
+    target_s: float = 0.08
     check_steps: int = 1000
-    scipy_steps: int = 2000
+    scipy_steps: int = 1000
     fixed_steps: int | None = None
     cli_repeats: int = 7
     simulate_repeats: int = 5
@@ -142,7 +142,7 @@ class Settings:
 
     @classmethod
     def quick(cls) -> Settings:
-        return cls(rounds=5, target_s=0.03, check_steps=500, scipy_steps=500, cli_repeats=3,
+        return cls(rounds=7, target_s=0.02, check_steps=500, scipy_steps=500, cli_repeats=3,
                    simulate_repeats=2, derive_repeats=1, flag_rounds=3, flag_target_s=0.03)
 
     def tiny(self, steps: int) -> Settings:
@@ -222,6 +222,7 @@ class Target:
     target: float
     unit: str
     higher_is_better: bool
+    measured_min: float = math.nan   # the same ratio on the minima over the rounds
 
     @property
     def met(self) -> bool:
@@ -244,6 +245,7 @@ class Target:
 
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "measured": self.measured, "target": self.target,
+                "measured_min": self.measured_min,
                 "unit": self.unit, "higher_is_better": self.higher_is_better,
                 "met": self.met, "verdict": self.verdict}
 
@@ -1643,30 +1645,38 @@ def _settings_dict(s: Settings) -> dict[str, Any]:
 # targets (issue 6)
 # ---------------------------------------------------------------------------------------------
 def evaluate_targets(report: BenchReport) -> list[Target]:
-    """The issue's targets, measured in this run (NaN where not measured)."""
-    def med(key: str) -> float:
-        r = report.result(key)
-        return r.median_ns if r is not None and r.samples_ns else math.nan
+    """The issue's targets, measured in this run (NaN where not measured).
 
-    g = med("gearsym")
-    out = [
-        Target("single trajectory vs SymPy CSE C -O2 (contender 4)", med("sympy-c") / g, 5.0,
-               "x", True),
-        Target("single trajectory vs numba (contender 3)", med("numba") / g, 4.0, "x", True),
-        Target("single trajectory vs CasADi C -O3 (contender 5)", med("casadi-c") / g, 4.0,
-               "x", True),
-        Target("single trajectory vs pure Python (contender 1)", med("python") / g, 150.0,
-               "x", True),
-        Target("ensemble (256, 1 thread) per-member throughput vs single", g / med("gearsym-ens1"),
-               4.0, "x", True),
-        Target("ensemble 2 threads vs 1 thread", med("gearsym-ens1") / med("gearsym-ens2"), 1.8,
-               "x", True),
-    ]
+    Speed ratios are ratios of medians (``measured``) and, less sensitive to other processes
+    on a shared machine, of minima over the rounds (``measured_min``); the verdict uses the
+    medians.
+    """
+    def stat(key: str, which: str) -> float:
+        r = report.result(key)
+        if r is None or not r.samples_ns:
+            return math.nan
+        return r.median_ns if which == "median" else r.min_ns
+
+    def ratio(slow: str, fast: str) -> tuple[float, float]:
+        return (stat(slow, "median") / stat(fast, "median"), stat(slow, "min") / stat(fast, "min"))
+
+    out = []
+    for name, slow, fast, target in (
+            ("single trajectory vs SymPy CSE C -O2 (contender 4)", "sympy-c", "gearsym", 5.0),
+            ("single trajectory vs numba (contender 3)", "numba", "gearsym", 4.0),
+            ("single trajectory vs CasADi C -O3 (contender 5)", "casadi-c", "gearsym", 4.0),
+            ("single trajectory vs pure Python (contender 1)", "python", "gearsym", 150.0),
+            ("ensemble (256, 1 thread) per-member throughput vs single", "gearsym",
+             "gearsym-ens1", 4.0),
+            ("ensemble 2 threads vs 1 thread", "gearsym-ens1", "gearsym-ens2", 1.8)):
+        med, mn = ratio(slow, fast)
+        out.append(Target(name, med, target, "x", True, mn))
     cli = report.system.get("cli", {})
     out.append(Target("gearsym --help wall time", cli.get("help_s", {}).get("median", math.nan),
-                      0.3, "s", False))
+                      0.3, "s", False, cli.get("help_s", {}).get("min", math.nan)))
+    sim = cli.get("simulate_s", {})
     out.append(Target("gearsym simulate, Table 1, 200 s, dt 0.01 (warm cache)",
-                      cli.get("simulate_s", {}).get("median", math.nan), 1.0, "s", False))
+                      sim.get("median", math.nan), 1.0, "s", False, sim.get("min", math.nan)))
     der = report.system.get("derive", {})
     out.append(Target("derive every variant (build_artifacts, subprocess)",
                       der.get("wall_s", math.nan) if "build_artifacts_s" in der else math.nan,
@@ -1720,14 +1730,19 @@ def format_markdown(r: BenchReport) -> str:
              f"- gearsym's runtime flags: `{m.get('runtime_flags', '')}`; load average "
              f"{m.get('loadavg_start', math.nan):.2f} at the start, "
              f"{m.get('loadavg_end', math.nan):.2f} at the end (the machine is shared)",
+             *([f"- **tiny mode** (`--steps {r.settings['fixed_steps']}`): the per-call overhead "
+                "dominates; these numbers test the harness, they are not a benchmark"]
+               if r.settings.get("fixed_steps") else []),
              "",
-             "| contender | ns/step median | min | max | ÷ gearsym | set-up s (derive / "
-             "codegen / compile) | RHS flops | agrees (error) |",
-             "|---|---:|---:|---:|---:|---|---|---|"]
+             "| contender | ns/step median | min | max | ÷ gearsym (medians) | ÷ gearsym (minima) "
+             "| set-up s (derive / codegen / compile) | RHS flops | agrees (error) |",
+             "|---|---:|---:|---:|---:|---:|---|---|---|"]
     g = r.result("gearsym")
     g_med = g.median_ns if g is not None else math.nan
+    g_min = g.min_ns if g is not None else math.nan
     for c in r.contenders:
         ratio = c.median_ns / g_med if math.isfinite(g_med) and c.samples_ns else math.nan
+        ratio_min = c.min_ns / g_min if math.isfinite(g_min) and c.samples_ns else math.nan
         su = c.setup_s
         setup = " / ".join(_s(su.get(k)) for k in ("derive", "codegen", "compile"))
         agree = "—"
@@ -1739,17 +1754,19 @@ def format_markdown(r: BenchReport) -> str:
         if c.key.startswith("scipy") and c.stats:
             label += f" [nfev {c.stats.get('nfev')} over {c.stats.get('span_s'):g} s]"
         lines.append(f"| {label} | {_ns(c.median_ns)} | {_ns(c.min_ns)} | {_ns(c.max_ns)} | "
-                     f"{ratio:.3g} | {setup} | {_flops_cell(c.key, c.flops)} | {agree} |"
+                     f"{ratio:.3g} | {ratio_min:.3g} | {setup} | {_flops_cell(c.key, c.flops)} | "
+                     f"{agree} |"
                      if math.isfinite(ratio) else
-                     f"| {label} | — | — | — | — | {setup} | {_flops_cell(c.key, c.flops)} | "
+                     f"| {label} | — | — | — | — | — | {setup} | {_flops_cell(c.key, c.flops)} | "
                      f"{agree} |")
     for key, why in r.skipped.items():
         if key in ALL_CONTENDERS:
-            lines.append(f"| {key}: skipped — {why} | | | | | | | |")
+            lines.append(f"| {key}: skipped — {why} | | | | | | | | |")
     for key, why in r.failed.items():
-        lines.append(f"| {key}: FAILED — {why} | | | | | | | |")
+        lines.append(f"| {key}: FAILED — {why} | | | | | | | | |")
     lines += ["", "ns/step: wall time of one call / steps (ensembles: / steps / members; SciPy: "
-              "/ (span / dt)). ÷ gearsym: median / gearsym single-trajectory median. "
+              "/ (span / dt)). ÷ gearsym: this row's median (minimum) over gearsym's single-"
+              "trajectory median (minimum); the minima are the least disturbed rounds. "
               "Set-up: derive = the equations (SymPy, cold subprocess; CasADi: building the SX "
               "graph), codegen = printing C (and CasADi), compile = C compiler or numba JIT. "
               "RHS flops: arithmetic operations of one right-hand side (count_ops of the CSE'd "
@@ -1797,12 +1814,16 @@ def format_markdown(r: BenchReport) -> str:
                          f"{ge['limit_ns_ensemble_avx512_measured']:.1f} ns per member-step at "
                          "the measured clock. The plain and CasADi codes also call "
                          "sin/cos 4 × 7 times per step.")
-    lines += ["", "#### Targets (issue 6)", "", "| target | measured | required | verdict |",
-              "|---|---:|---:|---|"]
+    lines += ["", "#### Targets (issue 6)", "", "Verdicts on the medians; the minima over the "
+              "rounds are shown for comparison (on a loaded machine they are the fairer "
+              "estimate).", "",
+              "| target | measured (medians) | on minima | required | verdict |",
+              "|---|---:|---:|---:|---|"]
     for t in r.targets:
         meas = f"{t.measured:.3g} {t.unit}" if math.isfinite(t.measured) else "—"
+        mmin = f"{t.measured_min:.3g} {t.unit}" if math.isfinite(t.measured_min) else "—"
         req = f"{'≥' if t.higher_is_better else '<'} {t.target:g} {t.unit}"
-        lines.append(f"| {t.name} | {meas} | {req} | {t.verdict} |")
+        lines.append(f"| {t.name} | {meas} | {mmin} | {req} | {t.verdict} |")
     sysd = r.system
     lines += ["", "#### Command line and derivation", ""]
     cli = sysd.get("cli")

@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=None, metavar="N",
                         help="tiny mode: N steps per timed call and in the agreement check")
     parser.add_argument("--rounds", type=int, default=None, metavar="N",
-                        help="timing rounds (default 9, --quick 5)")
+                        help="timing rounds (default 15, --quick 7)")
     parser.add_argument("--contenders", default=None, metavar="A,B,...",
                         help=f"comma-separated subset of: {from_bench} (gearsym always runs)")
     parser.add_argument("--skip", action="append", default=[], choices=["flags", "cli", "derive"],
