@@ -1244,10 +1244,12 @@ class Campbell:
                       color=f"C{i % 10}", label=f"mode {i + 1}")
             ax_z.plot(self.values, self.damping_ratios[:, i], "-o", ms=2.5, lw=1.2,
                       color=f"C{i % 10}")
-        styles = ["--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 1))]
-        for (name, line), ls in zip(self.excitations.items(), styles, strict=False):
+        styles = ["--", ":", "-.", (0, (5, 1, 1, 1)), (0, (3, 3))]
+        colours = ["0.2", "0.2", "tab:brown", "tab:olive", "tab:purple"]
+        for (name, line), ls, col in zip(self.excitations.items(), styles, colours,
+                                         strict=False):
             if np.all(np.isfinite(line)):
-                ax_f.plot(self.values, line, color="0.3", ls=ls, lw=1.0, label=name)
+                ax_f.plot(self.values, line, color=col, ls=ls, lw=1.0, label=name)
         pos = self.frequencies_hz[np.isfinite(self.frequencies_hz)]
         if pos.size and np.all(pos > 0):
             ax_f.set_yscale("log")
