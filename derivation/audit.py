@@ -1119,7 +1119,7 @@ def steady_power_flow(ctx: Context, which: str) -> dict[str, float]:
 def _stiffness(forcing: sp.Matrix, q: list[sp.Symbol], qd: list[sp.Symbol]) -> sp.Matrix:
     """Tangent stiffness −∂F/∂q at rest, mesh in contact (h = 1), mean mesh stiffness."""
     Jq = -forcing.jacobian(q)
-    rest = {s: 0 for s in qd} | {P["e_0"]: 0, P["K_0"]: 0}
+    rest = {s: 0 for s in qd} | {P["e_0"]: 0, P["K_0"]: 0, P["T_0"]: 0, P["T_j"]: 0}
     Jq = Jq.xreplace(rest)
     Jq = Jq.applyfunc(lambda e: e.replace(bl.h, lambda a: sp.Integer(1)).replace(
         bl.f, lambda a: sp.Integer(0)).doit())
@@ -1136,20 +1136,25 @@ def _poly_latex(p: sp.Expr, x: sp.Symbol) -> str:
     return " + ".join(terms) if terms else "0"
 
 
-def _rigid_body_findings(ctx: Context) -> list[Finding]:
-    S = pp.S
-    q6, qd6 = ctx.g6.states[:6], ctx.g6.states[6:]
-    K6 = _stiffness(ctx.g6.forcing, q6, qd6)
-    u = ctx.g6.outputs["u"]
-    rho = sp.cancel(sp.diff(u, S["theta2"]) / sp.diff(u, S["theta3"]))
+@functools.lru_cache(maxsize=1)
+def _lagrange_stiffness() -> tuple[sp.Matrix, sp.Matrix, sp.Expr, sp.Expr, sp.Matrix, sp.Expr]:
+    """K6, its candidate null vector v, det K6, ρ, K4, det K4 (they do not depend on the paper)."""
+    g6, g4, *_ = _lagrange()
+    K6 = _stiffness(g6.forcing, g6.states[:6], g6.states[6:])
+    u = g6.outputs["u"]
+    rho = sp.cancel(sp.diff(u, pp.S["theta2"]) / sp.diff(u, pp.S["theta3"]))
     v = sp.Matrix([1, 1, -rho, -rho, 0, 0])
-    Kv = (K6 * v).applyfunc(sp.expand)
     det6 = sp.expand(K6.det(method="berkowitz"))
+    K4 = _stiffness(g4.forcing, g4.states[:4], g4.states[4:])
+    return K6, v, det6, rho, K4, sp.expand(K4.det(method="berkowitz"))
+
+
+def _rigid_body_findings(ctx: Context) -> list[Finding]:
+    K6, v, det6, rho, K4, det4 = _lagrange_stiffness()
+    Kv = (K6 * v).applyfunc(sp.expand)
     if not (det6 == 0 and all(x == 0 for x in Kv)):
         return []
     q4, qd4 = ctx.g4.states[:4], ctx.g4.states[4:]
-    K4 = _stiffness(ctx.g4.forcing, q4, qd4)
-    det4 = sp.expand(K4.det(method="berkowitz"))
     gp = pp.gear4_paper(ctx.tr, switches=False)
     Kp = _stiffness(gp.forcing, q4, qd4)
     detp_n, detp_d = sp.fraction(sp.together(Kp.det(method="berkowitz")))
@@ -1956,26 +1961,33 @@ def _run_checks(tr: pp.Transcription, checks: Iterable[Callable[[Context], list[
     return out
 
 
-def run_audit(tr: pp.Transcription | None = None) -> list[Finding]:
+def run_audit(tr: pp.Transcription | None = None, *,
+              link_switches: bool = True) -> list[Finding]:
     """Run every check on the transcription (default: the paper as printed).
 
     Each finding's ``switch`` is the gear4-paper switch whose repair (applied at 0 to the
     transcription, :data:`paper.REPAIRS`) makes the finding disappear, determined by re-running
-    the checks that read the repaired equations. Findings are ordered by severity, then kind,
-    then equation, then id.
+    the checks that read the repaired equations (``link_switches=False`` skips this and leaves
+    every ``switch`` None). Findings are ordered by severity, then kind, then equation, then id.
+    The result is memoized per transcription (``_audit.cache_clear()`` forgets it).
     """
-    tr = tr or pp.transcription()
+    return list(_audit(tr or pp.transcription(), link_switches))
+
+
+@functools.lru_cache(maxsize=8)
+def _audit(tr: pp.Transcription, link_switches: bool) -> tuple[Finding, ...]:
     found = _run_checks(tr, _CHECKS)
     link_names = {c.__name__ for c in _LINK_CHECKS}
     switch_of: dict[str, str] = {}
-    for rep in pp.REPAIRS:
+    for rep in (pp.REPAIRS if link_switches else ()):
         after = {f.id for _, f in _run_checks(rep.apply(tr, sp.Integer(0)), _LINK_CHECKS,
                                               brief=True)}
         for producer, f in found:
             if producer in link_names and f.id not in after:
                 switch_of.setdefault(f.id, rep.switch)
     out = [Finding(**{**f.to_dict(), "switch": switch_of.get(f.id)}) for _, f in found]
-    return sorted(out, key=lambda f: (_SEV[f.severity], _KIND[f.kind], _eqkey(f.equation), f.id))
+    return tuple(sorted(out, key=lambda f: (_SEV[f.severity], _KIND[f.kind], _eqkey(f.equation),
+                                            f.id)))
 
 
 # ---------------------------------------------------------------------------------------------
