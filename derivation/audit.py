@@ -680,11 +680,14 @@ def _ground_damping_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
     prm = sorted({s.name for c in cs for s in sp.expand(c.printed - c.derived).free_symbols
                   if PARAM_ROLE.get(s.name) == "ground-damping"})
     if lab == "19":
-        rho = ctx.v(P["r2"] / P["r3"])
+        u4 = ctx.proc["u"]
+        ratio = sp.factor(sp.cancel(-sp.diff(u4, pp.S["theta2"]) / sp.diff(u4, pp.S["theta3"])))
+        rho = abs(ctx.v(ratio))
         title = "Eq. (19): the generator damping acts on the turbine speed θ̇1 instead of θ̇4"
-        cons = (f"In the gear train θ̇4 ≈ −(r2/r3) θ̇1 (eq. 7 with u ≈ const), so the printed "
-                f"torque −D_g θ̇1 has the opposite sign of −D_g θ̇4 and 1/{num(rho)} of its size "
-                f"at Table 1 (r2/r3 = {num(rho)}): instead of damping the generator it drives it "
+        cons = (f"With the mesh in contact (u̇ ≈ 0) the 4-DOF kinematics give θ̇3/θ̇2 = {plain(ratio)} "
+                f"(= {num(ctx.v(ratio))} at Table 1, see `constraint-gear-ratio`) and θ̇4 ≈ θ̇3, "
+                f"θ̇1 ≈ θ̇2: the printed torque −D_g θ̇1 then has the opposite sign of −D_g θ̇4 "
+                f"and 1/{num(rho)} of its size. Instead of damping the generator it drives it "
                 "with a torque proportional to the turbine speed.")
     elif lab == "11":
         title = "Eq. (11): the generator damping is printed as D_t (the turbine's) instead of D_g"
@@ -954,10 +957,14 @@ def _coefficient_findings(ctx: Context) -> list[Finding]:
 # ---------------------------------------------------------------------------------------------
 # Dimension findings
 # ---------------------------------------------------------------------------------------------
+#: u̇ as one symbol (display only)
+_UDOT = sp.Symbol(r"\dot{u}", real=True)
+
+
 def _mesh_force_in_u(eom: lagrange.EquationsOfMotion) -> sp.Expr:
     """Lagrange's mesh force with u, u̇ and K_m(t) as symbols: K_m(t) f(u) + C_m h(u) u̇."""
     exc = excitations(Options())
-    udot = sp.Symbol("u_dot", real=True)
+    udot = _UDOT
     mf = eom.outputs["mesh_force"].xreplace({eom.outputs["u_dot"]: udot})
     mf = mf.xreplace({eom.outputs["u"]: pp.u}).xreplace({exc["K_m"]: pp.K_m(t)})
     if mf.has(pp.S["theta2"]) or mf.has(P["K_0"]):
@@ -1038,7 +1045,7 @@ def _dimension_findings(ctx: Context) -> list[Finding]:
             sev, title = "warning", ("C_m f'(u) + K_m(t) f(u): homogeneous only if f'(u) is the "
                                      "rate d/dt f(u), not the derivative df/du")
             mf = _mesh_force_in_u(ctx.g6)
-            udot = sp.Symbol("u_dot", real=True)
+            udot = _UDOT
             grp_du = pp.mesh_reading(tr.mesh_group, pp.u, udot, "du")
             grp_dt = pp.mesh_reading(tr.mesh_group, pp.u, udot, "gated")
             extra = ("\n\nSymbolically, against Lagrange's mesh force "
@@ -1056,9 +1063,9 @@ def _dimension_findings(ctx: Context) -> list[Finding]:
                 title = (f"{plain(iss.expr)} is not dimensionally homogeneous "
                          f"({', '.join(plain(x) for x in g['locs'])})")
             extra = ""
-            cons = ("The value of the sum depends on the unit system: with lengths in mm instead "
-                    f"of m the terms scale by {scale}. No choice of units makes the printed "
-                    "coefficient mean the same thing.")
+            cons = ("The sum has no unit-independent meaning: with lengths in mm instead of m its "
+                    f"terms scale by {scale}, so the relative weight of the terms, and every result "
+                    "computed from them, depends on the unit system.")
         out.append(Finding(
             gid, eqfield, "dimension", sev, title,
             L(iss.expr), derived,
@@ -1334,7 +1341,7 @@ def _nonconservative_findings(ctx: Context) -> list[Finding]:
         f"u from eq. (7) with the constraint. $K_{{23}} - K_{{32}} = {L(asym)}$.",
         "A non-symmetric stiffness is a circulatory force: over a closed cycle in (θ2, θ3) the "
         "printed mesh does net work, so it can feed energy into the drivetrain (flutter-type "
-        f"self-excitation) that no gear mesh produces. At β = π/6 the antisymmetric part is "
+        f"self-excitation) that the model's mesh — a spring along the line of action — cannot. At β = π/6 the antisymmetric part is "
         f"{num(ratio)}× the symmetric coupling.")
     )
     return out
@@ -1492,8 +1499,9 @@ def _spelling_findings(ctx: Context) -> list[Finding]:
             "warning" if extra else "info",
             f"One quantity, several names: {_referent_text(ref)}",
             "", "", desc + "." + extra,
-            "gearsym's parameter files use the binding name " f"`{ref}`" " (DESIGN.md) and record "
-            "the printed name in their provenance."))
+            (f"gearsym's parameter files use the binding name `{ref}` (DESIGN.md) and record the "
+             "printed name in their provenance." if ref in P else
+             f"The transcription reads all of them as one quantity, `{ref}`.")))
     if variants:
         out.append(Finding(
             "spelling-variants", "Tables 1, 2; Abbreviations", "consistency", "info",
@@ -1803,10 +1811,18 @@ def _caption_findings(ctx: Context) -> list[Finding]:
                         f"{ot} {ref} = {num(tabvals[ot][ref])}")
     out = []
     if lines and not bad:
+        groups: dict[str, list[str]] = {}
+        for line in lines:
+            m = re.match(r"(Fig\. \d+) \(([a-d,]+)\) (\S+)(?: × \S+)? = .* vs (Table \d)", line)
+            key = f"{m.group(1)} ({m.group(2)}) vs {m.group(4)}" if m else "other"
+            groups.setdefault(key, []).append(m.group(3) if m else line)
+        summary = "; ".join(f"{k}: {', '.join(v)}" for k, v in groups.items())
         out.append(Finding(
             "captions-tables", "Figs. 5, 6; Tables 1, 2", "consistency", "info",
             "The values of the Fig. 5/6 captions equal Table 1, and their ×10 values equal Table 2",
-            "", "", f"{len(lines)} comparisons, all equal: " + "; ".join(lines) + ".",
+            "", "", f"{len(lines)} comparisons, all equal ({summary}); the (c,d) values are the "
+            f"captions' values × {', '.join(sorted({sp.sstr(sc.factor) for sc in tr.scalings}))} "
+            f"for the rows {', '.join(sorted({r for sc in tr.scalings for r in sc.rows}))}.",
             "Consistent: Table 2 (Figs. 7–10) is the high-damping set of Fig. 5(c,d)/6(c,d). The "
             "captions write D_g where the tables write D_r."))
     if bad:
@@ -1856,7 +1872,10 @@ def _claim_findings(ctx: Context) -> list[Finding]:
                     f"Eq. ({c.equation}): {pp.printed_name(c.signal)} oscillates at "
                     f"{', '.join(sp.sstr(f) for f in fr)}, not at the {c.kind} "
                     f"{pp.printed_name(c.subject[0])} the text names",
-                    rf"{L(sig)}", rf"{L(e)}",
+                    rf"{L(sig)}",
+                    (rf"{L(e)}" if e != sig else "") + (r",\quad " if e != sig else "")
+                    + r",\;".join((r"f = " if c.kind == "frequency" else r"\omega = ") + L(f)
+                                   for f in fr),
                     f"{c.where}: “{c.quote}”. As a Fourier sum eq. ({c.equation}) is ${L(e)}$: "
                     f"{c.kind} {', '.join(f'${L(f)}$' for f in fr)}.",
                     ("sin²(2π f_m t) = ½ − ½ cos(4π f_m t): the mesh stiffness varies at twice the "
