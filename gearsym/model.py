@@ -167,7 +167,7 @@ class Model:
         x = np.ascontiguousarray(x, dtype=float)
         p = self.pack(p)
         ny = len(self.output_names)
-        if self._ca is None:
+        if self._lib is not None:
             y = np.empty((len(t), ny))
             for i in range(len(t)):
                 self._lib_out(ctypes.c_double(t[i]), _ptr(x[i]), _ptr(p), _ptr(y[i]))
