@@ -312,8 +312,10 @@ def _derive_on_demand(variant: str, opts: dict) -> tuple[str, dict, Path]:
         print(f"gearsym: deriving {variant} with {opts} (once; cached in {d})", file=sys.stderr)
         name, entry, files = dv._model_job((variant, opts))
         d.mkdir(parents=True, exist_ok=True)
-        for fname, content in files.items():
-            (d / fname).write_bytes(content)
+        for fname, content in files.items():  # atomic: a concurrent reader never sees half
+            tmp = d / f".{fname}.{os.getpid()}"
+            tmp.write_bytes(content)
+            os.replace(tmp, d / fname)
         tmp = entry_path.with_suffix(f".tmp{os.getpid()}")
         tmp.write_text(json.dumps({"name": name, "entry": entry}))
         os.replace(tmp, entry_path)
