@@ -26,7 +26,7 @@ from .simulate import Run, simulate
 from .spectra import Spectrum, amplitude_spectrum, broadband_level, find_peaks
 
 VARIANTS = ("gear4-paper", "gear4")
-STAGES = ("excitations", "fig5", "fig6", "fig7", "fig8", "fig9a", "fig9b", "fig10",
+STAGES = ("excitations", "gear6", "fig5", "fig6", "fig7", "fig8", "fig9a", "fig9b", "fig10",
           "conclusions", "printed errors")
 #: a spectral line counts as a distinct peak down to this fraction of the largest one (the
 #: numerical noise floor of the runs is ~1e-12 of it), and 10x above the local noise floor
@@ -84,7 +84,7 @@ class _Runner:
 
     def __init__(self, settings: Settings, progress: bool) -> None:
         self.s = settings
-        self.models: dict[str, Model] = {v: load_model(v) for v in VARIANTS}
+        self.models: dict[str, Model] = {v: load_model(v) for v in (*VARIANTS, "gear6")}
         self.cache: dict[tuple, Run] = {}
         self.bar = None
         if progress:
@@ -102,8 +102,12 @@ class _Runner:
     def run(self, variant: str, params: Params, switches: dict | None = None) -> Run:
         key = (variant, tuple(sorted(params.items())), tuple(sorted((switches or {}).items())))
         if key not in self.cache:
+            # gear6's mesh mode (about 50 Hz with the assumed K_m0) is beyond RK4's stability
+            # limit at dt = 0.01 s; it runs at a fifth of the step, sampled on the same grid
+            k = 5 if variant == "gear6" else 1
             self.cache[key] = simulate(self.models[variant], params, t_end=self.s.t_end,
-                                       dt=self.s.dt, every=self.s.every, switches=switches)
+                                       dt=self.s.dt / k, every=self.s.every * k,
+                                       switches=switches)
         return self.cache[key]
 
     def spectrum(self, run: Run, signal: str) -> Spectrum:
@@ -184,6 +188,30 @@ def _figure_excitations(runner: _Runner, path3: Path, path4: Path) -> list[Path]
         plt.close(fig)
         out.append(path)
     return out
+
+
+def _figure_gear6(runner: _Runner, path: Path) -> Path:
+    """The 6-DOF model (no constraint): the drivetrain actually rotates."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 5))
+    for j, (label, name) in enumerate((("Table 1", "fig5-low"), ("damping x10", "fig5-x10"))):
+        run = runner.run("gear6", load_params(name))
+        ax = axes[0, j]
+        ax.plot(run.t, run.signal("theta1_dot"), lw=0.7, label="theta1_dot")
+        ax.plot(run.t, run.signal("theta4_dot"), lw=0.7, label="theta4_dot")
+        ax.set_title(f"gear6: {label}", fontsize=9)
+        ax.set_xlabel("t [s]", fontsize=8)
+        ax.legend(fontsize=7)
+        ax = axes[1, j]
+        spec = runner.spectrum(run, "theta4_dot")
+        spec.plot(ax=ax, peaks=find_peaks(spec, rel_height=PEAK_REL_HEIGHT))
+        ax.set_xlim(0, 2.0)
+        ax.set_title(f"gear6: {label} - spectrum of theta4_dot", fontsize=9)
+    fig.suptitle("The 6-DOF model without the no-slip constraint rotates (reference)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def _bar(path: Path, title: str, data: dict[str, dict[str, float]], ylabel: str) -> Path:
@@ -354,6 +382,8 @@ def reproduce(out_dir: str | Path, settings: Settings | None = None,
         figs += _figure_excitations(runner, out / "fig03_mesh_stiffness.png",
                                     out / "fig04_gust.png")
         runner.stage("excitations")
+        figs.append(_figure_gear6(runner, out / "gear6_speeds.png"))
+        runner.stage("gear6")
         dmp = [("Table 1 (low damping)", load_params("fig5-low")),
                ("damping and stiffness x10", load_params("fig5-x10"))]
         hel = [("beta = pi/6", load_params("fig7-beta-pi6")),
@@ -415,6 +445,12 @@ def _report_text(s: Settings, concl: list[Conclusion], effects: dict[str, float]
          f"steps sampled; spectra after discarding {s.discard:g} s, {s.window} window, "
          f"linear detrend. {n_runs} runs in {wall:.1f} s. Parameters: the shipped sets "
          "(`gearsym params`); values the paper does not give are assumed and marked so.\n",
+         "**Reading the results.** Both 4-DOF variants inherit the paper's no-slip constraint "
+         "x = r θ, which turns the axial bearing springs into torsional springs to ground "
+         "(audit findings `constraint-bearing-springs`, `rigid-body-mode`): neither can rotate "
+         "steadily, so their θ̇1 and θ̇4 oscillate about zero while the shafts wind up to a "
+         "static equilibrium. The 6-DOF model `gear6`, which has no such constraint, is shown "
+         "for reference (`gear6_speeds.png`): it spins up to a steady rotation.\n",
          "## The paper's conclusions, tested\n"]
     for c in concl:
         L.append(f"### {c.claim}\n")
