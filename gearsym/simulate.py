@@ -263,7 +263,10 @@ def _divergence(model: Model, t: np.ndarray, x: np.ndarray, step: int, time_: fl
     names = [model.state_names[i] for i in np.flatnonzero(~np.isfinite(bad))]
     run = Run(t, x, model.state_names, model.name, _param_dict(model, p), method, dt, False)
     msg = (f"the state became non-finite at step {step + 1} (t = {time_:.6g} s): "
-           f"{', '.join(names)}; {len(t)} samples up to t = {t[-1]:.6g} s kept")
+           f"{', '.join(names)}; {len(t)} samples up to t = {t[-1]:.6g} s kept"
+           + ("" if not np.isfinite(dt) else
+              "; fixed-step RK4 is unstable when dt times the fastest natural angular "
+              "frequency exceeds 2.8 ('gearsym modes' lists them): try a smaller dt"))
     run.message = msg
     return SimulationError(msg, run)
 
