@@ -226,10 +226,12 @@ class Target:
 
     @property
     def met(self) -> bool:
-        if not math.isfinite(self.measured):
+        return self._meets(self.measured)
+
+    def _meets(self, value: float) -> bool:
+        if not math.isfinite(value):
             return False
-        return self.measured >= self.target if self.higher_is_better else \
-            self.measured <= self.target
+        return value >= self.target if self.higher_is_better else value <= self.target
 
     @property
     def verdict(self) -> str:
@@ -238,10 +240,14 @@ class Target:
         if self.met:
             return "met"
         if self.higher_is_better:
-            return f"MISSED by {self.target / self.measured:.2f}x " \
+            text = f"MISSED by {self.target / self.measured:.2f}x " \
                    f"({100 * (1 - self.measured / self.target):.0f} % short)"
-        return f"MISSED by {self.measured / self.target:.2f}x " \
-               f"({self.measured - self.target:.3g} {self.unit} over)"
+        else:
+            text = f"MISSED by {self.measured / self.target:.2f}x " \
+                   f"({self.measured - self.target:.3g} {self.unit} over)"
+        if self._meets(self.measured_min):
+            text += "; met on the minima (other processes shared the cores)"
+        return text
 
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "measured": self.measured, "target": self.target,

@@ -162,6 +162,8 @@ def test_target_verdicts_say_by_how_much():
     assert not low.met and "MISSED by 1.25x" in low.verdict and "20 % short" in low.verdict
     assert not slow.met and "MISSED by 1.50x" in slow.verdict
     assert bench.Target("t", math.nan, 1.0, "s", False).verdict == "not measured"
+    noisy = bench.Target("threads", 1.0, 1.8, "x", True, measured_min=1.9)
+    assert not noisy.met and "met on the minima" in noisy.verdict
 
 
 @pytest.mark.slow
