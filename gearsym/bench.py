@@ -1436,7 +1436,11 @@ def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
     valid = {k: v for k, v in info.items() if "single_ns" in v}
     best_single = min(valid, key=lambda k: valid[k]["single_ns"]["median"])
     best_ens = min(valid, key=lambda k: valid[k]["ensemble_ns"]["median"])
+    exact = {k: v for k, v in valid.items() if v["ensemble_equals_single"]} or valid
     return {"sets": info, "fastest_single": best_single, "fastest_ensemble": best_ens,
+            "fastest_single_exact": min(exact, key=lambda k: exact[k]["single_ns"]["median"]),
+            "fastest_ensemble_exact": min(exact,
+                                          key=lambda k: exact[k]["ensemble_ns"]["median"]),
             "base_flags": " ".join(BASE_FLAGS[:2]) + (" -fopenmp" if omp else ""),
             "runtime_default": " ".join(build.flags(build.compiler()))}
 
@@ -1889,6 +1893,9 @@ def format_markdown(r: BenchReport) -> str:
                          f"{e['compile_s']:.2f} |")
         if "fastest_single" in fi:
             lines += ["", f"Fastest single trajectory: **{fi['fastest_single']}**; fastest "
-                      f"ensemble: **{fi['fastest_ensemble']}**. The runtime's DEFAULT_FLAGS: "
+                      f"ensemble: **{fi['fastest_ensemble']}**. Among the sets that keep every "
+                      "ensemble member bit-identical to its single run (issue 4): single "
+                      f"**{fi['fastest_single_exact']}**, ensemble "
+                      f"**{fi['fastest_ensemble_exact']}**. The runtime compiles with "
                       f"`{fi['runtime_default']}`."]
     return "\n".join(lines) + "\n"
