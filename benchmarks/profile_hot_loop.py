@@ -77,6 +77,26 @@ def _callgrind(exe: Path, n: int, out: Path) -> dict[str, int]:
     return dict(zip(("Ir", "Bc", "Bcm", "Bi", "Bim"), totals, strict=False))
 
 
+def _top_functions(cg_out: Path, k: int = 3) -> list[tuple[str, float, float]]:
+    """The ``k`` functions with most instructions: (name, share of Ir, share of mispredicts)."""
+    r = subprocess.run(["callgrind_annotate", "--show-percs=no", str(cg_out)],
+                       capture_output=True, text=True)
+    rows, total = [], None
+    for raw in r.stdout.splitlines():
+        parts = raw.split()
+        if len(parts) >= 6 and all(_COUNT.fullmatch(p) for p in parts[:5]):
+            vals = [0 if p == "." else int(p.replace(",", "")) for p in parts[:5]]
+            name = parts[5]
+            if name == "PROGRAM":
+                total = vals
+            else:
+                short = name.split(":")[-1]
+                rows.append((short, vals[0], vals[2]))
+    if not total:
+        return []
+    return [(n, ir / total[0], (bcm / total[2]) if total[2] else 0.0) for n, ir, bcm in rows[:k]]
+
+
 def _function_ranges(source: Path) -> list[tuple[int, int, str]]:
     """(first line, last line, name) of every function defined at column 0 in ``source``."""
     start = re.compile(r"^(?:GEARSYM_WIDE\s+)?(?:static\s+)?(?:inline\s+)?"
@@ -177,7 +197,8 @@ def main(argv: list[str] | None = None) -> int:
     builds["CasADi C, C RK4 loop"] = (exe, " ".join(bench.CASADI_C_FLAGS))
 
     lines = ["| code | flags | instructions / step | cond. branches / step | "
-             "mispredicted / step |", "|---|---|---:|---:|---:|"]
+             "mispredicted / step | top functions (share of all instructions, 11 000 steps) |",
+             "|---|---|---:|---:|---:|---|"]
     per_step: dict[str, float] = {}
     for name, (exe, flags) in builds.items():
         print("callgrind:", name, file=sys.stderr)
@@ -185,7 +206,10 @@ def main(argv: list[str] | None = None) -> int:
         b = _callgrind(exe, N2, work / f"{exe.name}.{N2}.out")
         d = {k: (b[k] - a[k]) / (N2 - N1) for k in a}
         per_step[name] = d["Ir"]
-        lines.append(f"| {name} | `{flags}` | {d['Ir']:.0f} | {d['Bc']:.1f} | {d['Bcm']:.2f} |")
+        top = ", ".join(f"`{n}` {100 * a:.0f} % ({100 * m:.0f} % of mispredicts)"
+                        for n, a, m in _top_functions(work / f"{exe.name}.{N2}.out"))
+        lines.append(f"| {name} | `{flags}` | {d['Ir']:.0f} | {d['Bc']:.1f} | {d['Bcm']:.2f} | "
+                     f"{top} |")
 
     # where gearsym's instructions go, by generated function (inlined code keeps its lines)
     diff_costs: dict[int, int] = defaultdict(int)
