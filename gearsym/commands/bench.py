@@ -13,7 +13,7 @@ import sys
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from_bench = ("python, numpy, numba, sympy-c, casadi-c, casadi-py, scipy-rk45, "
+    known = ("python, numpy, numba, sympy-c, casadi-c, casadi-py, scipy-rk45, "
                   "scipy-dop853, gearsym, gearsym-ens1, gearsym-ens2")
     parser.add_argument("--quick", action="store_true",
                         help="fewer rounds and shorter calls (under a minute)")
@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rounds", type=int, default=None, metavar="N",
                         help="timing rounds (default 15, --quick 7)")
     parser.add_argument("--contenders", default=None, metavar="A,B,...",
-                        help=f"comma-separated subset of: {from_bench} (gearsym always runs)")
+                        help=f"comma-separated subset of: {known} (gearsym always runs)")
     parser.add_argument("--skip", action="append", default=[], choices=["flags", "cli", "derive"],
                         help="do not measure: the compiler flag sweep, the command-line "
                              "timings, or the derivation of every variant (repeatable)")
