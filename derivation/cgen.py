@@ -225,8 +225,36 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
     src.append(fn(f"void {v}_out_prepared({cx} x, {cx} pp, {cx} e, double *restrict out)",
                   pre + out_body, scal))
     # block versions (static, vectorised across members)
-    src.append(fn(f"GEARSYM_WIDE static void {v}_rhs_block({cx} x, {cx} pp, {cx} e, double *restrict out)",
-                  pre + rhs_body, blk, loop=True))
+    # one whole RK4 step per member inside one loop over the block: the stage values stay in
+    # registers (no memory traffic between four separate kernels); the operations and their
+    # order are those of the scalar path, so results stay bit-identical
+    stage = []
+    specs = [("x", "e0", "k1", None), ("xs", "eh", "k2", "hh * k1"), ("xs", "eh", "k3", "hh * k2"),
+             ("xs", "e1", "k4", "h * k3")]
+    stage.append(f"double xs[{V}_NX], k1[{V}_NX], k2[{V}_NX], k3[{V}_NX], k4[{V}_NX];")
+    stage.append("int i;")
+    for src_x, e_name, k_name, comb in specs:
+        if comb is not None:
+            kk, ko = comb.split(" * ")
+            stage.append(f"for (i = 0; i < {V}_NX; ++i) xs[i] = xb[i * {V}_BLOCK + b] + "
+                         f"{kk} * {ko}[i];")
+        xm = "xb[(i)*" + V + "_BLOCK + b]" if src_x == "x" else "xs[i]"
+        stage.append("{")
+        stage.append(f"#define X(i) {xm}\n#define E(i) {e_name}[(i)*{V}_BLOCK + b]\n"
+                     f"#define OUT(i) {k_name}[i]")
+        stage += [ln for ln in rhs_body if not ln.strip().startswith("(void)")]
+        stage.append("#undef X\n#undef E\n#undef OUT")
+        stage.append("}")
+    stage.append(f"for (i = 0; i < {V}_NX; ++i) xb[i * {V}_BLOCK + b] = xb[i * {V}_BLOCK + b] "
+                 "+ h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);")
+    step_blk = ("#define PP(i) pp[(i)*" + V + "_BLOCK + b]\n"
+                f"GEARSYM_WIDE static void {v}_step_block(double *restrict xb, {cx} pp, "
+                f"{cx} e0, {cx} eh, {cx} e1, double h)\n{{\n"
+                "    const double hh = 0.5 * h, h6 = h / 6.0;\n    int b;\n"
+                f"    for (b = 0; b < {V}_BLOCK; ++b) {{\n"
+                + "\n".join("        " + ln for ln in stage)
+                + "\n    }\n}\n#undef PP\n")
+    src.append(step_blk)
     exc_blk = {"PP(i)": f"pp[(i)*{V}_BLOCK + b]", "PH(i)": f"ph[(i)*{V}_BLOCK + b]",
                "E(i)": f"e[(i)*{V}_BLOCK + b]"}
     src.append(fn(f"GEARSYM_WIDE static void {v}_excite_block(double t, {cx} ph, {cx} pp, double *restrict e)",
@@ -618,13 +646,11 @@ long @v@_rk4_events(double t0, double h, long n_steps, long every, double *x, co
 GEARSYM_WIDE static void @v@_block_run(long m0, long n_members, double t0, double h, long n_steps,
                           long every, double *x, const double *p, double *out, long *status)
 {
-    double xb[@V@_NX * B_], xs[@V@_NX * B_], k1[@V@_NX * B_], k2[@V@_NX * B_];
-    double k3[@V@_NX * B_], k4[@V@_NX * B_];
+    double xb[@V@_NX * B_];
     double ppb[@V@_NPP_ * B_], phb0[@V@_NPH_ * B_], phbh[@V@_NPH_ * B_], phb1[@V@_NPH_ * B_];
     double rotb[@V@_NPH_ * B_], e0[@V@_NE_ * B_], eh[@V@_NE_ * B_], e1[@V@_NE_ * B_];
     double pp[@V@_NPP_], ph[@V@_NPH_], rot[@V@_NPH_];
     long alive[B_], n, row = 1, n_dead = 0;
-    const double hh = 0.5 * h, h6 = h / 6.0;
     const long rows = n_steps / (every < 1 ? 1 : every) + 1;
     int b, i;
     if (every < 1) every = 1;
@@ -667,15 +693,7 @@ GEARSYM_WIDE static void @v@_block_run(long m0, long n_members, double t0, doubl
                 phb1[(j + 1) * B_ + b] = c * rc - s * rs;
             }
         @v@_excite_block(t + h, phb1, ppb, e1);
-        @v@_rhs_block(xb, ppb, e0, k1);
-        for (i = 0; i < @V@_NX * B_; ++i) xs[i] = xb[i] + hh * k1[i];
-        @v@_rhs_block(xs, ppb, eh, k2);
-        for (i = 0; i < @V@_NX * B_; ++i) xs[i] = xb[i] + hh * k2[i];
-        @v@_rhs_block(xs, ppb, eh, k3);
-        for (i = 0; i < @V@_NX * B_; ++i) xs[i] = xb[i] + h * k3[i];
-        @v@_rhs_block(xs, ppb, e1, k4);
-        for (i = 0; i < @V@_NX * B_; ++i)
-            xb[i] = xb[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        @v@_step_block(xb, ppb, e0, eh, e1, h);
         memcpy(phb0, phb1, sizeof phb0);
         memcpy(e0, e1, sizeof e0);
         {
