@@ -232,25 +232,47 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
     specs = [("x", "e0", "k1", None), ("xs", "eh", "k2", "hh * k1"), ("xs", "eh", "k3", "hh * k2"),
              ("xs", "e1", "k4", "h * k3")]
     stage.append(f"double xs[{V}_NX], k1[{V}_NX], k2[{V}_NX], k3[{V}_NX], k4[{V}_NX];")
-    stage.append("int i;")
+    stage.append(f"double phh[{V}_NPH_], ph1[{V}_NPH_], eh[{V}_NE_], e1[{V}_NE_];")
+    stage.append("int i, j;")
+    # phasors advanced by the same rotation expressions as the scalar path
+    for src_ph, dst in (("ph0[j * " + V + "_BLOCK + b]", "phh"), ("phh[j]", "ph1")):
+        s_ = src_ph
+        c_ = src_ph.replace("[j", "[(j + 1)") if "BLOCK" in src_ph else "phh[j + 1]"
+        stage.append(f"for (j = 0; j + 1 < {V}_NPH; j += 2) {{")
+        stage.append(f"    const double s = {s_}, c = {c_};")
+        stage.append(f"    const double rs = rot[j * {V}_BLOCK + b], "
+                     f"rc = rot[(j + 1) * {V}_BLOCK + b];")
+        stage.append(f"    {dst}[j] = s * rc + c * rs;")
+        stage.append(f"    {dst}[j + 1] = c * rc - s * rs;")
+        stage.append("}")
+        e_dst = "eh" if dst == "phh" else "e1"
+        stage.append("{")
+        stage.append(f"#define PH(i) {dst}[i]\n#define E(i) {e_dst}[i]")
+        stage += [ln for ln in exc_rhs_body]
+        stage.append("#undef PH\n#undef E")
+        stage.append("}")
     for src_x, e_name, k_name, comb in specs:
         if comb is not None:
             kk, ko = comb.split(" * ")
             stage.append(f"for (i = 0; i < {V}_NX; ++i) xs[i] = xb[i * {V}_BLOCK + b] + "
                          f"{kk} * {ko}[i];")
         xm = "xb[(i)*" + V + "_BLOCK + b]" if src_x == "x" else "xs[i]"
+        em = f"e0[(i)*{V}_BLOCK + b]" if e_name == "e0" else f"{e_name}[i]"
         stage.append("{")
-        stage.append(f"#define X(i) {xm}\n#define E(i) {e_name}[(i)*{V}_BLOCK + b]\n"
-                     f"#define OUT(i) {k_name}[i]")
+        stage.append(f"#define X(i) {xm}\n#define E(i) {em}\n#define OUT(i) {k_name}[i]")
         stage += [ln for ln in rhs_body if not ln.strip().startswith("(void)")]
         stage.append("#undef X\n#undef E\n#undef OUT")
         stage.append("}")
     stage.append(f"for (i = 0; i < {V}_NX; ++i) xb[i * {V}_BLOCK + b] = xb[i * {V}_BLOCK + b] "
                  "+ h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);")
+    # the next step starts from the phasors and excitations at t + h
+    stage.append(f"for (j = 0; j < {V}_NPH; ++j) ph0[j * {V}_BLOCK + b] = ph1[j];")
+    used_idx = [i for i, (sym, _) in enumerate(lo.excitation) if sym in used]
+    stage += [f"e0[{k} * {V}_BLOCK + b] = e1[{k}];" for k in used_idx]
     step_blk = ("#define PP(i) pp[(i)*" + V + "_BLOCK + b]\n"
                 f"GEARSYM_WIDE static void {v}_step_block(double *restrict xb, {cx} pp, "
-                f"{cx} e0, {cx} eh, {cx} e1, double h)\n{{\n"
-                "    const double hh = 0.5 * h, h6 = h / 6.0;\n    int b;\n"
+                f"{cx} rot, double *restrict ph0, double *restrict e0, double t, double h)\n{{\n"
+                "    const double hh = 0.5 * h, h6 = h / 6.0;\n    int b;\n    (void)t;\n"
                 f"    for (b = 0; b < {V}_BLOCK; ++b) {{\n"
                 + "\n".join("        " + ln for ln in stage)
                 + "\n    }\n}\n#undef PP\n")
@@ -647,8 +669,8 @@ GEARSYM_WIDE static void @v@_block_run(long m0, long n_members, double t0, doubl
                           long every, double *x, const double *p, double *out, long *status)
 {
     double xb[@V@_NX * B_];
-    double ppb[@V@_NPP_ * B_], phb0[@V@_NPH_ * B_], phbh[@V@_NPH_ * B_], phb1[@V@_NPH_ * B_];
-    double rotb[@V@_NPH_ * B_], e0[@V@_NE_ * B_], eh[@V@_NE_ * B_], e1[@V@_NE_ * B_];
+    double ppb[@V@_NPP_ * B_], phb0[@V@_NPH_ * B_];
+    double rotb[@V@_NPH_ * B_], e0[@V@_NE_ * B_];
     double pp[@V@_NPP_], ph[@V@_NPH_], rot[@V@_NPH_];
     long alive[B_], n, row = 1, n_dead = 0;
     const long rows = n_steps / (every < 1 ? 1 : every) + 1;
@@ -668,7 +690,6 @@ GEARSYM_WIDE static void @v@_block_run(long m0, long n_members, double t0, doubl
     @v@_excite_block(t0, phb0, ppb, e0);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
-        int j;
         if (n % @V@_RESYNC == 0 && n > 0) {
             for (b = 0; b < B_; ++b) {
                 for (i = 0; i < @V@_NPP; ++i) pp[i] = ppb[i * B_ + b];
@@ -677,25 +698,7 @@ GEARSYM_WIDE static void @v@_block_run(long m0, long n_members, double t0, doubl
             }
             @v@_excite_block(t, phb0, ppb, e0);
         }
-        for (j = 0; j + 1 < @V@_NPH; j += 2)
-            for (b = 0; b < B_; ++b) {
-                const double s = phb0[j * B_ + b], c = phb0[(j + 1) * B_ + b];
-                const double rs = rotb[j * B_ + b], rc = rotb[(j + 1) * B_ + b];
-                phbh[j * B_ + b] = s * rc + c * rs;
-                phbh[(j + 1) * B_ + b] = c * rc - s * rs;
-            }
-        @v@_excite_block(t + 0.5 * h, phbh, ppb, eh);
-        for (j = 0; j + 1 < @V@_NPH; j += 2)
-            for (b = 0; b < B_; ++b) {
-                const double s = phbh[j * B_ + b], c = phbh[(j + 1) * B_ + b];
-                const double rs = rotb[j * B_ + b], rc = rotb[(j + 1) * B_ + b];
-                phb1[j * B_ + b] = s * rc + c * rs;
-                phb1[(j + 1) * B_ + b] = c * rc - s * rs;
-            }
-        @v@_excite_block(t + h, phb1, ppb, e1);
-        @v@_step_block(xb, ppb, e0, eh, e1, h);
-        memcpy(phb0, phb1, sizeof phb0);
-        memcpy(e0, e1, sizeof e0);
+        @v@_step_block(xb, ppb, rotb, phb0, e0, t, h);
         {
             /* cheap vectorisable test first: any non-finite value in the block? */
             int bad = 0;
