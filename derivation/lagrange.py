@@ -120,35 +120,33 @@ def _signal_outputs(sys: Drivetrain, conv) -> dict[str, sp.Expr]:
     }
 
 
-@functools.lru_cache(maxsize=16)
-def gear6(opts: Options = Options()) -> EquationsOfMotion:
-    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3)."""
-    sys = Drivetrain(opts, constrained=False)
+def _equations(sys: Drivetrain, extra: dict[str, sp.Expr] | None = None) -> EquationsOfMotion:
+    """Lagrange's equations of ``sys`` in state symbols, with the named outputs."""
     qs, qds = state_symbols(sys.names)
     conv = functools.partial(to_states, q=sys.q, qd=sys.qd, qs=qs, qds=qds)
     M, F = mass_and_forcing(lagrange_residuals(sys), sys.qdd)
     M, F = M.applyfunc(conv), F.applyfunc(conv)
-    acc = M.LUsolve(F)
-    rhs = sp.Matrix([*qds, *acc])
-    outs = _signal_outputs(sys, conv) | _energy_outputs(sys, conv)
+    rhs = sp.Matrix([*qds, *M.LUsolve(F)])
+    outs = _signal_outputs(sys, conv) | (extra or {}) | _energy_outputs(sys, conv)
     return EquationsOfMotion(sys.names, qs + qds, M, F, rhs, outs)
+
+
+@functools.lru_cache(maxsize=16)
+def gear6(opts: Options = Options()) -> EquationsOfMotion:
+    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3)."""
+    return _equations(Drivetrain(opts, constrained=False))
 
 
 @functools.lru_cache(maxsize=16)
 def gear4(opts: Options = Options()) -> EquationsOfMotion:
-    """4-DOF model, derivation (a): the no-slip constraint substituted into T, V, D and u."""
-    sys = Drivetrain(opts, constrained=True)
-    qs, qds = state_symbols(sys.names)
-    conv = functools.partial(to_states, q=sys.q, qd=sys.qd, qs=qs, qds=qds)
-    M, F = mass_and_forcing(lagrange_residuals(sys), sys.qdd)
-    M, F = M.applyfunc(conv), F.applyfunc(conv)
-    acc = M.LUsolve(F)
-    rhs = sp.Matrix([*qds, *acc])
-    outs = _signal_outputs(sys, conv)
+    """4-DOF model, derivation (a): the no-slip constraint substituted into T, V, D and u.
+
+    Its outputs include the axial constraint forces ``lambda2``, ``lambda3`` from derivation
+    (b) (:func:`multipliers`).
+    """
     mult = multipliers(opts)
-    outs |= {"lambda2": mult.lam[0], "lambda3": mult.lam[1]}
-    outs |= _energy_outputs(sys, conv)
-    return EquationsOfMotion(sys.names, qs + qds, M, F, rhs, outs)
+    return _equations(Drivetrain(opts, constrained=True),
+                      {"lambda2": mult.lam[0], "lambda3": mult.lam[1]})
 
 
 @dataclass
