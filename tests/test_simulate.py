@@ -193,3 +193,19 @@ def test_bad_inputs(gear4, table1):
         simulate(gear4, table1, x0={"nope": 1.0})
     with pytest.raises(InputError):
         simulate(gear4, table1, method="euler")
+
+
+@pytest.mark.parametrize("method", ["radau", "cvodes"])
+def test_adaptive_references_agree_with_dop853(gear4, table1, method):
+    # three independent error-controlled integrators (explicit DOP853, implicit Radau with the
+    # generated Jacobian, CasADi's CVODES on the CasADi functions) must agree to their tolerance
+    p, x0 = _in_contact_case(table1)
+    ref = solve_reference(gear4, p, t_end=5.0, dt_out=0.1, x0=x0, rtol=1e-11, atol=1e-13)
+    # CVODES (variable-order BDF) accumulates a global error ~1e3-1e4 times its local rtol on
+    # this lightly damped system (measured: 2.6e-5, 6.9e-7, 1.7e-8 at rtol 1e-8, 1e-10, 1e-12),
+    # so it is run tighter than Radau for the same check
+    rtol = 1e-12 if method == "cvodes" else 1e-10
+    other = solve_reference(gear4, p, t_end=5.0, dt_out=0.1, x0=x0, method=method,
+                            rtol=rtol, atol=rtol * 1e-2)
+    scale = np.max(np.abs(ref.x), axis=0) + 1.0
+    assert np.max(np.abs(other.x - ref.x) / scale) < 1e-7
