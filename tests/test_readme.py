@@ -1,0 +1,51 @@
+"""The README's examples stay true: its Python block runs, its commands exist."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_python_block_runs(tmp_path, monkeypatch):
+    text = README.read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks, "the README has a Python example"
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), ns)  # noqa: S102 - our own README
+    assert ns["run"].x.shape[1] == ns["model"].nx
+    assert ns["lin"].A.shape == (ns["model"].nx, ns["model"].nx)
+    assert len(ns["modes"].frequencies_hz) > 0
+
+
+def test_quick_start_has_exactly_two_commands():
+    text = README.read_text()
+    quick = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    cmds = re.findall(r"```bash\n(.*?)```", quick, flags=re.S)
+    lines = [ln for c in cmds for ln in c.strip().splitlines()]
+    assert len(lines) == 2
+    assert "gearsym reproduce" in lines[0]
+    assert "pytest" in lines[1]
+
+
+def test_ci_runs_the_readme_test_command():
+    text = README.read_text()
+    quick = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    test_cmd = re.findall(r"```bash\n(.*?)```", quick, flags=re.S)[1].strip()
+    ci = (README.parent / ".ci" / "run").read_text()
+    assert test_cmd in ci
+
+
+def test_every_documented_verb_has_help():
+    from gearsym.cli import COMMANDS
+
+    text = README.read_text()
+    for verb in COMMANDS:
+        assert f"gearsym {verb}" in text, verb
+        r = subprocess.run([sys.executable, "-m", "gearsym", verb, "--help"],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, (verb, r.stderr)
