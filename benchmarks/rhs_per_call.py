@@ -17,12 +17,11 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from gearsym.derivation.spec import build_spec, lower
-from gearsym.derivation.symbols import t as T
-
 import gearsym
 from gearsym import _manifest, build
 from gearsym.bench import sympy_c_rhs
+from gearsym.derivation.spec import build_spec, lower
+from gearsym.derivation.symbols import t as T
 
 DRIVER = r"""
 #define _POSIX_C_SOURCE 199309L

@@ -14,6 +14,8 @@ from collections.abc import Callable
 
 import pytest
 import sympy as sp
+from sympy.physics.units import length, mass, time
+
 from gearsym.derivation import audit as A
 from gearsym.derivation import paper as pp
 from gearsym.derivation.dimensions import (
@@ -24,8 +26,6 @@ from gearsym.derivation.dimensions import (
     paper_dimensions,
 )
 from gearsym.derivation.symbols import P, t
-from sympy.physics.units import length, mass, time
-
 from gearsym.errors import InputError
 
 p, S = P, pp.S

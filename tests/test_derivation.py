@@ -18,9 +18,6 @@ import functools
 
 import pytest
 import sympy as sp
-from gearsym.derivation import backlash as bl
-from gearsym.derivation import lagrange as Lg
-from gearsym.derivation.symbols import P, t
 from sympy.physics.mechanics import (
     LagrangesMethod,
     Lagrangian,
@@ -30,6 +27,10 @@ from sympy.physics.mechanics import (
     dynamicsymbols,
     inertia,
 )
+
+from gearsym.derivation import backlash as bl
+from gearsym.derivation import lagrange as Lg
+from gearsym.derivation.symbols import P, t
 
 p = P
 

@@ -70,9 +70,8 @@ def derived(tmp_path_factory) -> dict[str, Path]:
 def derive_cli(derived, monkeypatch, capsys):
     """``derive_cli(*args)`` -> (exit code, stdout, stderr) of ``gearsym derive ARGS`` run in
     this process, its derivation replaced by the fixture's fresh build."""
-    from gearsym.derivation import derive as dv
-
     from gearsym import cli
+    from gearsym.derivation import derive as dv
 
     files = _files(derived["build1"])
     monkeypatch.setenv("PYTHONHASHSEED", "0")  # the command runs here instead of re-executing

@@ -55,6 +55,7 @@ def assert_same_eigenvalues(a: np.ndarray, b: np.ndarray, rtol: float) -> None:
 def _derivation_mck(variant: str, model, params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """M, C, K from the derivation's mass_matrix and forcing, linearised in contact."""
     import sympy as sp
+
     from gearsym.derivation import backlash as bl
     from gearsym.derivation import lagrange
     from gearsym.derivation.symbols import P, t

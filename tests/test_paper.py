@@ -10,6 +10,7 @@ import dataclasses
 
 import pytest
 import sympy as sp
+
 from gearsym.derivation import backlash as bl
 from gearsym.derivation import lagrange as Lg
 from gearsym.derivation import paper as pp
