@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 import gearsym
-from gearsym.simulate import simulate, solve_reference
+from gearsym.simulation import simulate, solve_reference
 
 T_END, DT_OUT = 10.0, 0.05
 

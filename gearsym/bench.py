@@ -1189,7 +1189,7 @@ def trajectory_error(x: np.ndarray, ref: np.ndarray) -> float:
 def reference_trajectories(model: Any, p: np.ndarray, n_steps: int,
                            every: int) -> dict[str, np.ndarray]:
     """gearsym's RK4 trajectory and a tight DOP853 reference (rtol 1e-12) over ``n_steps``."""
-    from .simulate import simulate
+    from .simulation import simulate
 
     x = np.zeros(NX)
     out = np.empty((n_steps // every + 1, NX))

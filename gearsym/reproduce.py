@@ -22,7 +22,7 @@ import numpy as np
 from . import _manifest
 from .model import Model, load_model
 from .params import Params, load_params
-from .simulate import Run, simulate
+from .simulation import Run, simulate
 from .spectra import Spectrum, amplitude_spectrum, broadband_level, find_peaks
 
 VARIANTS = ("gear4-paper", "gear4")

@@ -49,3 +49,18 @@ def test_every_documented_verb_has_help():
         r = subprocess.run([sys.executable, "-m", "gearsym", verb, "--help"],
                            capture_output=True, text=True)
         assert r.returncode == 0, (verb, r.stderr)
+
+
+def test_public_api_names_are_not_shadowed_by_submodules():
+    # a submodule named like a public function would replace it on the package once imported
+    import importlib
+    import pkgutil
+
+    import gearsym
+
+    for m in pkgutil.iter_modules(gearsym.__path__):
+        importlib.import_module(f"gearsym.{m.name}")
+    for name in gearsym.__all__:
+        if name != "__version__":
+            obj = getattr(gearsym, name)
+            assert not isinstance(obj, type(gearsym)), f"gearsym.{name} is a module"

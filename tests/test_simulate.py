@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 import gearsym
 from gearsym.errors import InputError, SimulationError
-from gearsym.simulate import load_run, simulate, simulate_ensemble, solve_reference
+from gearsym.simulation import load_run, simulate, simulate_ensemble, solve_reference
 
 
 @pytest.fixture(scope="module")

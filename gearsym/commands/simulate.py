@@ -59,7 +59,7 @@ def parse_switches(items: list[str]) -> dict[str, float]:
 def run(args: argparse.Namespace) -> int:
     from ..errors import SimulationError
     from ..model import load_model
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     params = resolve_params(args)
     model = load_model(args.model, backend=args.backend)

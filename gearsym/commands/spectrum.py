@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..simulate import load_run
+    from ..simulation import load_run
     from ..spectra import find_peaks
     from . import emit_json
 
