@@ -209,3 +209,19 @@ def test_adaptive_references_agree_with_dop853(gear4, table1, method):
                             rtol=rtol, atol=rtol * 1e-2)
     scale = np.max(np.abs(ref.x), axis=0) + 1.0
     assert np.max(np.abs(other.x - ref.x) / scale) < 1e-7
+
+
+def test_hot_path_does_not_import_sympy():
+    # DESIGN: the generated artifacts are the interface; simulate, modes and ensembles must not
+    # pay for (or depend on) SymPy
+    import subprocess
+    import sys
+
+    code = ("import sys, gearsym\n"
+            "m = gearsym.load_model('gear4'); P = gearsym.load_params('table1')\n"
+            "r = gearsym.simulate(m, P, t_end=5); r.signal('u'); r.contact()\n"
+            "gearsym.modes(m, P); gearsym.simulate_ensemble(m, [P, P], t_end=1)\n"
+            "print('sympy' in sys.modules, 'gearsym.derivation' in sys.modules)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["False", "False"]
