@@ -169,6 +169,25 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
         ph_lines.append(f"    PH({2 * k + 1}) = cos({arg});")
         rot_lines.append(f"    ROT({2 * k}) = sin({pr.doprint(a)}*half_h);")
         rot_lines.append(f"    ROT({2 * k + 1}) = cos({pr.doprint(a)}*half_h);")
+    # the simple public call computes only what the right-hand side needs: the sin/cos its
+    # excitations use and the prepared parameters of those and of the state level
+    exc_used = [e for s_, e in lo.excitation if s_ in used]
+    ph_used = set().union(*[e.free_symbols for e in exc_used]) if exc_used else set()
+    ph_rhs_lines = []
+    pp_used = set(used)
+    for e in exc_used:
+        pp_used |= e.free_symbols
+    for k, ((a, b), (ss, cc)) in enumerate(zip(lo.phasors, lo.phasor_symbols, strict=True)):
+        arg = pr.doprint(a) + "*t" + ("" if b == 0 else " + " + pr.doprint(b))
+        if ss in ph_used:
+            ph_rhs_lines.append(f"    PH({2 * k}) = sin({arg});")
+        if cc in ph_used:
+            ph_rhs_lines.append(f"    PH({2 * k + 1}) = cos({arg});")
+        if ss in ph_used or cc in ph_used:
+            pp_used |= a.free_symbols | sp.sympify(b).free_symbols
+    pr = _Printer(_mapping(lo))
+    prep_rhs_body = _cse_block([(f"PP({i})", e) for i, (s_, e) in enumerate(lo.prepared)
+                                if s_ in pp_used], pr, "q")
 
     def fn(sig: str, body: list[str], macros: dict[str, str], loop: bool = False) -> str:
         d = "".join(f"#define {k} {val}\n" for k, val in macros.items())
@@ -202,6 +221,11 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
                + ", ".join(_c_string(n) for n in output_names) + "};\n\n")
     src.append(fn(f"void {v}_prepare(const double *p, double *pp)", prep_body,
                   {"P(i)": "p[i]", "PP(i)": "pp[i]"}))
+    src.append(fn(f"static void {v}_prepare_rhs(const double *p, double *pp)",
+                  ["    (void)p; (void)pp;"] + prep_rhs_body, {"P(i)": "p[i]", "PP(i)": "pp[i]"}))
+    src.append(fn(f"static void {v}_phasors_rhs(double t, const double *pp, double *ph)",
+                  ["    (void)t; (void)pp; (void)ph;"] + ph_rhs_lines,
+                  {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}))
     src.append(fn(f"void {v}_phasors(double t, const double *pp, double *ph)",
                   ph_lines + ["    (void)t; (void)pp; (void)ph;"] if not ph_lines else ph_lines,
                   {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}))
@@ -383,11 +407,12 @@ _RUNTIME = r"""
 /* ---------------------------------------------------------------- public simple calls */
 void @v@_rhs(double t, const double *x, const double *p, double *dxdt)
 {
+    /* only what the right-hand side needs (the prepared path shares the results) */
     double pp[@V@_NPP_], ph[@V@_NPH_], e[@V@_NE_];
-    @v@_prepare(p, pp);
-    @v@_phasors(t, pp, ph);
-    @v@_excite(t, ph, pp, e);
-    @v@_rhs_prepared(x, pp, e, dxdt);
+    @v@_prepare_rhs(p, pp);
+    @v@_phasors_rhs(t, pp, ph);
+    @v@_excite_rhs(t, ph, pp, e);
+    @v@_rhs_core(x, pp, e, dxdt);
 }
 
 void @v@_jac(double t, const double *x, const double *p, double *J)
