@@ -16,8 +16,10 @@ import json
 import os
 import re
 import shutil
+import site
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +32,7 @@ GENERATED = REPO / "generated"
 
 BUILD = """
 import sys
+import sysconfig
 from pathlib import Path
 from gearsym.derivation import derive as dv
 out = Path(sys.argv[1])
@@ -258,10 +261,20 @@ def test_non_editable_install_finds_the_artifacts(tmp_path, load_c, table1):
         ".ruff_cache", ".venv", "out", "reproduce-out", "*.so", "*.o"))
     venv = tmp_path / "venv"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
-    # --system-site-packages: NumPy, SymPy, CasADi (and pip) come from this interpreter
+    # NumPy, SymPy, CasADi, pip and setuptools come from the environment running the tests:
+    # --system-site-packages reaches only the *base* interpreter's packages when the tests run
+    # in a virtual environment (as in CI), so this environment's site directories are appended
+    # by a .pth file too (plain path lines: the .pth files there, e.g. the editable install of
+    # gearsym, are not processed, and the new venv's own site-packages comes first)
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip",
                     str(venv)], check=True, env=env)
     py = venv / "bin" / "python"
+    purelib = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        capture_output=True, text=True, check=True, env=env).stdout.strip()
+    outer = [d for d in dict.fromkeys([*site.getsitepackages(), sysconfig.get_path("purelib"),
+                                       sysconfig.get_path("platlib")]) if Path(d).is_dir()]
+    (Path(purelib) / "_test_outer_env.pth").write_text("".join(f"{d}\n" for d in outer))
     r = subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "--no-build-isolation",
                         "--quiet", "--disable-pip-version-check", str(src)],
                        capture_output=True, text=True, env=env, cwd=tmp_path)
@@ -272,10 +285,10 @@ def test_non_editable_install_finds_the_artifacts(tmp_path, load_c, table1):
                        env=env, cwd=elsewhere)
     assert r.returncode == 0, r.stderr
     info = json.loads(r.stdout)
-    site = venv.resolve()
+    here = venv.resolve()
     # the installed copy is used, not the checkout (the editable install is also visible)
-    assert Path(info["gearsym"]).resolve().is_relative_to(site), info["gearsym"]
-    assert Path(info["generated"]).resolve().is_relative_to(site), info["generated"]
+    assert Path(info["gearsym"]).resolve().is_relative_to(here), info["gearsym"]
+    assert Path(info["generated"]).resolve().is_relative_to(here), info["generated"]
     assert info["backend"] == "c"
     assert info["models"] == sorted(_manifest.manifest()["variants"])
     want = load_c("gear4").rhs(0.0, np.zeros(8), table1)

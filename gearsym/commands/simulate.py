@@ -88,7 +88,8 @@ def run(args: argparse.Namespace) -> int:
     for n, v in zip(r.state_names, r.x[-1], strict=True):
         print(f"  {n:12s} {v: .6g}")
     print(f"mesh: drive {c.fraction_drive:.1%}, gap {c.fraction_gap:.1%}, "
-          f"back {c.fraction_back:.1%}; {c.impacts} impacts; {c.regime}; "
+          f"back {c.fraction_back:.1%}; {c.impacts} impacts, {c.separations} separations "
+          f"({c.regime}); "
           f"max |mesh force| {abs(r.signal('mesh_force')).max():.4g} N")
     if "lambda2" in model.output_names:
         l2, l3 = abs(r.signal("lambda2")).max(), abs(r.signal("lambda3")).max()
