@@ -197,10 +197,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if debug:
             traceback.print_exc()
         return _fail(_one_line(err))
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         if debug:
             traceback.print_exc()
-        print(f"{PROG}: interrupted", file=sys.stderr)
+        what = _one_line(err) if err.args else ""
+        print(f"{PROG}: interrupted" + (f": {what}" if what else ""), file=sys.stderr)
         return 130
 
 

@@ -26,9 +26,14 @@ Example
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 import sys
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -43,6 +48,7 @@ __all__ = [
     "floquet",
     "floquet_from_monodromy",
     "stability_chart",
+    "load_chart",
 ]
 
 MatrixFunction = Callable[[float], np.ndarray]
@@ -341,6 +347,9 @@ class StabilityChart:
         Axis names for plots.
     n_failed : int
         Grid points whose monodromy failed (NaN).
+    n_pending : int
+        Grid points not computed yet (NaN): non-zero only for a chart loaded from the
+        checkpoint of an interrupted run.
     """
 
     x_values: np.ndarray
@@ -350,6 +359,7 @@ class StabilityChart:
     x_label: str
     y_label: str
     n_failed: int
+    n_pending: int = 0
 
     @property
     def stable(self) -> np.ndarray:
@@ -367,7 +377,16 @@ class StabilityChart:
             "x_label": self.x_label,
             "y_label": self.y_label,
             "n_failed": int(self.n_failed),
+            "n_pending": int(self.n_pending),
         }
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the chart to ``path`` (``.npz``; read it back with :func:`load_chart`)."""
+        computed = np.isfinite(self.spectral_radius)
+        # a NaN is a failed point, or a pending one when the chart is a partial checkpoint
+        done = np.ones_like(computed) if self.n_pending == 0 else computed
+        _write_chart(Path(path), "", self.x_values, self.y_values, self.spectral_radius,
+                     done, done & ~computed, self.tol, self.x_label, self.y_label)
 
     def plot(self, path: str | None = None, ax: Any = None) -> Any:
         """Colour map of ``log10 ρ`` (blue stable, red unstable) with the ``|μ| = 1`` contour.
@@ -423,8 +442,17 @@ def stability_chart(
     monodromy_fn: Callable[[Any, float], np.ndarray] | None = None,
     x_label: str = "x",
     y_label: str = "y",
+    checkpoint: str | os.PathLike[str] | None = None,
+    checkpoint_key: str = "",
+    checkpoint_every: float = 5.0,
 ) -> StabilityChart:
     """Spectral radius of the monodromy matrix on a grid of two parameters.
+
+    With ``checkpoint`` the chart is saved to that ``.npz`` file while it runs (every
+    ``checkpoint_every`` seconds, at the end, and when the run is interrupted or fails), and
+    a run that finds a checkpoint of the same chart there resumes from it: the points already
+    done are not computed again. The file of a finished run is the chart itself
+    (:func:`load_chart`).
 
     Parameters
     ----------
@@ -445,6 +473,14 @@ def stability_chart(
         ``monodromy_fn(system, period) -> M``, e.g. a compiled variational integrator.
     x_label, y_label : str
         Axis names for the plot.
+    checkpoint : path, optional
+        Checkpoint and result file (written atomically).
+    checkpoint_key : str
+        What else identifies the chart besides the grid, ``tol`` and the integration
+        settings (e.g. the model and its parameters): a checkpoint written with another key
+        is refused with :class:`~gearsym.errors.InputError`, never mixed in.
+    checkpoint_every : float
+        Seconds between checkpoint writes.
 
     Returns
     -------
@@ -458,6 +494,7 @@ def stability_chart(
     ys = np.asarray(y_values, dtype=float).ravel()
     if xs.size == 0 or ys.size == 0:
         raise InputError("x_values and y_values must not be empty")
+    default_monodromy = monodromy_fn is None
     if monodromy_fn is None:
         if method not in _METHODS:
             raise InputError(f"method must be one of {_METHODS}, not {method!r}")
@@ -466,22 +503,62 @@ def stability_chart(
             return monodromy(system, period, n_steps=n_steps, method=method, rtol=rtol)
 
     rho = np.full((xs.size, ys.size), np.nan)
-    failed = 0
-    with tqdm(
-        total=xs.size * ys.size, disable=not progress, file=sys.stderr, desc="Floquet"
-    ) as bar:
-        for i, x in enumerate(xs):
-            for j, y in enumerate(ys):
-                period = float(period_of(x, y))
-                try:
-                    M = np.asarray(monodromy_fn(build_A(x, y), period), dtype=float)
-                except SimulationError:
-                    M = None
-                if M is None or not np.all(np.isfinite(M)):
-                    failed += 1
-                else:
-                    rho[i, j] = floquet_from_monodromy(M, period, tol=tol).spectral_radius
-                bar.update(1)
+    done = np.zeros(rho.shape, dtype=bool)
+    failed = np.zeros(rho.shape, dtype=bool)
+    path = None if checkpoint is None else Path(checkpoint)
+    key = ""
+    if path is not None:
+        settings = {"grid": [xs.tolist(), ys.tolist()], "tol": float(tol),
+                    "labels": [x_label, y_label], "extra": checkpoint_key}
+        if default_monodromy:
+            settings["integration"] = [method, n_steps, float(rtol)]
+        key = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
+        if path.exists():
+            rho, done, failed = _resume_chart(path, key, rho.shape)
+            if done.all():
+                print(f"{path} holds this chart, complete: nothing to compute", file=sys.stderr)
+            elif done.any():
+                print(f"resuming {path}: {int(done.sum())} of {done.size} points done",
+                      file=sys.stderr)
+
+    def save() -> None:
+        if path is not None:
+            _write_chart(path, key, xs, ys, rho, done, failed, tol, x_label, y_label)
+
+    last = time.monotonic()
+    try:
+        with tqdm(
+            total=xs.size * ys.size, initial=int(done.sum()), disable=not progress,
+            file=sys.stderr, desc="Floquet",
+        ) as bar:
+            for i, x in enumerate(xs):
+                for j, y in enumerate(ys):
+                    if done[i, j]:
+                        continue
+                    period = float(period_of(x, y))
+                    try:
+                        M = np.asarray(monodromy_fn(build_A(x, y), period), dtype=float)
+                    except SimulationError:
+                        M = None
+                    if M is None or not np.all(np.isfinite(M)):
+                        failed[i, j] = True
+                    else:
+                        rho[i, j] = floquet_from_monodromy(M, period, tol=tol).spectral_radius
+                    done[i, j] = True
+                    bar.update(1)
+                    if path is not None and time.monotonic() - last > checkpoint_every:
+                        save()
+                        last = time.monotonic()
+    except KeyboardInterrupt:
+        if path is None:
+            raise
+        save()
+        raise KeyboardInterrupt(f"{int(done.sum())} of {done.size} points saved in {path}; "
+                                "run the same chart again to resume") from None
+    except BaseException:
+        save()
+        raise
+    save()
     return StabilityChart(
         x_values=xs,
         y_values=ys,
@@ -489,5 +566,68 @@ def stability_chart(
         tol=float(tol),
         x_label=x_label,
         y_label=y_label,
-        n_failed=failed,
+        n_failed=int(failed.sum()),
+    )
+
+
+_CHART_FORMAT = "gearsym-stability-chart-1"
+
+
+def _write_chart(path: Path, key: str, xs: np.ndarray, ys: np.ndarray, rho: np.ndarray,
+                 done: np.ndarray, failed: np.ndarray, tol: float, x_label: str,
+                 y_label: str) -> None:
+    """Write a (partial) chart atomically: a temporary file in the same folder, renamed."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, format=np.array(_CHART_FORMAT), key=np.array(key),
+                     x_values=xs, y_values=ys, spectral_radius=rho, done=done, failed=failed,
+                     tol=np.array(float(tol)), x_label=np.array(x_label),
+                     y_label=np.array(y_label))
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _read_chart(path: Path) -> dict[str, Any]:
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            data = {k: f[k] for k in f.files}
+    except (OSError, ValueError, EOFError) as err:
+        raise InputError(f"{path} is not a readable stability chart ({err})") from None
+    if str(data.get("format", "")) != _CHART_FORMAT:
+        raise InputError(f"{path} is not a gearsym stability chart")
+    return data
+
+
+def _resume_chart(path: Path, key: str,
+                  shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    data = _read_chart(path)
+    if str(data["key"]) != key or data["spectral_radius"].shape != shape:
+        raise InputError(f"{path} holds a different chart (grid, model, parameters or settings); "
+                         "remove it or choose another file to start afresh")
+    return (data["spectral_radius"].astype(float), data["done"].astype(bool),
+            data["failed"].astype(bool))
+
+
+def load_chart(path: str | os.PathLike[str]) -> StabilityChart:
+    """Read a chart written by :meth:`StabilityChart.save` or by a checkpointed
+    :func:`stability_chart` (finished or interrupted: ``n_pending`` counts the points an
+    interrupted run did not reach).
+
+    Raises
+    ------
+    InputError
+        The file is missing, unreadable or not a stability chart.
+    """
+    data = _read_chart(Path(path))
+    return StabilityChart(
+        x_values=data["x_values"].astype(float),
+        y_values=data["y_values"].astype(float),
+        spectral_radius=data["spectral_radius"].astype(float),
+        tol=float(data["tol"]),
+        x_label=str(data["x_label"]),
+        y_label=str(data["y_label"]),
+        n_failed=int(data["failed"].sum()),
+        n_pending=int((~data["done"]).sum()),
     )

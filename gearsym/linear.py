@@ -57,7 +57,9 @@ Example
 from __future__ import annotations
 
 import ctypes
+import json
 import math
+import os
 import sys
 import weakref
 from collections.abc import Mapping, Sequence
@@ -1873,7 +1875,8 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
                           x: tuple[str, float, float, int], y: tuple[str, float, float, int], *,
                           switches: Mapping[str, float] | None = None,
                           n_steps: int | None = None, tol: float = 1e-6,
-                          progress: bool = True) -> StabilityChart:
+                          progress: bool = True,
+                          checkpoint: str | os.PathLike[str] | None = None) -> StabilityChart:
     """Floquet stability chart of the model over two parameters (e.g. ``f_m`` and ``K_0``).
 
     Each grid point runs :func:`model_floquet` (periodic orbit by Newton, monodromy in C);
@@ -1891,6 +1894,10 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
         As :func:`model_floquet`.
     progress
         tqdm progress bar on stderr.
+    checkpoint
+        ``.npz`` file the chart is saved to while it runs; an interrupted chart resumes from
+        it (see :func:`gearsym.floquet.stability_chart`). The model, its options and backend,
+        the parameters and switches are part of the checkpoint's identity.
 
     Returns
     -------
@@ -1932,5 +1939,11 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
             raise SimulationError("the periodic orbit leaves contact")
         return res.reduced.monodromy
 
+    identity = json.dumps({"model": model.name, "options": model.options,
+                           "backend": model.backend,
+                           "params": {k: float(v) for k, v in base.items()},
+                           "switches": dict(switches or {}), "n_steps": n_steps},
+                          sort_keys=True, default=str)
     return stability_chart(build, period_of, xs, ys, progress=progress, tol=tol,
-                           monodromy_fn=mono, x_label=xn, y_label=yn)
+                           monodromy_fn=mono, x_label=xn, y_label=yn, checkpoint=checkpoint,
+                           checkpoint_key=identity)

@@ -26,6 +26,7 @@ from gearsym.errors import InputError, SimulationError
 from gearsym.floquet import (
     floquet,
     floquet_from_monodromy,
+    load_chart,
     monodromy,
     stability_chart,
 )
@@ -226,6 +227,69 @@ def test_stability_chart_closed_form_and_plug_in(tmp_path, capsys):
     chart.plot(path=str(tmp_path / "chart.png"))
     assert (tmp_path / "chart.png").stat().st_size > 0
     json.dumps(chart.to_dict())
+
+
+def test_interrupted_chart_resumes_from_its_checkpoint(tmp_path, capsys):
+    # A = diag(x, 2y), T = 1: ρ = exp(max(x, 2y)) (closed form); the plug-in monodromy counts
+    # its calls and is interrupted (Ctrl-C) at the 7th of 12 points
+    xs, ys = np.array([-0.5, 0.0, 0.3]), np.array([-0.4, -0.1, 0.2, 0.25])
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    expected = np.exp(np.maximum(X, 2 * Y))
+    calls = []
+
+    def expm_monodromy(system, period, stop_at=None):
+        calls.append(system)
+        if len(calls) == stop_at:
+            raise KeyboardInterrupt
+        if system[1, 1] == 0.5:
+            raise SimulationError("pretend failure at y = 0.25")
+        return scipy.linalg.expm(system * period)
+
+    def chart(key="", stop_at=None, file="chart.npz"):
+        return stability_chart(
+            lambda x, y: np.diag([x, 2.0 * y]), lambda x, y: 1.0, xs, ys, progress=False,
+            monodromy_fn=lambda s, T: expm_monodromy(s, T, stop_at), checkpoint=tmp_path / file,
+            checkpoint_key=key, checkpoint_every=0.0,
+        )  # fmt: skip
+
+    with pytest.raises(KeyboardInterrupt, match="6 of 12 points saved in .*chart.npz"):
+        chart(stop_at=7)
+    partial = load_chart(tmp_path / "chart.npz")
+    assert (partial.n_pending, partial.n_failed) == (6, 1)  # row 0 and row 1 up to y = -0.1
+    np.testing.assert_allclose(partial.spectral_radius[0, :3], expected[0, :3], rtol=1e-12)
+    assert np.isnan(partial.spectral_radius[1:, :]).sum() == 6 and not [
+        p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+    calls.clear()
+    full = chart()
+    assert len(calls) == 6  # only the points the interrupted run did not reach
+    assert "resuming" in capsys.readouterr().err and full.n_failed == 3
+    ok = ys != 0.25
+    np.testing.assert_allclose(full.spectral_radius[:, ok], expected[:, ok], rtol=1e-12)
+    assert np.isnan(full.spectral_radius[:, ~ok]).all()
+
+    calls.clear()
+    again = chart()  # the finished file is the chart: nothing is computed again
+    assert calls == [] and "complete" in capsys.readouterr().err
+    np.testing.assert_array_equal(again.spectral_radius, full.spectral_radius)
+    loaded = load_chart(tmp_path / "chart.npz")
+    assert (loaded.n_pending, loaded.n_failed) == (0, 3)
+    np.testing.assert_array_equal(loaded.spectral_radius, full.spectral_radius)
+
+    # a checkpoint of another chart is refused, never mixed in; the file is left as it was
+    before = (tmp_path / "chart.npz").read_bytes()
+    with pytest.raises(InputError, match="different chart"):
+        chart(key="another model")
+    assert (tmp_path / "chart.npz").read_bytes() == before
+    (tmp_path / "junk.npz").write_text("not a chart")
+    with pytest.raises(InputError, match="not a readable stability chart"):
+        chart(file="junk.npz")
+
+    # save/load round trip of a chart made without a checkpoint
+    full.save(tmp_path / "saved.npz")
+    back = load_chart(tmp_path / "saved.npz")
+    np.testing.assert_array_equal(back.spectral_radius, full.spectral_radius)
+    assert (back.n_failed, back.n_pending, back.x_label) == (3, 0, full.x_label)
 
 
 def test_mathieu_chart_and_multiplier_plot(tmp_path):

@@ -141,3 +141,37 @@ def test_cli_floquet(tmp_path):
     assert "stable at 4 of 4 points" in proc.stdout
     proc = _cli("floquet", "--chart", "f_m=0.4:0.6:2")
     assert proc.returncode == 2 and proc.stderr.startswith("gearsym: error: bad --chart")
+
+
+def test_cli_chart_interrupted_and_resumed(tmp_path, monkeypatch, capsys):
+    from gearsym.cli import main
+
+    chart = ["floquet", "--model", "gear4", "--chart", "f_m=0.4:0.6:2,K_0=0:2000:3",
+             "--no-progress"]
+    assert main(chart) == 0  # the reference: no checkpoint
+    reference = capsys.readouterr().out
+    real, calls = linear.model_floquet, []
+
+    def interrupted(*args, **kwargs):  # Ctrl-C during the 4th of 6 points
+        calls.append(1)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    out = tmp_path / "chart.npz"
+    monkeypatch.setattr(linear, "model_floquet", interrupted)
+    assert main([*chart, "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == (f"gearsym: interrupted: 3 of 6 points saved in {out}; "
+                           "run the same chart again to resume")
+    assert gearsym.floquet.load_chart(out).n_pending == 3
+
+    calls.clear()
+    assert main([*chart, "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert len(calls) == 3 and "resuming" in captured.err
+    assert captured.out == reference  # the resumed chart is the uninterrupted one
+    # another parameter set must not reuse this chart's file
+    assert main([*chart, "--out", str(out), "--set", "K_h=2.0"]) == 2
+    assert "holds a different chart" in capsys.readouterr().err
+    assert main(["floquet", "--model", "gear4", "--out", str(out)]) == 2

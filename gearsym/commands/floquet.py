@@ -2,7 +2,8 @@
 
 Without ``--chart``: multipliers and verdict at one parameter set. With
 ``--chart NAME=START:STOP:N,NAME=START:STOP:N``: the spectral radius over a grid of two
-parameters (e.g. ``f_m=0.05:2:30,K_0=0:8e3:20``).
+parameters (e.g. ``f_m=0.05:2:30,K_0=0:8e3:20``); ``--out FILE.npz`` saves it and makes an
+interrupted chart resumable.
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="RK4 steps per period (default: |h lambda_max| <= 0.02)")
     parser.add_argument("--plot", metavar="FILE.png",
                         help="plot the multipliers (or the chart)")
+    parser.add_argument("--out", metavar="FILE.npz",
+                        help="save the chart; it is also the checkpoint while the chart runs: "
+                             "run the same command again to resume an interrupted chart")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -40,7 +44,10 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"bad --chart {args.chart!r}: expected NAME=A:B:N,NAME=A:B:N")
         xa, ya = (parse_sweep(s, "--chart") for s in parts)
         chart = model_stability_chart(model, params, xa, ya, switches=switches,
-                                      n_steps=args.steps, progress=not args.no_progress)
+                                      n_steps=args.steps, progress=not args.no_progress,
+                                      checkpoint=args.out)
+        if args.out:
+            print(f"saved {args.out}", file=sys.stderr)
         if args.plot:
             chart.plot(args.plot)
             print(f"plotted {args.plot}", file=sys.stderr)
@@ -56,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
         stable = chart.stable
         print(f"stable at {int(stable.sum())} of {stable.size} points")
         return 0
+    if args.out:
+        raise InputError("--out saves a stability chart: use it with --chart")
     res = model_floquet(model, params, switches=switches, n_steps=args.steps)
     if args.plot:
         res.plot(args.plot)
