@@ -350,6 +350,8 @@ _HEADER_DOC = r""" *
  *   @v@_rhs(t, x, p, dxdt)     dx/dt at (t, x) for parameters p             (binding ABI)
  *   @v@_jac(t, x, p, J)        J = d(dx/dt)/dx, @V@_NX x @V@_NX, row-major  (binding ABI)
  *   @v@_out(t, x, p, y)        derived outputs y (mesh deflection, force, energies, ...)
+ *   @v@_out_n(n, t, x, p, y)   the outputs at n points (t[n], x: n x NX, y: n x NY), the
+ *                              parameters prepared once
  * Fast path (what the integrators use): parameters are prepared once, time signals once per
  * distinct time, from phasors (sin, cos pairs) that a fixed-step loop advances by rotation:
  *   @v@_prepare(p, pp)          pp[@V@_NPP] <- parameter-only subexpressions
@@ -383,6 +385,7 @@ extern const char *const @v@_output_names[@V@_NY];
 void @v@_rhs(double t, const double *x, const double *p, double *dxdt);
 void @v@_jac(double t, const double *x, const double *p, double *J);
 void @v@_out(double t, const double *x, const double *p, double *y);
+void @v@_out_n(long n, const double *t, const double *x, const double *p, double *y);
 
 void @v@_prepare(const double *p, double *pp);
 void @v@_phasors(double t, const double *pp, double *ph);
@@ -431,6 +434,18 @@ void @v@_out(double t, const double *x, const double *p, double *y)
     @v@_phasors(t, pp, ph);
     @v@_excite(t, ph, pp, e);
     @v@_out_prepared(x, pp, e, y);
+}
+
+void @v@_out_n(long n, const double *t, const double *x, const double *p, double *y)
+{
+    double pp[@V@_NPP_], ph[@V@_NPH_], e[@V@_NE_];
+    long i;
+    @v@_prepare(p, pp);
+    for (i = 0; i < n; ++i) {
+        @v@_phasors(t[i], pp, ph);
+        @v@_excite(t[i], ph, pp, e);
+        @v@_out_prepared(x + i * @V@_NX, pp, e, y + i * @V@_NY);
+    }
 }
 
 int @v@_mesh_index(void) { return @V@_Y_U; }

@@ -174,6 +174,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             module = _load_command(verb)
             module.add_arguments(verbs[verb])
             args = parser.parse_args(args_list)
+            from .commands import check_output_paths
+
+            check_output_paths(verb, args)
             rc = module.run(args)
             return 0 if rc is None else int(rc)
         except SystemExit as exc:  # --help, --version, or a command calling sys.exit

@@ -130,6 +130,9 @@ class ContactStats:
         ``"never in contact"`` (see the module docstring).
     contact_sides : str
         ``"drive"``, ``"back"``, ``"both"`` or ``"none"``: the sides that were in contact.
+    resolution : float
+        The longest interval between the samples analysed: an excursion shorter than this
+        may be missed (a run's :meth:`~gearsym.simulation.Run.contact` analyses every step).
     """
 
     sigma: float
@@ -149,6 +152,7 @@ class ContactStats:
     separation_sides: np.ndarray
     regime: str
     contact_sides: str
+    resolution: float = float("nan")
 
     @property
     def duration(self) -> float:
@@ -297,6 +301,7 @@ def contact_diagnostics(
         separation_sides=sep_side,
         regime=regime,
         contact_sides=contact_sides,
+        resolution=float(h.max()),
     )
 
 

@@ -31,6 +31,7 @@ import json
 import os
 import sys
 import time
+import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -409,20 +410,26 @@ class StabilityChart:
         lo = float(finite.min()) if finite.size else -1.0
         hi = float(finite.max()) if finite.size else 1.0
         lo, hi = min(lo, -1e-3), max(hi, 1e-3)
+        # failed points: grey, distinct from the white of |μ| ≈ 1
+        cmap = matplotlib.colormaps["RdBu_r"].with_extremes(bad="0.55")
         mesh = ax.pcolormesh(
             self.x_values,
             self.y_values,
             np.ma.masked_invalid(z),
             shading="nearest",
-            cmap="RdBu_r",
+            cmap=cmap,
             norm=TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=hi),
         )
         fig.colorbar(mesh, ax=ax, label="log10 spectral radius")
         if finite.size and finite.min() < 0 < finite.max() and min(z.shape) > 1:
             ax.contour(self.x_values, self.y_values, z, levels=[0.0], colors="k", linewidths=1)
-        ax.set_xlabel(self.x_label)
-        ax.set_ylabel(self.y_label)
-        ax.set_title("Floquet stability chart (|μ| = 1 in black)")
+        from .units import label
+
+        ax.set_xlabel(label(self.x_label))
+        ax.set_ylabel(label(self.y_label))
+        failed = int(np.isnan(self.spectral_radius).sum())
+        ax.set_title("Floquet stability chart (|μ| = 1 in black"
+                     + (f"; grey: {failed} point(s) without a result)" if failed else ")"))
         if path is not None:
             fig.savefig(path, dpi=120, bbox_inches="tight")
         return ax
@@ -593,8 +600,9 @@ def _read_chart(path: Path) -> dict[str, Any]:
     try:
         with np.load(path, allow_pickle=False) as f:
             data = {k: f[k] for k in f.files}
-    except (OSError, ValueError, EOFError) as err:
-        raise InputError(f"{path} is not a readable stability chart ({err})") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        why = "pickled objects" if "pickled" in str(err) else " ".join(str(err).split())
+        raise InputError(f"{path} is not a readable stability chart ({why})") from None
     if str(data.get("format", "")) != _CHART_FORMAT:
         raise InputError(f"{path} is not a gearsym stability chart")
     return data

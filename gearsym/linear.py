@@ -805,6 +805,18 @@ class Modes:
     def n_modes(self) -> int:
         return len(self.frequencies_hz)
 
+    @property
+    def unstable_eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of ``A`` with a positive real part (beyond rounding): growing motion."""
+        lam = np.asarray(self.eigenvalues)
+        tol = 1e-9 * max(1.0, float(np.abs(lam).max())) if lam.size else 0.0
+        return lam[lam.real > tol]
+
+    @property
+    def stable(self) -> bool:
+        """No eigenvalue with a positive real part (a rigid-body λ = 0 is allowed)."""
+        return self.unstable_eigenvalues.size == 0
+
     def describe(self, i: int) -> str:
         """One-line description of oscillatory mode ``i`` (participation, dominant energy)."""
         text = _describe(self.shapes[:, i], self.coordinates)
@@ -819,9 +831,10 @@ class Modes:
         lines = [f"{self.model}: {self.n_modes} oscillatory modes"]
         lines.append(f"{'#':>2}  {'f [Hz]':>11}  {'zeta':>9}  {'f_d [Hz]':>11}  shape")
         for i in range(self.n_modes):
+            flag = "  UNSTABLE (zeta < 0: grows)" if self.damping_ratios[i] < 0 else ""
             lines.append(f"{i + 1:>2}  {self.frequencies_hz[i]:11.5g}  "
                          f"{self.damping_ratios[i]:9.3g}  {self.damped_frequencies_hz[i]:11.5g}"
-                         f"  {self.describe(i)}")
+                         f"  {self.describe(i)}{flag}")
         for r in self.rigid_body:
             lines.append(f"rigid body: lambda = {r['eigenvalue']:.4g} 1/s ({r['description']})")
         for r in self.overdamped:
@@ -832,6 +845,10 @@ class Modes:
         how = "K phi = w^2 M phi" if self.mass_matrix is not None else "eigenvalues of M^-1 K"
         lines.append(f"undamped ({how}): {und} Hz")
         lines.append(self.energy_note)
+        bad = self.unstable_eigenvalues
+        lines.append("stability: no eigenvalue with a positive real part" if self.stable else
+                     f"stability: UNSTABLE, {bad.size} eigenvalue(s) with a positive real part ("
+                     + ", ".join(f"{z.real:.3g}{z.imag:+.3g}j" for z in bad) + " 1/s)")
         return "\n".join(lines)
 
     def to_dict(self) -> dict[str, Any]:
@@ -865,6 +882,8 @@ class Modes:
             "stiffness_matrix": self.stiffness_matrix.tolist(),
             "damping_matrix": self.damping_matrix.tolist(),
             "energy_note": self.energy_note,
+            "stable": self.stable,
+            "unstable_eigenvalues": _complex_json(self.unstable_eigenvalues),
             "operating_point": self.operating_point.to_dict(),
         }
 
@@ -894,6 +913,8 @@ class Modes:
             ax.axhline(0, color="0.6", lw=0.6)
             ax.set_xticks(pos, self.coordinates, rotation=45, fontsize=8)
             ax.set_ylim(-1.1, 1.1)
+            if i % ncol == 0:
+                ax.set_ylabel("normalised amplitude", fontsize=8)
             ax.set_title(f"mode {i + 1}: {self.frequencies_hz[i]:.4g} Hz, "
                          f"zeta = {self.damping_ratios[i]:.2g}", fontsize=9)
         axes.flat[0].legend(fontsize=7, loc="lower left")
@@ -1230,6 +1251,13 @@ class Campbell:
                          f"{self.parameter} = {c['value']:.5g}")
         for f in self.failures:
             lines.append(f"failed at {self.parameter} = {f['value']:.5g}: {f['message']}")
+        with np.errstate(invalid="ignore"):
+            neg = self.damping_ratios < 0
+        for i in np.flatnonzero(neg.any(axis=0)):
+            at = self.values[neg[:, i]]
+            lines.append(f"mode {i + 1} is UNSTABLE (zeta < 0) at {neg[:, i].sum()} of "
+                         f"{len(self.values)} values, {self.parameter} = {at.min():.5g} ... "
+                         f"{at.max():.5g}")
         return "\n".join(lines)
 
     def plot(self, path: str | None = None) -> Any:
@@ -1259,7 +1287,9 @@ class Campbell:
         ax_f.legend(fontsize=7, ncol=2)
         ax_f.set_title(f"{self.model}: Campbell diagram over {self.parameter}")
         ax_z.set_ylabel("damping ratio")
-        ax_z.set_xlabel(self.parameter)
+        from .units import label
+
+        ax_z.set_xlabel(label(self.parameter))
         fig.tight_layout()
         if path is not None:
             fig.savefig(path, dpi=120, bbox_inches="tight")
@@ -1350,7 +1380,7 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
         raise InputError(f"cannot sweep {name!r}: {model.name} has no such parameter")
     nsteps = int(nsteps)
     if nsteps < 2:
-        raise InputError(f"a sweep needs at least 2 steps, got {nsteps}")
+        raise InputError(f"a sweep needs at least 2 points, got {nsteps}")
     values = np.linspace(float(start), float(stop), nsteps)
     freqs: list[np.ndarray | None] = []
     zetas: list[np.ndarray | None] = []
@@ -1358,6 +1388,8 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
     lines: dict[str, list[float]] = {}
     failures = []
     base = dict(params.items()) if not hasattr(params, "replace") else params
+    for v in (values[0], values[-1]):  # bad switches or values fail here, before the bar
+        model.pack(_with(base, **{name: float(v)}), switches)
     for v in tqdm(values, disable=not progress, file=sys.stderr, desc=f"Campbell {name}"):
         step_params = _with(base, **{name: float(v)})
         for k, val in _excitation_lines(model, model.pack(step_params, switches)).items():
@@ -1714,10 +1746,19 @@ class ModelFloquet:
         return ax
 
 
-def _default_steps(model: Model, x: np.ndarray, p: np.ndarray, period: float, t0: float) -> int:
+def _lambda_max(model: Model, x: np.ndarray, p: np.ndarray, period: float, t0: float) -> float:
+    """Largest |eigenvalue| of the Jacobian over one period (16 points)."""
     ts = t0 + period * np.arange(16) / 16
-    lam = max(float(np.abs(np.linalg.eigvals(model.jac(t, x, p))).max()) for t in ts)
+    return max(float(np.abs(np.linalg.eigvals(model.jac(t, x, p))).max()) for t in ts)
+
+
+def _default_steps(model: Model, x: np.ndarray, p: np.ndarray, period: float, t0: float) -> int:
+    lam = _lambda_max(model, x, p, period, t0)
     return max(_RK4_MIN_STEPS, int(np.ceil(period * lam / _RK4_H_LAMBDA)))
+
+
+#: RK4's stability limit on the imaginary axis is |h λ| = 2√2 ≈ 2.83
+_RK4_STABLE_H_LAMBDA = 2.8
 
 
 def _newton_orbit(model: Model, p: np.ndarray, x0: np.ndarray, omega: float,
@@ -1812,6 +1853,15 @@ def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *,
     steps = int(n_steps) if n_steps is not None else _default_steps(model, op.x, pp, period, t0)
     if steps < 1:
         raise InputError(f"n_steps must be at least 1, got {steps}")
+    if n_steps is not None:
+        h_lam = period / steps * _lambda_max(model, op.x, pp, period, t0)
+        if h_lam > _RK4_STABLE_H_LAMBDA:
+            need = _default_steps(model, op.x, pp, period, t0)
+            raise InputError(
+                f"{steps} RK4 steps per period are beyond RK4's stability limit "
+                f"(h |lambda|max = {h_lam:.3g} > {_RK4_STABLE_H_LAMBDA}): the multipliers would "
+                f"be meaningless; use at least {math.ceil(steps * h_lam / _RK4_STABLE_H_LAMBDA)}"
+                f" steps (the default, {need}, keeps h |lambda|max <= {_RK4_H_LAMBDA})")
     d = op.rigid_direction
     v = None if d is None else np.concatenate([d, np.zeros(n)])
     ik0, ikm = _param_index(model, "K_0"), _param_index(model, "K_m0")

@@ -129,7 +129,7 @@ def plot_mac(
                 colour = "white" if mac[i, j] > 0.6 else "black"
                 ax.text(j, i, f"{mac[i, j]:.2f}", ha="center", va="center", color=colour,
                         fontsize=8)  # fmt: skip
-    ax.set_xticks(range(mb), labels_b)
+    ax.set_xticks(range(mb), labels_b, rotation=45, ha="right", rotation_mode="anchor")
     ax.set_yticks(range(ma), labels_a)
     ax.set_xlabel("modes b")
     ax.set_ylabel("modes a")

@@ -168,9 +168,12 @@ class Model:
         p = self.pack(p)
         ny = len(self.output_names)
         if self._lib is not None:
+            if x.shape != (len(t), self.nx):
+                raise ModelError(f"{self.name}: outputs need x of shape ({len(t)}, {self.nx}), "
+                                 f"got {x.shape}")
+            t = np.ascontiguousarray(t)
             y = np.empty((len(t), ny))
-            for i in range(len(t)):
-                self._lib_out(ctypes.c_double(t[i]), _ptr(x[i]), _ptr(p), _ptr(y[i]))
+            self.cfunc("out_n")(len(t), _ptr(t), _ptr(x), _ptr(p), _ptr(y))
         else:
             f = self._ca["out"].map(len(t))
             y = np.asarray(f(t[None, :], x.T, np.repeat(p[:, None], len(t), 1))).T
@@ -208,7 +211,8 @@ def _declare(lib: ctypes.CDLL, prefix: str) -> None:
     d, L, i = ctypes.c_double, ctypes.c_long, ctypes.c_int
     sig = {
         "rhs": (None, [d, _DP, _DP, _DP]), "jac": (None, [d, _DP, _DP, _DP]),
-        "out": (None, [d, _DP, _DP, _DP]), "rk4_step": (None, [d, d, _DP, _DP]),
+        "out": (None, [d, _DP, _DP, _DP]), "out_n": (None, [L, _DP, _DP, _DP, _DP]),
+        "rk4_step": (None, [d, d, _DP, _DP]),
         "rk4": (L, [d, d, L, L, _DP, _DP, _DP]),
         "rk4_events": (L, [d, d, L, L, _DP, _DP, _DP, _LP]),
         "rk4_ensemble": (L, [L, d, d, L, L, _DP, _DP, _DP, _LP, i]),

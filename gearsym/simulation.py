@@ -26,6 +26,7 @@ import csv
 import ctypes
 import json
 import time
+import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +36,7 @@ import numpy as np
 
 from .errors import InputError, ModelError, SimulationError
 from .model import Model, load_model
+from .units import label
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LP = ctypes.POINTER(ctypes.c_long)
@@ -77,6 +79,10 @@ class Run:
     stats: dict[str, Any] = field(default_factory=dict)
     _signals: dict[str, np.ndarray] | None = field(default=None, repr=False)
     _model: Model | None = field(default=None, repr=False)
+    #: every step of a fixed-step run (states, or the mesh deflection u once computed), for
+    #: contact diagnostics that do not miss what happens between the stored samples
+    _x_steps: np.ndarray | None = field(default=None, repr=False)
+    _u_steps: np.ndarray | None = field(default=None, repr=False)
 
     # ------------------------------------------------------------------ signals
     def _load_model(self) -> Model:
@@ -115,21 +121,44 @@ class Run:
         """The rates q̇ (the second half of the state)."""
         return self.x[:, self.x.shape[1] // 2:]
 
+    def u_steps(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(t, u)`` at every integration step of a fixed-step run, or None (adaptive
+        methods, runs too long to keep every step, CSV files)."""
+        if self._u_steps is None and self._x_steps is not None:
+            m = self._load_model()
+            t = self.t[0] + self.dt * np.arange(len(self._x_steps))
+            p = np.array([self.params[n] for n in m.param_names])
+            self._u_steps = m.outputs(t, self._x_steps, p)["u"]
+            self._x_steps = None
+        if self._u_steps is None:
+            return None
+        return self.t[0] + self.dt * np.arange(len(self._u_steps)), self._u_steps
+
     def contact(self, discard: float = 0.0) -> Any:
-        """Contact diagnostics (:func:`gearsym.contact.contact_diagnostics`) of the run."""
+        """Contact diagnostics (:func:`gearsym.contact.contact_diagnostics`) of the run.
+
+        For fixed-step runs every integration step is analysed, not only the stored samples,
+        so that no contact loss or impact between samples is missed (``resolution`` of the
+        result says what was analysed).
+        """
         from .contact import contact_diagnostics
 
-        return contact_diagnostics(self.t, self.signal("u"), self.params["sigma"],
-                                   discard=discard)
+        steps = self.u_steps()
+        t, u = steps if steps is not None else (self.t, self.signal("u"))
+        return contact_diagnostics(t, u, self.params["sigma"], discard=discard)
 
     def spectrum(self, name: str, discard: float = 0.0, **kw: Any) -> Any:
-        """Amplitude spectrum of a signal (uniform sampling required)."""
+        """Amplitude spectrum of a signal (uniform sampling required; a shorter last interval,
+        which ends the record at ``t_end``, is left out)."""
         from .spectra import amplitude_spectrum
 
+        y = self.signal(name)
         dts = np.diff(self.t)
+        if len(dts) > 1 and dts[-1] < dts[0] * (1 - 1e-9):
+            dts, y = dts[:-1], y[:-1]
         if len(dts) == 0 or not np.allclose(dts, dts[0], rtol=1e-9, atol=0):
             raise InputError("the spectrum needs uniformly sampled data (use a fixed-step run)")
-        return amplitude_spectrum(self.signal(name), float(dts[0]), discard=discard, **kw)
+        return amplitude_spectrum(y, float(dts[0]), discard=discard, **kw)
 
     # ------------------------------------------------------------------ I/O
     def to_dict(self, samples: bool = True) -> dict[str, Any]:
@@ -144,8 +173,8 @@ class Run:
             "stats": self.stats,
         }
         if samples:
-            d["t"] = self.t
-            d["x"] = self.x
+            d["t"] = self.t.tolist()
+            d["x"] = self.x.tolist()
         return d
 
     def save(self, path: str | Path) -> Path:
@@ -153,7 +182,9 @@ class Run:
         path = Path(path)
         meta = self.to_dict(samples=False)
         if path.suffix == ".npz":
-            np.savez_compressed(path, t=self.t, x=self.x, meta=json.dumps(meta))
+            steps = self.u_steps()
+            extra = {} if steps is None else {"u_steps": steps[1]}
+            np.savez_compressed(path, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
         elif path.suffix == ".csv":
             with open(path, "w", newline="") as fh:
                 fh.write("# gearsym run " + json.dumps(meta) + "\n")
@@ -177,7 +208,7 @@ class Run:
         axes = np.atleast_1d(axes)
         for ax, n in zip(axes, names, strict=True):
             ax.plot(self.t, self.signal(n), lw=0.8)
-            ax.set_ylabel(n)
+            ax.set_ylabel(label(n))
             ax.grid(alpha=0.3)
             if n == "u":
                 s = self.params["sigma"]
@@ -195,6 +226,8 @@ class Run:
 def load_run(path: str | Path) -> Run:
     """Read a run saved by :meth:`Run.save` (``.npz`` or ``.csv``)."""
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path} is a directory, not a run file")
     if not path.is_file():
         raise InputError(f"no such file: {path}")
     try:
@@ -202,6 +235,7 @@ def load_run(path: str | Path) -> Run:
             with np.load(path, allow_pickle=False) as z:
                 meta = json.loads(str(z["meta"]))
                 t, x = z["t"], z["x"]
+                u_steps = z["u_steps"] if "u_steps" in z.files else None
         elif path.suffix == ".csv":
             with open(path) as fh:
                 first = fh.readline()
@@ -210,13 +244,22 @@ def load_run(path: str | Path) -> Run:
                 meta = json.loads(first[len("# gearsym run "):])
                 data = np.loadtxt(fh, delimiter=",", skiprows=1, ndmin=2)
             t, x = data[:, 0], data[:, 1:]
+            u_steps = None
         else:
             raise InputError(f"cannot read {path.name!r}: use a .npz or .csv file")
-    except (ValueError, KeyError, OSError) as err:
-        raise InputError(f"cannot read run {path}: {err}") from err
+    except (ValueError, KeyError, OSError, EOFError, zipfile.BadZipFile) as err:
+        what = ("not a gearsym run (it holds pickled objects)" if "pickled" in str(err)
+                else _one_line(err))
+        raise InputError(f"cannot read run {path}: {what}") from None
+    if x.ndim != 2 or t.shape != (x.shape[0],) or len(meta.get("state_names", ())) != x.shape[1]:
+        raise InputError(f"cannot read run {path}: inconsistent shapes t {t.shape}, x {x.shape}")
     return Run(t, x, tuple(meta["state_names"]), meta["model"], meta["params"],
                meta.get("method", "rk4"), meta.get("dt", float("nan")), meta.get("success", True),
-               meta.get("message", ""), meta.get("stats", {}))
+               meta.get("message", ""), meta.get("stats", {}), _u_steps=u_steps)
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
 
 
 # ---------------------------------------------------------------------------------------------
@@ -285,7 +328,8 @@ def simulate(model: Model | str, params: Mapping[str, float] | np.ndarray, t_end
         parameter mapping (:func:`gearsym.load_params`) or packed vector.
     t_end, dt, every
         end time [s], step [s] (fixed-step methods; the sampling interval of the output is
-        ``every * dt`` for all methods), store every ``every``-th state.
+        ``every * dt`` for all methods), store every ``every``-th state
+        and the state at ``t_end``; ``t_end - t0`` must be a whole number of steps ``dt``.
     x0
         initial state: array, mapping name → value, or None (rest, zeros).
     method
@@ -307,6 +351,26 @@ def simulate(model: Model | str, params: Mapping[str, float] | np.ndarray, t_end
     model = _resolve_model(model)
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    n_steps, every = _time_grid(t0, t_end, dt, every)
+    p = model.pack(params, switches)
+    x = _x0(model, x0)
+    _check_aero(model, p, x)
+    t_start = time.perf_counter()
+    if method in ("rk4", "rk4-events"):
+        run = _fixed_step(model, p, x, t0, dt, n_steps, every, method)
+    else:
+        run = _adaptive(model, p, x, t0, dt, _sample_steps(n_steps, every), method, rtol, atol)
+    run.stats["wall_time_s"] = time.perf_counter() - t_start
+    return run
+
+
+#: a fixed-step run keeps every step (for its contact diagnostics) up to this many bytes
+_STEPS_BYTES = 64 * 2**20
+
+
+def _time_grid(t0: float, t_end: float, dt: float, every: int) -> tuple[int, int]:
+    """``(n_steps, every)`` of a run from ``t0`` to ``t_end`` in steps of ``dt``; refuses a
+    span that is not a whole number of steps (the run would silently end elsewhere)."""
     for name, v in (("t_end", t_end), ("dt", dt), ("t0", t0)):
         if not np.isfinite(v):
             raise InputError(f"{name} must be finite, got {v!r}")
@@ -317,46 +381,70 @@ def simulate(model: Model | str, params: Mapping[str, float] | np.ndarray, t_end
     if int(every) != every or every < 1:
         raise InputError(f"every must be a positive integer, got {every!r}")
     every = int(every)
-    p = model.pack(params, switches)
-    x = _x0(model, x0)
-    _check_aero(model, p, x)
-    n_steps = int(round((t_end - t0) / dt))
-    if n_steps < 1:
-        raise InputError("t_end - t0 is shorter than one step dt")
-    t_start = time.perf_counter()
-    if method in ("rk4", "rk4-events"):
-        run = _fixed_step(model, p, x, t0, dt, n_steps, every, method)
-    else:
-        run = _adaptive(model, p, x, t0, dt * every, n_steps // every, method, rtol, atol)
-    run.stats["wall_time_s"] = time.perf_counter() - t_start
-    return run
+    return _n_steps(t0, t_end, dt), every
+
+
+def _n_steps(t0: float, t_end: float, dt: float) -> int:
+    span = t_end - t0
+    ratio = span / dt
+    if not np.isfinite(ratio) or ratio > 2**53:
+        raise InputError(f"(t_end - t0)/dt = {ratio:g} steps: too many (dt = {dt:g} s)")
+    n = int(round(ratio))
+    if n < 1:
+        raise InputError(f"t_end - t0 = {span:g} s is shorter than one step dt = {dt:g} s")
+    if abs(n * dt - span) > 1e-9 * span:
+        raise InputError(f"t_end - t0 = {span:g} s is not a whole number of steps of "
+                         f"dt = {dt:g} s ({ratio:.6g}): choose t_end = {t0 + n * dt:g}, "
+                         f"or a dt that divides the span")
+    return n
+
+
+def _sample_steps(n_steps: int, every: int) -> np.ndarray:
+    """Step indices of the stored samples: 0, every, 2·every, …, and always the last step."""
+    idx = np.arange(0, n_steps + 1, every)
+    return idx if idx[-1] == n_steps else np.append(idx, n_steps)
 
 
 def _fixed_step(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float,
                 n_steps: int, every: int, method: str) -> Run:
-    rows = n_steps // every + 1
-    out = np.empty((rows, model.nx))
+    idx = _sample_steps(n_steps, every)
+    keep_all = model.backend == "c" and (n_steps + 1) * model.nx * 8 <= _STEPS_BYTES
+    k = 1 if keep_all else every  # the stride the integrator stores
+    # the integrator stores 1 + n_steps // k rows; one more for the final state if needed
+    out = np.empty((n_steps // k + 1 + (n_steps % k > 0), model.nx))
     xw = x.copy()
     stats: dict[str, Any] = {"n_steps": n_steps}
     if model.backend == "c":
         if method == "rk4":
-            done = model.cfunc("rk4")(t0, dt, n_steps, every, _ptr(xw), _ptr(p), _ptr(out))
+            done = model.cfunc("rk4")(t0, dt, n_steps, k, _ptr(xw), _ptr(p), _ptr(out))
         else:
             nev = ctypes.c_long(0)
-            done = model.cfunc("rk4_events")(t0, dt, n_steps, every, _ptr(xw), _ptr(p),
+            done = model.cfunc("rk4_events")(t0, dt, n_steps, k, _ptr(xw), _ptr(p),
                                              _ptr(out), ctypes.byref(nev))
             stats["n_events"] = int(nev.value)
     else:
         if method == "rk4-events":
             raise ModelError("rk4-events needs the C backend (no working C compiler)")
-        done = _casadi_rk4(model, p, xw, t0, dt, n_steps, every, out)
-    t = t0 + dt * every * np.arange(rows)
-    if done < n_steps:
-        kept = done // every + 1
-        raise _divergence(model, t[:kept], out[:kept], done, t0 + (done + 1) * dt, xw, p,
-                          method, dt)
-    return Run(t, out, model.state_names, model.name, _param_dict(model, p), method, dt,
-               stats=stats, _model=model)
+        whole = n_steps - n_steps % every
+        done = _casadi_rk4(model, p, xw, t0, dt, whole, every, out[: whole // every + 1])
+        if done == whole < n_steps:  # the last, shorter output interval
+            tail = np.empty((2, model.nx))
+            rest = n_steps - whole
+            done += _casadi_rk4(model, p, xw, t0 + whole * dt, dt, rest, rest, tail)
+    finished = done >= n_steps
+    if keep_all:
+        steps = idx[idx <= done]
+        x_out = out[steps]
+    else:
+        steps = idx[idx <= (done if finished else done - done % every)]
+        x_out = out[: len(steps)].copy()
+        if finished and n_steps % every:
+            x_out[-1] = xw  # the final state, after the last whole output interval
+    t = t0 + dt * steps
+    if not finished:
+        raise _divergence(model, t, x_out, done, t0 + (done + 1) * dt, xw, p, method, dt)
+    return Run(t, x_out, model.state_names, model.name, _param_dict(model, p), method, dt,
+               stats=stats, _model=model, _x_steps=out if keep_all else None)
 
 
 def _casadi_rk4(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float,
@@ -400,9 +488,9 @@ def _casadi_rk4(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float
     return n_steps
 
 
-def _adaptive(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt_out: float,
-              n_out: int, method: str, rtol: float, atol: float) -> Run:
-    t_eval = t0 + dt_out * np.arange(n_out + 1)
+def _adaptive(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float,
+              steps: np.ndarray, method: str, rtol: float, atol: float) -> Run:
+    t_eval = t0 + dt * steps
     if method == "cvodes":
         import casadi as ca
 
@@ -475,9 +563,11 @@ class EnsembleRun:
                    "rk4", self.dt, bool(self.status[i] == self.stats.get("n_steps")))
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (arrays as lists): status, sample times and final states."""
         return {"model": self.model, "dt": self.dt, "n_members": int(self.x.shape[0]),
-                "status": self.status, "stats": self.stats, "t": self.t,
-                "final_states": self.x[:, -1, :]}
+                "state_names": list(self.state_names), "status": self.status.tolist(),
+                "stats": self.stats, "t": self.t.tolist(),
+                "final_states": self.x[:, -1, :].tolist()}
 
 
 def simulate_ensemble(model: Model | str, params: Sequence[Mapping[str, float]] | np.ndarray,
@@ -486,8 +576,9 @@ def simulate_ensemble(model: Model | str, params: Sequence[Mapping[str, float]] 
                       switches: Mapping[str, float] | None = None) -> EnsembleRun:
     """Integrate many parameter sets and/or initial states in one C call (RK4, all cores).
 
-    ``params`` is a sequence of mappings or an array (members × np); ``x0`` is None, one state
-    for all, or an array (members × nx). Members are integrated in SIMD blocks on
+    ``params`` is a sequence of mappings, an array (members × np), or one mapping for every
+    member; ``x0`` is None, one state for all, or an array (members × nx). The samples are at
+    every ``every``-th step and at ``t_end``. Members are integrated in SIMD blocks on
     ``n_threads`` OpenMP threads (0 = all cores); each equals the same run through
     :func:`simulate` bit for bit. Members that diverge have ``status < n_steps``.
     """
@@ -498,6 +589,9 @@ def simulate_ensemble(model: Model | str, params: Sequence[Mapping[str, float]] 
         P = np.ascontiguousarray(params, dtype=float)
         if P.shape[1] != model.np:
             raise InputError(f"parameter array has {P.shape[1]} columns, expected {model.np}")
+    elif isinstance(params, Mapping):  # one parameter set for every initial state
+        n_x0 = 1 if x0 is None or np.ndim(x0) < 2 else len(x0)
+        P = np.repeat(model.pack(params, switches)[None, :], n_x0, 0)
     else:
         P = np.array([model.pack(pm, switches) for pm in params])
     nm = P.shape[0]
@@ -511,9 +605,7 @@ def simulate_ensemble(model: Model | str, params: Sequence[Mapping[str, float]] 
         if X.shape != (nm, model.nx):
             raise InputError(f"x0 has shape {X.shape}, expected ({nm}, {model.nx})")
     X = np.ascontiguousarray(X)
-    n_steps = int(round((t_end - t0) / dt))
-    if n_steps < 1 or dt <= 0 or every < 1:
-        raise InputError("need dt > 0, every >= 1 and at least one step")
+    n_steps, every = _time_grid(t0, t_end, dt, every)
     rows = n_steps // every + 1
     out = np.full((nm, rows, model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)
@@ -521,6 +613,10 @@ def simulate_ensemble(model: Model | str, params: Sequence[Mapping[str, float]] 
     model.cfunc("rk4_ensemble")(nm, t0, dt, n_steps, every, _ptr(X), _ptr(P), _ptr(out),
                                 status.ctypes.data_as(_LP), int(n_threads))
     wall = time.perf_counter() - t_start
-    t = t0 + dt * every * np.arange(rows)
+    steps = _sample_steps(n_steps, every)
+    if n_steps % every:  # the final state, after the last whole output interval
+        last = np.where((status >= n_steps)[:, None], X, np.nan)
+        out = np.concatenate([out, last[:, None, :]], axis=1)
+    t = t0 + dt * steps
     return EnsembleRun(t, out, P, status, model.state_names, model.param_names, model.name, dt,
                        {"n_steps": n_steps, "wall_time_s": wall, "n_threads": n_threads})

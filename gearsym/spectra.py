@@ -221,6 +221,7 @@ class Spectrum:
         *,
         peaks: Sequence[Peak] | None = None,
         log: bool = True,
+        signal: str | None = None,
     ) -> Any:
         """Plot amplitude against frequency; mark ``peaks`` if given. Returns the Axes.
 
@@ -234,6 +235,9 @@ class Spectrum:
             Peaks to mark (e.g. ``find_peaks(spec)``).
         log : bool
             Logarithmic amplitude axis (default).
+        signal : str, optional
+            Name of the analysed signal (a state or model output): titles the plot and gives
+            the amplitude its unit.
         """
         import matplotlib
 
@@ -254,8 +258,15 @@ class Spectrum:
         if peaks:
             ax.plot([p.freq_hz for p in peaks], [p.amplitude for p in peaks], "rv", ms=5)
         ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel("amplitude")
-        ax.set_title(f"amplitude spectrum ({self.window}, n = {self.n_samples})")
+        if signal:
+            from .units import unit
+
+            u = unit(signal)
+            ax.set_ylabel(f"amplitude of {signal}" + (f" [{u}]" if u else ""))
+        else:
+            ax.set_ylabel("amplitude")
+        ax.set_title(f"amplitude spectrum{' of ' + signal if signal else ''} "
+                     f"({self.window}, n = {self.n_samples})")
         ax.grid(True, which="both", alpha=0.3)
         if path is not None:
             fig.savefig(path, dpi=120, bbox_inches="tight")

@@ -107,6 +107,39 @@ def test_bad_input_is_one_line_on_stderr_and_exit_2(args, fragments):
     assert_one_line_error(gearsym(*args), *fragments)
 
 
+@pytest.mark.parametrize(("args", "fragments"), [
+    (["simulate", "--t-end", "2", "--plot", "run.txt"], ["--plot run.txt", ".png"]),
+    (["simulate", "--t-end", "2", "--plot", "run"], ["--plot run:"]),
+    (["modes", "--plot", "/no/such/dir/m.png"], ["the folder /no/such/dir does not exist"]),
+    (["simulate", "--out", "/no/such/dir/run.npz"], ["the folder /no/such/dir does not exist"]),
+    (["simulate", "--out", "run.txt"], [".npz or .csv"]),
+    (["bench", "--quick", "--out", "/no/such/dir/b.md"], ["/no/such/dir does not exist"]),
+    (["floquet", "--chart", "f_m=1:2:2,K_0=0:1:2", "--out", "chart.dat"], [".npz"]),
+    (["floquet", "--steps", "10"], ["stability limit", "use at least"]),
+    (["simulate", "--t-end", "2.005"], ["not a whole number of steps"]),
+    (["simulate", "--t-end", "2", "--dt", "1e-320"], ["too many"]),
+    (["simulate", "--x0", "theta1=1,theta1=2"], ["theta1 given twice"]),
+    (["simulate", "--x0", ""], ["bad --x0"]),
+    (["frf", "--fmax", "inf"], ["--fmax must be a positive finite frequency"]),
+    (["campbell", "--model", "gear4-paper", "--switch", "err_foo=0", "--sweep", "beta=0:1:3"],
+     ["unknown switch(es) err_foo"]),  # and no progress bar before the error
+])
+def test_bad_input_of_the_analysis_verbs_is_one_line(args, fragments, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "gearsym", *args], capture_output=True,
+                          text=True, timeout=60, check=False, cwd=tmp_path)
+    assert_one_line_error(proc, *fragments)
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+@pytest.mark.parametrize("content", [b"", b"PK\x03\x04 truncated", b"not a zip at all"])
+def test_a_damaged_run_file_is_one_line(tmp_path, content):
+    (tmp_path / "run.npz").write_bytes(content)
+    assert_one_line_error(gearsym("spectrum", str(tmp_path / "run.npz"), "--signal", "u"),
+                          "cannot read run")
+    assert_one_line_error(gearsym("floquet", "--chart", "f_m=1:2:2,K_0=0:1:2", "--out",
+                                  str(tmp_path / "run.npz")), "not a readable stability chart")
+
+
 def test_bad_file_is_one_line(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text("[parameters\nK_l = 1\n", encoding="utf-8")

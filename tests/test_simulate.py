@@ -170,8 +170,8 @@ def test_derived_signals(gear4, table1):
 
 
 def test_event_rk4_beats_plain_rk4_on_an_impacting_case(gear4, table1):
-    # a larger backlash: from rest the mesh impacts, separates and re-impacts (about ten
-    # impacts in 10 s); the reference is DOP853 at rtol 1e-12 (its own change from rtol 1e-10
+    # a larger backlash: from rest the mesh impacts, separates and re-impacts (32 impacts in
+    # 10 s); the reference is DOP853 at rtol 1e-12 (its own change from rtol 1e-10
     # is 5e-5, far below the differences compared here)
     p = table1.replace(sigma=0.01)
     ref = solve_reference(gear4, p, t_end=10.0, dt_out=0.05, rtol=1e-12, atol=1e-14)
@@ -225,3 +225,76 @@ def test_hot_path_does_not_import_sympy():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["False", "False"]
+
+
+def test_contact_statistics_see_every_step_not_only_the_samples(gear4, table1, tmp_path):
+    # an impacting case (sigma = 0.01): contact changes faster than a coarse output interval.
+    # The reference is independent: DOP853 (rtol 1e-10) sampled at every RK4 step time
+    p = table1.replace(sigma=0.01)
+    ref = solve_reference(gear4, p, t_end=10.0, dt_out=0.0005, rtol=1e-10, atol=1e-13).contact()
+    fine = simulate(gear4, p, t_end=10.0, dt=0.0005, every=1).contact()
+    assert ref.impacts >= 20 and ref.separations >= 20
+    assert (fine.impacts, fine.separations) == (ref.impacts, ref.separations)
+    coarse_run = simulate(gear4, p, t_end=10.0, dt=0.0005, every=100)
+    coarse = coarse_run.contact()
+    # the samples alone (every 0.05 s) miss most of them; the run's statistics do not
+    from gearsym.contact import contact_diagnostics
+
+    samples_only = contact_diagnostics(coarse_run.t, coarse_run.signal("u"), p["sigma"])
+    assert samples_only.impacts < ref.impacts
+    assert (coarse.impacts, coarse.separations) == (ref.impacts, ref.separations)
+    assert coarse.resolution == pytest.approx(0.0005) and samples_only.resolution > 0.04
+    np.testing.assert_array_equal(coarse.impact_times, fine.impact_times)
+    # the per-step record survives .npz (not .csv: it has the samples only)
+    back = load_run(coarse_run.save(tmp_path / "run.npz"))
+    assert back.contact().impacts == ref.impacts
+
+
+def test_the_state_at_t_end_is_always_stored(gear4, table1):
+    every1 = simulate(gear4, table1, t_end=2.0, dt=0.01, every=1)
+    for every in (30, 200, 1000):  # 200 steps: not a multiple of 30; 1000 > 200
+        r = simulate(gear4, table1, t_end=2.0, dt=0.01, every=every)
+        assert r.t[-1] == 2.0 and np.array_equal(r.x[-1], every1.x[-1])
+        steps = np.round(r.t / 0.01).astype(int)
+        np.testing.assert_array_equal(r.x, every1.x[steps])
+        assert np.all(np.diff(steps)[:-1] == every) and 0 < np.diff(steps)[-1] <= every
+    ens = simulate_ensemble(gear4, table1, x0=np.zeros((3, 8)), t_end=2.0, dt=0.01, every=30)
+    assert ens.x.shape == (3, 8, 8) and ens.t[-1] == 2.0
+    assert all(np.array_equal(ens.x[i], simulate(gear4, table1, t_end=2.0, dt=0.01,
+                                                 every=30).x) for i in range(3))
+    casadi = gearsym.load_model("gear4", backend="casadi")
+    rc = simulate(casadi, table1, t_end=2.0, dt=0.01, every=30)
+    np.testing.assert_allclose(rc.x, simulate(gear4, table1, t_end=2.0, dt=0.01, every=30).x,
+                               rtol=1e-9, atol=1e-12)
+    ra = simulate(gear4, table1, t_end=2.0, dt=0.01, every=30, method="dop853")
+    assert ra.t[-1] == 2.0 and len(ra.t) == len(rc.t)
+
+
+def test_a_span_that_is_not_whole_steps_is_refused(gear4, table1):
+    with pytest.raises(InputError, match="not a whole number of steps"):
+        simulate(gear4, table1, t_end=2.005, dt=0.01)
+    with pytest.raises(InputError, match="shorter than one step"):
+        simulate(gear4, table1, t_end=0.005, dt=0.01)
+    with pytest.raises(InputError, match="too many"):
+        simulate(gear4, table1, t_end=2.0, dt=1e-320)
+    with pytest.raises(InputError, match="not a whole number of steps"):
+        simulate_ensemble(gear4, [table1], t_end=2.005, dt=0.01)
+
+
+def test_results_are_json_ready_and_bad_files_are_input_errors(gear4, table1, tmp_path):
+    import json
+
+    r = simulate(gear4, table1, t_end=1.0, dt=0.01)
+    assert json.loads(json.dumps(r.to_dict()))["t"][-1] == 1.0
+    ens = simulate_ensemble(gear4, [table1, table1], t_end=1.0, dt=0.01)
+    assert len(json.loads(json.dumps(ens.to_dict()))["final_states"]) == 2
+    good = r.save(tmp_path / "good.npz")
+    (tmp_path / "trunc.npz").write_bytes(good.read_bytes()[:200])
+    (tmp_path / "empty.npz").write_bytes(b"")
+    np.save(tmp_path / "pickled.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    (tmp_path / "pickled.npy").rename(tmp_path / "pickled.npz")
+    for name in ("trunc.npz", "empty.npz", "pickled.npz"):
+        with pytest.raises(InputError, match="cannot read run"):
+            load_run(tmp_path / name)
+    with pytest.raises(InputError, match="is a directory"):
+        load_run(tmp_path)

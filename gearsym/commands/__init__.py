@@ -35,7 +35,49 @@ from typing import IO, TYPE_CHECKING, Any
 if TYPE_CHECKING:  # pragma: no cover
     from ..params import Params
 
-__all__ = ["add_model_options", "emit_json", "resolve_params", "to_jsonable"]
+__all__ = ["add_model_options", "check_output_paths", "emit_json", "resolve_params",
+           "to_jsonable"]
+
+#: what each verb's ``--out`` may be: file suffixes, or "dir" for a directory
+OUT_KINDS: dict[str, tuple[str, ...] | str] = {
+    "simulate": (".npz", ".csv"), "floquet": (".npz",), "bench": (".md", ".txt"),
+    "derive": "dir", "reproduce": "dir",
+}
+
+
+def check_output_paths(verb: str, args: argparse.Namespace) -> None:
+    """Refuse unusable ``--out`` and ``--plot`` paths before any work is done (a long run must
+    not fail at its end because of a typo). Raises InputError."""
+    from ..errors import InputError
+
+    def parent_ok(path: str, option: str) -> None:
+        parent = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(parent):
+            raise InputError(f"{option} {path}: the folder {parent} does not exist")
+        if os.path.isdir(path):
+            raise InputError(f"{option} {path} is a folder; give a file name")
+
+    plot = getattr(args, "plot", None)
+    if plot:
+        parent_ok(plot, "--plot")
+        suffix = os.path.splitext(plot)[1].lower().lstrip(".")
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        known = FigureCanvasBase.get_supported_filetypes()
+        if suffix not in known:
+            raise InputError(f"--plot {plot}: give a file name ending in one of "
+                             f"{', '.join('.' + k for k in sorted(known))}")
+    out = getattr(args, "out", None)
+    kind = OUT_KINDS.get(verb)
+    if not out or kind is None:
+        return
+    if kind == "dir":
+        if os.path.exists(out) and not os.path.isdir(out):
+            raise InputError(f"--out {out} exists and is not a folder")
+        return
+    parent_ok(out, "--out")
+    if os.path.splitext(out)[1].lower() not in kind:
+        raise InputError(f"--out {out}: give a file name ending in {' or '.join(kind)}")
 
 
 def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gear4") -> None:

@@ -47,10 +47,13 @@ def run(args: argparse.Namespace) -> int:
     if args.check:
         bad = dv.check(out, files)
         if bad:
-            print("gearsym: generated/ is stale: " + ", ".join(bad), file=sys.stderr)
-            print("run 'gearsym derive' to regenerate", file=sys.stderr)
+            where = f"{out}/" if args.out else "generated/"
+            print(f"gearsym: {where} is stale: " + ", ".join(bad), file=sys.stderr)
+            print("run 'gearsym derive" + (f" --out {args.out}" if args.out else "")
+                  + "' to regenerate", file=sys.stderr)
             return 1
-        print(f"generated/ is up to date ({len(files)} files, derived in {dt:.1f} s)")
+        where = f"{out}/" if args.out else "generated/"
+        print(f"{where} is up to date ({len(files)} files, derived in {dt:.1f} s)")
         return 0
     try:
         changed = dv.write(out, files)

@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
         if args.json:
             emit_json(chart)
             return 0
-        print(f"{model.name}: spectral radius (rigid-body multiplier excluded); "
+        rigid = " (rigid-body multiplier excluded)" if model.name.startswith("gear6") else ""
+        print(f"{model.name}: spectral radius{rigid}; "
               f"rows {chart.x_label}, columns {chart.y_label}; {chart.n_failed} failed points")
         print(" " * 12 + "".join(f"{v:>11.4g}" for v in chart.y_values))
         for xv, row in zip(chart.x_values, chart.spectral_radius, strict=True):

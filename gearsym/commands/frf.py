@@ -26,17 +26,21 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..linear import frf_from_linearization, linearize
 
+    if args.n < 2:
+        raise InputError("--n must be at least 2")
+    for name in ("fmin", "fmax"):
+        v = getattr(args, name)
+        if v is not None and not (np.isfinite(v) and v > 0):
+            raise InputError(f"--{name} must be a positive finite frequency [Hz], got {v:g}")
     model, params, switches = load(args)
     lin = linearize(model, params, switches=switches)
     f = None
-    if args.n < 2:
-        raise InputError("--n must be at least 2")
     if args.fmin is not None or args.fmax is not None:
         auto = frf_from_linearization(lin, n=2).f_hz
         lo = args.fmin if args.fmin is not None else auto[0]
         hi = args.fmax if args.fmax is not None else auto[-1]
-        if not (0 < lo < hi):
-            raise InputError(f"need 0 < fmin < fmax, got {lo:g}, {hi:g}")
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise InputError(f"need finite 0 < fmin < fmax, got {lo:g}, {hi:g}")
         f = np.logspace(np.log10(lo), np.log10(hi), args.n)
     res = frf_from_linearization(lin, f, n=args.n)
     if args.plot:

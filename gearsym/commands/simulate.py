@@ -35,11 +35,20 @@ def parse_x0(text: str | None) -> object:
 
     if text is None:
         return None
-    items = [s.strip() for s in text.split(",") if s.strip()]
+    items = [s.strip() for s in text.split(",")]
+    if not text.strip() or not all(items):
+        raise InputError(f"bad --x0 {text!r}: give VALUES or NAME=V pairs separated by commas")
     try:
         if all("=" in s for s in items):
-            return {k.strip(): parse_value(v) for k, v in (s.split("=", 1) for s in items)}
+            pairs = [(k.strip(), v) for k, v in (s.split("=", 1) for s in items)]
+            names = [k for k, _ in pairs]
+            twice = sorted({k for k in names if names.count(k) > 1})
+            if twice:
+                raise InputError(f"bad --x0 {text!r}: {', '.join(twice)} given twice")
+            return {k: parse_value(v) for k, v in pairs}
         return [parse_value(s) for s in items]
+    except InputError:
+        raise
     except (ValueError, TypeError) as err:
         raise InputError(f"bad --x0 {text!r}: {err}") from err
 
@@ -82,14 +91,21 @@ def run(args: argparse.Namespace) -> int:
         emit_json(d)
         return 0
     c = r.contact()
-    print(f"{model.name} ({model.backend}), {args.method}, dt = {args.dt:g} s, "
-          f"{r.stats.get('n_steps', len(r.t))} steps in {r.stats['wall_time_s'] * 1e3:.1f} ms")
+    if "n_steps" in r.stats:
+        how = f"dt = {args.dt:g} s, {r.stats['n_steps']} steps"
+    else:
+        how = (f"rtol {r.stats.get('rtol', 1e-10):g}, output every {args.dt * args.every:g} s"
+               + (f", {r.stats['nfev']} RHS evaluations" if "nfev" in r.stats else ""))
+    print(f"{model.name} ({model.backend}), {args.method}, {how} in "
+          f"{r.stats['wall_time_s'] * 1e3:.1f} ms")
     print(f"t = {r.t[0]:g} … {r.t[-1]:g} s, {len(r.t)} samples")
     for n, v in zip(r.state_names, r.x[-1], strict=True):
         print(f"  {n:12s} {v: .6g}")
+    first = (" (the first contact from the initial gap)"
+             if c.impacts == 1 and c.separations == 0 else "")
     print(f"mesh: drive {c.fraction_drive:.1%}, gap {c.fraction_gap:.1%}, "
-          f"back {c.fraction_back:.1%}; {c.impacts} impacts, {c.separations} separations "
-          f"({c.regime}); "
+          f"back {c.fraction_back:.1%}; {c.impacts} impact(s){first}, {c.separations} "
+          f"separation(s) over {c.resolution:.3g} s steps; regime: {c.regime}; "
           f"max |mesh force| {abs(r.signal('mesh_force')).max():.4g} N")
     if "lambda2" in model.output_names:
         l2, l3 = abs(r.signal("lambda2")).max(), abs(r.signal("lambda3")).max()

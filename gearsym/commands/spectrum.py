@@ -27,13 +27,16 @@ def run(args: argparse.Namespace) -> int:
     s = r.spectrum(args.signal, discard=discard, window=args.window)
     peaks = find_peaks(s, max_peaks=args.max_peaks)
     if args.plot:
-        s.plot(args.plot, peaks=peaks)
+        s.plot(args.plot, peaks=peaks, signal=args.signal)
     if args.json:
         emit_json({"signal": args.signal, "discard": discard, "spectrum": s.to_dict(),
                    "peaks": [{"freq_hz": p.freq_hz, "amplitude": p.amplitude} for p in peaks]})
         return 0
     print(f"{args.signal} of {args.file}: {len(peaks)} peaks "
           f"(discarding {discard:g} s, {args.window} window, resolution {s.resolution_hz:.3g} Hz)")
+    from ..units import unit
+
+    u = unit(args.signal)
     for p in peaks:
-        print(f"  {p.freq_hz:10.4f} Hz   {p.amplitude:.4g}")
+        print(f"  {p.freq_hz:10.4f} Hz   {p.amplitude:.4g}" + (f" {u}" if u else ""))
     return 0
