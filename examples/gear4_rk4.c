@@ -77,12 +77,14 @@ int main(int argc, char **argv)
     double x[GEAR4_NX] = {0.0}; /* start at rest: every angle and rate zero */
     double t_end = 20.0, dt = 1e-3;
     long every = 10, n_steps, n;
-    int i;
+    int i, bad = argc > 4;
+    char *end = NULL;
 
-    if (argc > 1) t_end = strtod(argv[1], NULL);
-    if (argc > 2) dt = strtod(argv[2], NULL);
-    if (argc > 3) every = strtol(argv[3], NULL, 10);
-    if (argc > 4 || !(t_end >= 0.0) || !(dt > 0.0) || every < 1) {
+    /* a number must be the whole argument ("abc" or "2x" is an error, not 0) */
+    if (argc > 1) { t_end = strtod(argv[1], &end); bad |= end == argv[1] || *end != '\0'; }
+    if (argc > 2) { dt = strtod(argv[2], &end); bad |= end == argv[2] || *end != '\0'; }
+    if (argc > 3) { every = strtol(argv[3], &end, 10); bad |= end == argv[3] || *end != '\0'; }
+    if (bad || !(t_end >= 0.0) || !(dt > 0.0) || every < 1) {
         fprintf(stderr, "usage: %s [t_end [dt [every]]]  (t_end >= 0, dt > 0, every >= 1)\n",
                 argv[0]);
         return 2;

@@ -326,7 +326,10 @@ class OperatingPoint:
                  f"mesh force {self.mesh_force:.6g} N"]
         lines.append("twists: " + ", ".join(f"{k} = {v:.6g} rad" for k, v in self.twists.items()))
         if self.is_rotating:
-            lines.append("speeds: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.speeds.items()))
+            from .units import unit
+
+            lines.append("speeds: " + ", ".join(f"{k} = {v:.6g} {unit(k)}"
+                                                for k, v in self.speeds.items()))
         lines.append(f"residual max|q''| = {self.residual:.3g}")
         return "\n".join(lines)
 

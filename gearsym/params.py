@@ -30,7 +30,7 @@ Examples
 >>> p.replace(betta=0.2)
 Traceback (most recent call last):
 ...
-gearsym.errors.ParameterError: invalid parameters in 'table2' (...): unknown parameter 'betta' (did you mean 'beta'?)
+gearsym.errors.ParameterError: invalid parameters in 'table2' (...) with betta=0.2: unknown parameter 'betta' (did you mean 'beta'?)
 """
 
 from __future__ import annotations
@@ -326,6 +326,8 @@ def _with_overrides(values: Mapping[str, object], provenance: Mapping[str, str],
         merged[key] = new
     if display is None:
         display = f"{name!r} ({source})" if source else repr(name)
+    if changes:  # say what was changed: the file itself may be fine
+        display += " with " + ", ".join(f"{k}={v}" for k, v in changes.items())
     _raise(list(problems) + _problems(merged), display)
     return Params(merged, name=name, description=description, provenance=prov, source=source)
 

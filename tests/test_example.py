@@ -128,6 +128,9 @@ def test_example_reports_divergence_and_bad_usage(example):
     assert "non-finite" in r.stderr
     r = run_example(example, 1.0, -1.0)
     assert r.returncode == 2 and "usage" in r.stderr
+    for args in (("abc",), ("2x",), ("1", ""), ("1", "0.01", "3.5")):  # not read as 0 or 3
+        r = run_example(example, *args)
+        assert r.returncode == 2 and "usage" in r.stderr, args
 
 
 def test_makefile_builds_the_example(tmp_path):

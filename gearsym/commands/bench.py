@@ -45,8 +45,11 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--rounds must be at least 1, got {args.rounds}")
         settings.rounds = args.rounds
     contenders = None
-    if args.contenders:
-        contenders = [c.strip() for c in args.contenders.split(",") if c.strip()]
+    if args.contenders is not None:
+        contenders = [c.strip() for c in args.contenders.split(",")]
+        if not all(contenders):
+            raise InputError(f"bad --contenders {args.contenders!r}: give names separated by "
+                             "commas (no empty entries)")
     command = "gearsym bench" + (" " + shlex.join(sys.argv[2:]) if len(sys.argv) > 2 else "")
     if sys.argv[1:2] != ["bench"]:   # called through main([...]) from Python
         command = "gearsym bench"
