@@ -51,7 +51,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"{model.name}: FRFs at {len(res.f_hz)} frequencies, "
           f"{res.f_hz[0]:.4g} ... {res.f_hz[-1]:.4g} Hz")
-    print("resonance peaks (output <- input: f [Hz], |H|):")
+    from ..units import unit
+
+    print("resonance peaks (output <- input: f [Hz], |H| [output unit / (N m)]):")
     for pk in res.peaks():
-        print(f"  {pk['output']:>11} <- {pk['input']}: {pk['f_hz']:10.5g}  {pk['magnitude']:.5g}")
+        print(f"  {pk['output']:>11} <- {pk['input']}: {pk['f_hz']:10.5g}  {pk['magnitude']:.5g}"
+              f" {unit(pk['output']) or '1'}/(N m)")
     return 0
