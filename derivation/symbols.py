@@ -128,8 +128,10 @@ CONSTRAINT: dict[str, str] = {
     **{n: "positive" for n in ("I1", "I2", "I3", "I4", "m2", "m3", "r2", "r3")},
     "beta": "helix",
     **{n: "nonnegative" for n in ("K_l", "K_h", "k2", "k3", "C_l", "C_h", "c2", "c3", "C_m",
-                                  "D_t", "D_g", "sigma", "K_m0", "K_0", "f_m", "f_e", "f_i")},
-    **{n: "any" for n in ("e_0", "T_1", "T_0", "T_m0", "T_j", "w_j")},
+                                  "D_t", "D_g", "sigma", "K_m0", "K_0", "f_m", "f_e", "f_i",
+                                  "w_j")},
+    # amplitudes and torques carry a sign; frequencies do not (a negative one is a phase flip)
+    **{n: "any" for n in ("e_0", "T_1", "T_0", "T_m0", "T_j")},
     "epsilon": "positive",
     **{n: "nonnegative" for n in ("rho_air", "R_blade", "v_wind", "C_p", "omega_reg")},
 }

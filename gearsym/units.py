@@ -3,8 +3,8 @@
 Example
 -------
 >>> from gearsym.units import label, unit
->>> unit("theta4_dot"), label("mesh_force"), label("beta")
-('rad/s', 'mesh_force [N]', 'beta [rad]')
+>>> unit("theta4_dot"), label("mesh_force"), label("beta"), label("K_l")
+('rad/s', 'mesh_force [N]', 'beta [rad]', 'K_l [N m/rad]')
 """
 
 from __future__ import annotations
@@ -36,8 +36,13 @@ def unit(name: str) -> str:
 
     for entry in _manifest.parameter_table():
         if entry["name"] == name:
+            # the description states the engineering unit ("[N m/rad]"); the manifest's
+            # "unit" is its SI base form ("kg m^2 s^-2"), which cannot tell N m from N m/rad
+            m = re.search(r"\[([^\]]+)\]", str(entry.get("description", "")))
+            if m and m.group(1) != "-":
+                return m.group(1)
             u = str(entry.get("unit", ""))
-            return "" if u == "1" else u.replace("s^-1", "Hz") if name.startswith("f_") else u
+            return "" if u == "1" else u
     return ""
 
 

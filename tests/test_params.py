@@ -144,6 +144,16 @@ def test_each_constraint_kind_accepts(constraint, good):
     validate(_valid() | {_name_with(constraint): good})
 
 
+def test_frequencies_are_nonnegative_and_amplitudes_signed():
+    # a frequency's sign is a phase flip, not a physical choice; an amplitude's is
+    for name in ("f_m", "f_e", "f_i", "w_j"):
+        assert SPEC[name]["constraint"] == "nonnegative", name
+        with pytest.raises(ParameterError, match=re.escape(name)):
+            validate(_valid() | {name: -1.0})
+    for name in ("e_0", "T_0", "T_j", "T_1", "T_m0"):
+        validate(_valid() | {name: -1.0})
+
+
 def test_helix_angle_in_degrees_gets_a_hint():
     with pytest.raises(ParameterError, match=r"in degrees, write 0\.5235"):
         validate(_valid() | {"beta": 30.0})
