@@ -149,7 +149,9 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
     rhs_body = _state_body(lo, rhs_t, "w")
     jac_body = _state_body(lo, jac_t, "w")
     out_body = _state_body(lo, out_t, "w")
-    u_body = _state_body(lo, [("OUT(0)", lo.outputs["u"])], "w")
+    # the mesh deflection and its rate (the event-located RK4 interpolates u with both)
+    u_body = _state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])],
+                         "w")
 
     pr = _Printer(_mapping(lo))
     prep_body = _cse_block([(f"PP({i})", e) for i, (_, e) in enumerate(lo.prepared)], pr, "q")
@@ -157,6 +159,7 @@ def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[
     exc_body = _cse_block([(f"E({i})", e) for i, (_, e) in enumerate(lo.excitation)], pr, "z")
     # the excitations the right-hand side needs (the integrators compute only those)
     used = set().union(*[e.free_symbols for e in lo.rhs], lo.outputs["u"].free_symbols,
+                       lo.outputs["u_dot"].free_symbols,
                        *[e.free_symbols for _, e in lo.intermediates])
     pr = _Printer(_mapping(lo))
     exc_rhs_body = _cse_block([(f"E({i})", e) for i, (s, e) in enumerate(lo.excitation)
@@ -367,7 +370,9 @@ _HEADER_DOC = r""" *
  *   @v@_rk4_events(t0, h, n_steps, every, x, p, out, n_events)
  *       as _rk4, but a step in which the mesh deflection crosses +-sigma is split at the
  *       crossing (located by bisection-safeguarded secant on the step's cubic Hermite
- *       interpolant) so that accuracy does not collapse at contact loss or impact.
+ *       interpolant) so that accuracy does not collapse at contact loss or impact; a step
+ *       whose ends lie on one side is also split when the cubic Hermite of u (values and
+ *       rates at the ends) crosses and returns inside it (a brief separation or contact).
  *   @v@_rk4_ensemble(n_members, t0, h, n_steps, every, x, p, out, status, n_threads)
  *       n_members independent runs (x: n_members x NX, p: n_members x NP, out: n_members x
  *       rows x NX, status[m] = steps completed); blocks of @V@_BLOCK members are integrated
@@ -548,9 +553,53 @@ long @v@_rk4(double t0, double h, long n_steps, long every, double *x, const dou
 /* ------------------------------------------------ RK4 with the backlash events located */
 static double @v@_mesh_u(const double *x, const double *pp, const double *e)
 {
-    double u;
-    @v@_u_core(x, pp, e, &u);
-    return u;
+    double u[2];
+    @v@_u_core(x, pp, e, u);
+    return u[0];
+}
+
+/* the mesh deflection u and its rate du/dt */
+static void @v@_mesh_u2(const double *x, const double *pp, const double *e, double *u,
+                        double *du)
+{
+    double w[2];
+    @v@_u_core(x, pp, e, w);
+    *u = w[0];
+    *du = w[1];
+}
+
+/* Does u cross the level c inside a step although both ends lie on the same side of it (a
+   contact lost and regained, or a gap crossed and left, within one step)? The test is on the
+   cubic Hermite of u through its values a, b and rates da, db (per unit s = (t - ta)/h, so
+   h du/dt) at the ends: returns the first s in (0, 1) where that cubic turns back beyond c,
+   or 0 when it does not. */
+static double @v@_dip(double a, double da, double b, double db, double c)
+{
+    /* p(s) = a + da s + B2 s^2 + B3 s^3, p'(s) = 3 B3 s^2 + 2 B2 s + da */
+    const double B2 = 3.0 * (b - a) - 2.0 * da - db, B3 = da + db - 2.0 * (b - a);
+    const double qa = 3.0 * B3, qb = 2.0 * B2, qc = da;
+    double r[2];
+    int nr = 0, k;
+    if ((a - c) * (b - c) <= 0.0) return 0.0;  /* not this case (or touching at an end) */
+    if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc))) {
+        if (qb != 0.0) r[nr++] = -qc / qb;
+    } else {
+        const double disc = qb * qb - 4.0 * qa * qc;
+        if (disc >= 0.0) {
+            const double q = -0.5 * (qb + copysign(sqrt(disc), qb));
+            r[nr++] = q / qa;
+            if (q != 0.0) r[nr++] = qc / q;
+        }
+    }
+    if (nr == 2 && r[1] < r[0]) { const double tmp = r[0]; r[0] = r[1]; r[1] = tmp; }
+    for (k = 0; k < nr; ++k) {
+        const double sx = r[k];
+        if (sx > 0.0 && sx < 1.0) {
+            const double px = a + sx * (da + sx * (B2 + sx * B3));
+            if ((px - c) * (a - c) < 0.0) return sx;
+        }
+    }
+    return 0.0;
 }
 
 /* the state along a step from its cubic Hermite interpolant */
@@ -578,14 +627,15 @@ static void @v@_substep(double t, double h, double *x, const double *pp)
     @v@_stages(x, pp, e0, eh, e1, h);
 }
 
-/* root of u(s) - c on the Hermite interpolant, s in (0, 1); returns the bracket end past
-   the crossing, so that the substep lands just beyond the threshold */
+/* root of u(s) - c on the Hermite interpolant, s in (0, shi) with u(shi) = uhi on the other
+   side of c; returns the bracket end past the crossing, so that the substep lands just
+   beyond the threshold */
 static double @v@_event_root(double ta, double hs, const double *xa, const double *fa,
                              const double *xb, const double *fb, const double *pp,
-                             double ua, double ub, double c)
+                             double ua, double shi, double uhi, double c)
 {
     double ph[@V@_NPH_], e[@V@_NE_], xs[@V@_NX];
-    double lo = 0.0, hi = 1.0, glo = ua - c, ghi = ub - c;
+    double lo = 0.0, hi = shi, glo = ua - c, ghi = uhi - c;
     int k, side = 0;
     for (k = 0; k < 100 && (hi - lo) * hs > 1e-13 * hs + 1e-300; ++k) {
         double s = (lo * ghi - hi * glo) / (ghi - glo), g;
@@ -613,31 +663,40 @@ static double @v@_event_root(double ta, double hs, const double *xa, const doubl
 static long @v@_event_step(double ta, double t1, double *xa, const double *pp, double sig)
 {
     double ph[@V@_NPH_], e[@V@_NE_];
-    double xb[@V@_NX], fa[@V@_NX], fb[@V@_NX];
+    double xb[@V@_NX], fa[@V@_NX], fb[@V@_NX], xs[@V@_NX];
     long nev = 0;
-    int guard;
+    int guard, side;
     for (guard = 0; guard < 8 && ta < t1; ++guard) {
         const double hs = t1 - ta;
-        double ua, ub, s = 1.0;
-        int cp, cm;
+        double ua, dua, ub, dub, s = 1.0;
+        int found = 0;
         memcpy(xb, xa, sizeof xb);
         @v@_substep(ta, hs, xb, pp);
         @v@_phasors(ta, pp, ph); @v@_excite(ta, ph, pp, e);
-        ua = @v@_mesh_u(xa, pp, e);
+        @v@_mesh_u2(xa, pp, e, &ua, &dua);
         @v@_rhs_core(xa, pp, e, fa);
         @v@_phasors(t1, pp, ph); @v@_excite(t1, ph, pp, e);
-        ub = @v@_mesh_u(xb, pp, e);
-        cp = (ua - sig) * (ub - sig) < 0.0;
-        cm = (ua + sig) * (ub + sig) < 0.0;
-        if (!cp && !cm) {
+        @v@_mesh_u2(xb, pp, e, &ub, &dub);
+        @v@_rhs_core(xb, pp, e, fb);
+        for (side = 0; side < 2; ++side) {
+            const double c = side == 0 ? sig : -sig;
+            double shi = 1.0, uhi = ub, sr;
+            if (!((ua - c) * (ub - c) < 0.0)) {
+                /* both ends on one side: look for a crossing and return inside the step */
+                shi = @v@_dip(ua, hs * dua, ub, hs * dub, c);
+                if (shi <= 0.0) continue;
+                @v@_hermite(xa, fa, xb, fb, hs, shi, xs);
+                @v@_phasors(ta + shi * hs, pp, ph); @v@_excite(ta + shi * hs, ph, pp, e);
+                uhi = @v@_mesh_u(xs, pp, e);
+                if (!((ua - c) * (uhi - c) < 0.0)) continue;  /* the cubic of u misled */
+            }
+            sr = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, shi, uhi, c);
+            if (sr < s) s = sr;
+            found = 1;
+        }
+        if (!found) {
             memcpy(xa, xb, sizeof xb);
             return nev;
-        }
-        @v@_rhs_core(xb, pp, e, fb);
-        if (cp) s = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, sig);
-        if (cm) {
-            const double s2 = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, ub, -sig);
-            if (s2 < s) s = s2;
         }
         ++nev;
         if (s >= 1.0) {
@@ -660,14 +719,14 @@ long @v@_rk4_events(double t0, double h, long n_steps, long every, double *x, co
     double pp[@V@_NPP_], rot[@V@_NPH_], ph0[@V@_NPH_], phh[@V@_NPH_], ph1[@V@_NPH_];
     double e0[@V@_NE_], eh[@V@_NE_], e1[@V@_NE_], xb[@V@_NX];
     const double sig = p[@V@_P_sigma];
-    double ua, ub;
+    double ua, dua, ub, dub;
     long n, row = 1, nev = 0;
     if (every < 1) every = 1;
     @v@_prepare(p, pp);
     @v@_rotations(pp, 0.5 * h, rot);
     @v@_phasors(t0, pp, ph0);
     @v@_excite_rhs(t0, ph0, pp, e0);
-    ua = @v@_mesh_u(x, pp, e0);
+    @v@_mesh_u2(x, pp, e0, &ua, &dua);
     if (out) memcpy(out, x, sizeof(double) * @V@_NX);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
@@ -681,14 +740,17 @@ long @v@_rk4_events(double t0, double h, long n_steps, long every, double *x, co
         @v@_excite_rhs(t + h, ph1, pp, e1);
         memcpy(xb, x, sizeof xb);
         @v@_stages(xb, pp, e0, eh, e1, h);
-        ub = @v@_mesh_u(xb, pp, e1);
-        if ((ua - sig) * (ub - sig) < 0.0 || (ua + sig) * (ub + sig) < 0.0) {
+        @v@_mesh_u2(xb, pp, e1, &ub, &dub);
+        if ((ua - sig) * (ub - sig) < 0.0 || (ua + sig) * (ub + sig) < 0.0
+            || @v@_dip(ua, h * dua, ub, h * dub, sig) > 0.0
+            || @v@_dip(ua, h * dua, ub, h * dub, -sig) > 0.0) {
             nev += @v@_event_step(t, t0 + (double)(n + 1) * h, x, pp, sig);
-            ub = @v@_mesh_u(x, pp, e1);
+            @v@_mesh_u2(x, pp, e1, &ub, &dub);
         } else {
             memcpy(x, xb, sizeof xb);
         }
         ua = ub;
+        dua = dub;
         if (!@v@_finite(x)) { if (n_events) *n_events = nev; return n; }
         memcpy(ph0, ph1, sizeof ph0);
         memcpy(e0, e1, sizeof e0);

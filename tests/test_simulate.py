@@ -184,6 +184,33 @@ def test_event_rk4_beats_plain_rk4_on_an_impacting_case(gear4, table1):
     assert e_ev < e_plain / 5, (e_plain, e_ev)
 
 
+def test_event_rk4_finds_a_separation_that_starts_and_ends_inside_one_step(gear4, table1):
+    # an impacting case; the shortest tooth separation of the reference (DOP853, sampled every
+    # 0.1 ms) lasts about 3 ms. One RK4 step of 6 ms that covers it has both ends in drive-side
+    # contact, so a sign test at the ends sees nothing; the event RK4 must still split it
+    from scipy.integrate import solve_ivp
+
+    p = table1.replace(sigma=0.01)
+    ref = solve_reference(gear4, p, t_end=4.3, dt_out=1e-4, rtol=1e-11, atol=1e-14)
+    in_gap = np.r_[0, (ref.signal("contact") == 0).astype(int), 0]
+    starts, ends = np.flatnonzero(np.diff(in_gap) == 1), np.flatnonzero(np.diff(in_gap) == -1)
+    k = int(np.argmin(ends - starts))
+    h = 0.006
+    assert (ends[k] - starts[k]) * 1e-4 < h / 2  # a short separation, well inside the step
+    i0 = starts[k] - 10                           # the step starts 1 ms before it
+    t0, x0 = float(ref.t[i0]), ref.x[i0]
+    pv = gearsym.load_model("gear4").pack(p)
+    exact = solve_ivp(lambda t, y: gear4.rhs(t, y, pv), (t0, t0 + h), x0, method="DOP853",
+                      rtol=1e-13, atol=1e-15).y[:, -1]
+    ev = simulate(gear4, p, t0=t0, t_end=t0 + h, dt=h, every=1, x0=x0, method="rk4-events")
+    plain = simulate(gear4, p, t0=t0, t_end=t0 + h, dt=h, every=1, x0=x0)
+    u = ev.signal("u")
+    assert np.all(u > p["sigma"])                 # both ends in contact
+    assert ev.stats["n_events"] == 2              # the separation and the impact
+    e_ev, e_plain = np.abs(ev.x[-1] - exact).max(), np.abs(plain.x[-1] - exact).max()
+    assert e_ev < e_plain / 100, (e_ev, e_plain)
+
+
 def test_bad_inputs(gear4, table1):
     with pytest.raises(InputError):
         simulate(gear4, table1, dt=-1.0)
