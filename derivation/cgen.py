@@ -581,6 +581,11 @@ static double @v@_dip(double a, double da, double b, double db, double c)
     double r[2];
     int nr = 0, k;
     if ((a - c) * (b - c) <= 0.0) return 0.0;  /* not this case (or touching at an end) */
+    /* p departs from its chord a + (b - a) s by h10 (da - (b - a)) + h11 (db - (b - a)) with
+       |h10|, |h11| <= 4/27, and the chord comes closest to c at an end: when even that bound
+       cannot reach c there is no crossing (the usual case, decided without a division) */
+    if ((4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a)))
+        < fmin(fabs(a - c), fabs(b - c))) return 0.0;
     if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc))) {
         if (qb != 0.0) r[nr++] = -qc / qb;
     } else {
