@@ -355,6 +355,8 @@ _HEADER_DOC = r""" *
  *   @v@_out(t, x, p, y)        derived outputs y (mesh deflection, force, energies, ...)
  *   @v@_out_n(n, t, x, p, y)   the outputs at n points (t[n], x: n x NX, y: n x NY), the
  *                              parameters prepared once
+ *   @v@_mesh_u_n(n, t0, h, x, p, u)  the mesh deflection u at the n states x (n x NX) of a
+ *                              trajectory on the grid t0 + i h
  * Fast path (what the integrators use): parameters are prepared once, time signals once per
  * distinct time, from phasors (sin, cos pairs) that a fixed-step loop advances by rotation:
  *   @v@_prepare(p, pp)          pp[@V@_NPP] <- parameter-only subexpressions
@@ -391,6 +393,7 @@ void @v@_rhs(double t, const double *x, const double *p, double *dxdt);
 void @v@_jac(double t, const double *x, const double *p, double *J);
 void @v@_out(double t, const double *x, const double *p, double *y);
 void @v@_out_n(long n, const double *t, const double *x, const double *p, double *y);
+void @v@_mesh_u_n(long n, double t0, double h, const double *x, const double *p, double *u);
 
 void @v@_prepare(const double *p, double *pp);
 void @v@_phasors(double t, const double *pp, double *ph);
@@ -766,6 +769,25 @@ long @v@_rk4_events(double t0, double h, long n_steps, long every, double *x, co
     }
     if (n_events) *n_events = nev;
     return n_steps;
+}
+
+/* the mesh deflection along a trajectory on the step grid t0 + i h (phasors advanced by
+   rotation, resynchronised as in the RK4 loop): what contact statistics need of every step */
+void @v@_mesh_u_n(long n, double t0, double h, const double *x, const double *p, double *u)
+{
+    double pp[@V@_NPP_], rot[@V@_NPH_], ph[@V@_NPH_], ph1[@V@_NPH_], e[@V@_NE_];
+    long i;
+    @v@_prepare(p, pp);
+    @v@_rotations(pp, h, rot);  /* rotation by a*h (the argument is the angle's time) */
+    @v@_phasors(t0, pp, ph);
+    for (i = 0; i < n; ++i) {
+        const double t = t0 + (double)i * h;
+        if (i % @V@_RESYNC == 0 && i > 0) @v@_phasors(t, pp, ph);
+        @v@_excite_rhs(t, ph, pp, e);
+        u[i] = @v@_mesh_u(x + i * @V@_NX, pp, e);
+        @v@_rotate(ph, rot, ph1);
+        memcpy(ph, ph1, sizeof ph);
+    }
 }
 
 /* ---------------------------------------------------------------- ensembles */

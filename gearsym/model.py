@@ -212,6 +212,7 @@ def _declare(lib: ctypes.CDLL, prefix: str) -> None:
     sig = {
         "rhs": (None, [d, _DP, _DP, _DP]), "jac": (None, [d, _DP, _DP, _DP]),
         "out": (None, [d, _DP, _DP, _DP]), "out_n": (None, [L, _DP, _DP, _DP, _DP]),
+        "mesh_u_n": (None, [L, d, d, _DP, _DP, _DP]),
         "rk4_step": (None, [d, d, _DP, _DP]),
         "rk4": (L, [d, d, L, L, _DP, _DP, _DP]),
         "rk4_events": (L, [d, d, L, L, _DP, _DP, _DP, _LP]),

@@ -79,9 +79,8 @@ class Run:
     stats: dict[str, Any] = field(default_factory=dict)
     _signals: dict[str, np.ndarray] | None = field(default=None, repr=False)
     _model: Model | None = field(default=None, repr=False)
-    #: every step of a fixed-step run (states, or the mesh deflection u once computed), for
-    #: contact diagnostics that do not miss what happens between the stored samples
-    _x_steps: np.ndarray | None = field(default=None, repr=False)
+    #: the mesh deflection u at every step of a fixed-step run, for contact diagnostics that
+    #: do not miss what happens between the stored samples (8 bytes per step)
     _u_steps: np.ndarray | None = field(default=None, repr=False)
 
     # ------------------------------------------------------------------ signals
@@ -124,12 +123,6 @@ class Run:
     def u_steps(self) -> tuple[np.ndarray, np.ndarray] | None:
         """``(t, u)`` at every integration step of a fixed-step run, or None (adaptive
         methods, runs too long to keep every step, CSV files)."""
-        if self._u_steps is None and self._x_steps is not None:
-            m = self._load_model()
-            t = self.t[0] + self.dt * np.arange(len(self._x_steps))
-            p = np.array([self.params[n] for n in m.param_names])
-            self._u_steps = m.outputs(t, self._x_steps, p)["u"]
-            self._x_steps = None
         if self._u_steps is None:
             return None
         return self.t[0] + self.dt * np.arange(len(self._u_steps)), self._u_steps
@@ -364,8 +357,9 @@ def simulate(model: Model | str, params: Mapping[str, float] | np.ndarray, t_end
     return run
 
 
-#: a fixed-step run keeps every step (for its contact diagnostics) up to this many bytes
-_STEPS_BYTES = 64 * 2**20
+#: a fixed-step run stores every step (a transient buffer, for the mesh deflection its contact
+#: diagnostics analyse) up to this many bytes; longer runs analyse their samples
+_STEPS_BYTES = 256 * 2**20
 
 
 def _time_grid(t0: float, t_end: float, dt: float, every: int) -> tuple[int, int]:
@@ -443,8 +437,12 @@ def _fixed_step(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float
     t = t0 + dt * steps
     if not finished:
         raise _divergence(model, t, x_out, done, t0 + (done + 1) * dt, xw, p, method, dt)
+    u_steps = None
+    if keep_all:  # u at every step (the full states are not kept: 8 bytes a step, not 8 nx)
+        u_steps = np.empty(len(out))
+        model.cfunc("mesh_u_n")(len(out), t0, dt, _ptr(out), _ptr(p), _ptr(u_steps))
     return Run(t, x_out, model.state_names, model.name, _param_dict(model, p), method, dt,
-               stats=stats, _model=model, _x_steps=out if keep_all else None)
+               stats=stats, _model=model, _u_steps=u_steps)
 
 
 def _casadi_rk4(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float,

@@ -325,3 +325,14 @@ def test_results_are_json_ready_and_bad_files_are_input_errors(gear4, table1, tm
             load_run(tmp_path / name)
     with pytest.raises(InputError, match="is a directory"):
         load_run(tmp_path)
+
+
+@pytest.mark.parametrize("name", ["gear6", "gear4", "gear4-paper"])
+def test_per_step_mesh_deflection_equals_the_output_u(name, table1):
+    # <v>_mesh_u_n (phasors advanced by rotation) against <v>_out_n (sin/cos evaluated)
+    model = gearsym.load_model(name)
+    r = simulate(model, table1.replace(sigma=0.01), t_end=20.0, dt=0.001, every=1)
+    t, u = r.u_steps()
+    np.testing.assert_array_equal(t, r.t)
+    scale = np.abs(r.signal("u")).max()
+    np.testing.assert_allclose(u, r.signal("u"), rtol=0, atol=1e-12 * scale)
