@@ -672,9 +672,11 @@ static long @v@_event_step(double ta, double t1, double *xa, const double *pp, d
 {
     double ph[@V@_NPH_], e[@V@_NE_];
     double xb[@V@_NX], fa[@V@_NX], fb[@V@_NX], xs[@V@_NX];
+    const double h0 = t1 - ta;
+    double last_c = 0.0, c_ev = 0.0;
     long nev = 0;
-    int guard, side;
-    for (guard = 0; guard < 8 && ta < t1; ++guard) {
+    int guard, side, have_last = 0;
+    for (guard = 0; guard < 16 && ta < t1; ++guard) {
         const double hs = t1 - ta;
         double ua, dua, ub, dub, s = 1.0;
         int found = 0;
@@ -699,22 +701,27 @@ static long @v@_event_step(double ta, double t1, double *xa, const double *pp, d
                 if (!((ua - c) * (uhi - c) < 0.0)) continue;  /* the cubic of u misled */
             }
             sr = @v@_event_root(ta, hs, xa, fa, xb, fb, pp, ua, shi, uhi, c);
-            if (sr < s) s = sr;
+            if (sr < s) { s = sr; c_ev = c; }
             found = 1;
         }
         if (!found) {
             memcpy(xa, xb, sizeof xb);
             return nev;
         }
-        ++nev;
+        /* the substep to an event lands on the crossing of the interpolant, and the
+           recomputed state may lie a hair short of it: the same crossing found again at once
+           is stepped over (a tiny substep) but is not a new event */
+        if (!(have_last && c_ev == last_c && s * hs <= 1e-3 * h0)) ++nev;
         if (s >= 1.0) {
             memcpy(xa, xb, sizeof xb);
             return nev;
         }
         @v@_substep(ta, s * hs, xa, pp);
         ta = ta + s * hs;
+        last_c = c_ev;
+        have_last = 1;
     }
-    if (ta < t1) @v@_substep(ta, t1 - ta, xa, pp);  /* more than 8 events in one step */
+    if (ta < t1) @v@_substep(ta, t1 - ta, xa, pp);  /* more than 16 substeps in one step */
     return nev;
 }
 

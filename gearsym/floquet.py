@@ -33,7 +33,7 @@ import sys
 import time
 import zipfile
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -361,6 +361,9 @@ class StabilityChart:
     y_label: str
     n_failed: int
     n_pending: int = 0
+    #: which points are done and which failed (NaN alone cannot tell them apart)
+    done_mask: np.ndarray | None = field(default=None, repr=False, compare=False)
+    failed_mask: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def stable(self) -> np.ndarray:
@@ -384,10 +387,10 @@ class StabilityChart:
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the chart to ``path`` (``.npz``; read it back with :func:`load_chart`)."""
         computed = np.isfinite(self.spectral_radius)
-        # a NaN is a failed point, or a pending one when the chart is a partial checkpoint
-        done = np.ones_like(computed) if self.n_pending == 0 else computed
+        done = self.done_mask if self.done_mask is not None else np.ones_like(computed)
+        failed = self.failed_mask if self.failed_mask is not None else done & ~computed
         _write_chart(Path(path), "", self.x_values, self.y_values, self.spectral_radius,
-                     done, done & ~computed, self.tol, self.x_label, self.y_label)
+                     done, failed, self.tol, self.x_label, self.y_label)
 
     def plot(self, path: str | None = None, ax: Any = None) -> Any:
         """Colour map of ``log10 ρ`` (blue stable, red unstable) with the ``|μ| = 1`` contour.
@@ -532,6 +535,7 @@ def stability_chart(
         if path is not None:
             _write_chart(path, key, xs, ys, rho, done, failed, tol, x_label, y_label)
 
+    save()  # an unwritable checkpoint fails now, not after the first points
     last = time.monotonic()
     try:
         with tqdm(
@@ -547,10 +551,10 @@ def stability_chart(
                         M = np.asarray(monodromy_fn(build_A(x, y), period), dtype=float)
                     except SimulationError:
                         M = None
-                    if M is None or not np.all(np.isfinite(M)):
-                        failed[i, j] = True
-                    else:
+                    ok = M is not None and bool(np.all(np.isfinite(M)))
+                    if ok:
                         rho[i, j] = floquet_from_monodromy(M, period, tol=tol).spectral_radius
+                    failed[i, j] = not ok
                     done[i, j] = True
                     bar.update(1)
                     if path is not None and time.monotonic() - last > checkpoint_every:
@@ -563,7 +567,10 @@ def stability_chart(
         raise KeyboardInterrupt(f"{int(done.sum())} of {done.size} points saved in {path}; "
                                 "run the same chart again to resume") from None
     except BaseException:
-        save()
+        try:
+            save()
+        except OSError:
+            pass  # the original error is the one to report
         raise
     save()
     return StabilityChart(
@@ -574,6 +581,8 @@ def stability_chart(
         x_label=x_label,
         y_label=y_label,
         n_failed=int(failed.sum()),
+        done_mask=done,
+        failed_mask=failed,
     )
 
 
@@ -638,4 +647,6 @@ def load_chart(path: str | os.PathLike[str]) -> StabilityChart:
         y_label=str(data["y_label"]),
         n_failed=int(data["failed"].sum()),
         n_pending=int((~data["done"]).sum()),
+        done_mask=data["done"].astype(bool),
+        failed_mask=data["failed"].astype(bool),
     )

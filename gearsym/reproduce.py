@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import _manifest
+from .errors import InputError
 from .model import Model, load_model
 from .params import Params, load_params
 from .simulation import Run, simulate
@@ -44,6 +45,19 @@ class Settings:
     every: int = 5
     discard: float = 500.0
     window: str = "hann"
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.t_end) and np.isfinite(self.dt) and self.dt > 0
+                and self.t_end > self.discard >= 0):
+            raise InputError("need t_end > discard >= 0 and dt > 0 (finite)")
+        if int(self.every) != self.every or self.every < 1:
+            raise InputError(f"every must be a positive integer, got {self.every!r}")
+        # the spectra need uniform samples: the record must end on the output grid
+        dt_out = self.dt * self.every
+        n = round(self.t_end / dt_out)
+        if abs(n * dt_out - self.t_end) > 1e-9 * self.t_end:
+            raise InputError(f"t_end = {self.t_end:g} s is not a whole number of output "
+                             f"intervals dt * every = {dt_out:g} s (e.g. {n * dt_out:g})")
 
 
 @dataclass

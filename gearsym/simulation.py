@@ -428,10 +428,11 @@ def _fixed_step(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float
     finished = done >= n_steps
     if keep_all:
         steps = idx[idx <= done]
-        x_out = out[steps]
+        # every = 1: the samples are the buffer itself (no copy of a large run)
+        x_out = out[: done + 1] if every == 1 else out[steps]
     else:
         steps = idx[idx <= (done if finished else done - done % every)]
-        x_out = out[: len(steps)].copy()
+        x_out = out[: len(steps)]
         if finished and n_steps % every:
             x_out[-1] = xw  # the final state, after the last whole output interval
     t = t0 + dt * steps
@@ -478,8 +479,15 @@ def _casadi_rk4(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float
         if not finite.all():
             k = int(np.argmin(finite))
             out[done_rows + 1: done_rows + 1 + k] = res[:k]
-            x[:] = res[k]
-            return (done_rows + k) * every
+            # redo the bad output interval one step at a time: the step that went non-finite
+            xk = out[done_rows + k].copy()
+            t_k = t0 + dt * every * (done_rows + k)
+            for j in range(every):
+                xk = np.asarray(step(t_k + j * dt, xk, p), dtype=float).ravel()
+                if not np.all(np.isfinite(xk)):
+                    break
+            x[:] = xk
+            return (done_rows + k) * every + j
         out[done_rows + 1: done_rows + 1 + m] = res
         done_rows += m
     x[:] = out[-1]

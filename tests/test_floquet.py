@@ -256,6 +256,10 @@ def test_interrupted_chart_resumes_from_its_checkpoint(tmp_path, capsys):
         chart(stop_at=7)
     partial = load_chart(tmp_path / "chart.npz")
     assert (partial.n_pending, partial.n_failed) == (6, 1)  # row 0 and row 1 up to y = -0.1
+    partial.save(tmp_path / "copy.npz")  # a partial chart keeps its failed and pending points
+    copy = load_chart(tmp_path / "copy.npz")
+    assert (copy.n_pending, copy.n_failed) == (6, 1)
+    (tmp_path / "copy.npz").unlink()
     np.testing.assert_allclose(partial.spectral_radius[0, :3], expected[0, :3], rtol=1e-12)
     assert np.isnan(partial.spectral_radius[1:, :]).sum() == 6 and not [
         p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]

@@ -125,6 +125,19 @@ def test_divergence_keeps_samples(gear4, table1, tmp_path):
     part = err.value.result
     assert part is not None and len(part.t) >= 2 and np.all(np.isfinite(part.x))
     assert part.t[-1] < 200.0
+    # the step named does not depend on the output stride or the backend; the samples kept
+    # are those of the stride that were computed
+    casadi = gearsym.load_model("gear4", backend="casadi")
+    steps = set()
+    for model in (gear4, casadi):
+        for every in (1, 7, 231, 400):
+            with pytest.raises(SimulationError) as e:
+                simulate(model, table1, t_end=15.0, dt=0.05, every=every)
+            steps.add(int(str(e.value).split("at step ")[1].split()[0]))
+            kept = e.value.result
+            assert np.all(np.diff(np.round(kept.t / 0.05).astype(int)) == every)
+            assert np.all(np.isfinite(kept.x)) and kept.t[-1] + every * 0.05 > 0.05 * 230
+    assert len(steps) == 1, steps
 
 
 def test_divergence_from_cli_saves_partial_run(tmp_path):
@@ -272,6 +285,9 @@ def test_contact_statistics_see_every_step_not_only_the_samples(gear4, table1, t
     assert (coarse.impacts, coarse.separations) == (ref.impacts, ref.separations)
     assert coarse.resolution == pytest.approx(0.0005) and samples_only.resolution > 0.04
     np.testing.assert_array_equal(coarse.impact_times, fine.impact_times)
+    # the event RK4 locates each of those threshold crossings once (no double counts)
+    ev = simulate(gear4, p, t_end=10.0, dt=0.00125, every=40, method="rk4-events")
+    assert ev.stats["n_events"] == ref.impacts + ref.separations
     # the per-step record survives .npz (not .csv: it has the samples only)
     back = load_run(coarse_run.save(tmp_path / "run.npz"))
     assert back.contact().impacts == ref.impacts

@@ -16,12 +16,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..errors import InputError
     from ..reproduce import Settings, reproduce
     from . import emit_json
 
-    if not (args.t_end > args.discard >= 0 and args.dt > 0):
-        raise InputError("need t_end > discard >= 0 and dt > 0")
     res = reproduce(args.out, Settings(t_end=args.t_end, dt=args.dt, discard=args.discard),
                     progress=not args.no_progress)
     if args.json:

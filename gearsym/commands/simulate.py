@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
              if c.impacts == 1 and c.separations == 0 else "")
     print(f"mesh: drive {c.fraction_drive:.1%}, gap {c.fraction_gap:.1%}, "
           f"back {c.fraction_back:.1%}; {c.impacts} impact(s){first}, {c.separations} "
-          f"separation(s) over {c.resolution:.3g} s steps; regime: {c.regime}; "
+          f"separation(s) (u analysed every {c.resolution:.3g} s); regime: {c.regime}; "
           f"max |mesh force| {abs(r.signal('mesh_force')).max():.4g} N")
     if "lambda2" in model.output_names:
         l2, l3 = abs(r.signal("lambda2")).max(), abs(r.signal("lambda3")).max()
