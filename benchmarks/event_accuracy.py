@@ -2,7 +2,8 @@
 
 Table 1 with a larger backlash (sigma = 0.01 m): from rest the mesh impacts, separates and
 re-impacts. The reference is DOP853 at rtol 1e-12. For each step size the event run's cost
-(wall time, median of 5) is measured, and the plain run is given the step that costs the same.
+(wall time, median of 5) is measured, and the plain run is given the step that costs at least
+as much (the cost ratio rounded up).
 
     python benchmarks/event_accuracy.py
 """
@@ -42,9 +43,9 @@ def main() -> None:
                                                 method="rk4-events"))
         pl1, c_pl1 = timed(lambda dt=dt: simulate(m, p, t_end=T_END, dt=dt,
                                                   every=int(round(DT_OUT / dt))))
-        # plain RK4 given the same wall time: a step smaller by the cost ratio (rounded so
-        # that the output grid is kept)
-        k = max(1, int(round(c_ev / c_pl1)))
+        # plain RK4 given at least the same wall time: a step smaller by the cost ratio,
+        # rounded up (in favour of plain RK4) to an integer so that the output grid is kept
+        k = max(1, int(np.ceil(c_ev / c_pl1)))
         dtp = dt / k
         pl = simulate(m, p, t_end=T_END, dt=dtp, every=int(round(DT_OUT / dtp)))
         e_ev = float(np.max(np.abs(ev.x - ref.x)))
