@@ -1750,13 +1750,14 @@ class ModelFloquet:
 
 
 def _lambda_max(model: Model, x: np.ndarray, p: np.ndarray, period: float, t0: float) -> float:
-    """Largest |eigenvalue| of the Jacobian over one period (16 points)."""
-    ts = t0 + period * np.arange(16) / 16
-    return max(float(np.abs(np.linalg.eigvals(model.jac(t, x, p))).max()) for t in ts)
+    """Largest |eigenvalue| of the Jacobian over one period (the generic Floquet tool's)."""
+    from .floquet import _max_eig_modulus
+
+    return _max_eig_modulus(lambda t: model.jac(t, x, p), t0, period)
 
 
-def _default_steps(model: Model, x: np.ndarray, p: np.ndarray, period: float, t0: float) -> int:
-    lam = _lambda_max(model, x, p, period, t0)
+def _default_steps(lam: float, period: float) -> int:
+    """RK4 steps per period that keep ``h |lambda|max <= _RK4_H_LAMBDA``."""
     return max(_RK4_MIN_STEPS, int(np.ceil(period * lam / _RK4_H_LAMBDA)))
 
 
@@ -1853,13 +1854,14 @@ def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *,
                          f"got {f_m!r}")
     period = 1.0 / (2.0 * f_m)
     op = operating_point(model, params, switches=switches)
-    steps = int(n_steps) if n_steps is not None else _default_steps(model, op.x, pp, period, t0)
+    lam = _lambda_max(model, op.x, pp, period, t0)
+    steps = int(n_steps) if n_steps is not None else _default_steps(lam, period)
     if steps < 1:
         raise InputError(f"n_steps must be at least 1, got {steps}")
     if n_steps is not None:
-        h_lam = period / steps * _lambda_max(model, op.x, pp, period, t0)
+        h_lam = period / steps * lam
         if h_lam > _RK4_STABLE_H_LAMBDA:
-            need = _default_steps(model, op.x, pp, period, t0)
+            need = _default_steps(lam, period)
             raise InputError(
                 f"{steps} RK4 steps per period are beyond RK4's stability limit "
                 f"(h |lambda|max = {h_lam:.3g} > {_RK4_STABLE_H_LAMBDA}): the multipliers would "
