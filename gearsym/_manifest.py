@@ -53,3 +53,17 @@ def variant_info(name: str) -> dict[str, Any]:
         known = ", ".join(sorted(variants))
         raise ModelError(f"unknown model {name!r} (known: {known})")
     return variants[name]
+
+
+def option_schema() -> dict[str, dict[str, Any]]:
+    """The model options: ``key -> {"values": [...], "default": ..., "description": ...}``."""
+    schema = manifest().get("options")
+    if not schema:
+        raise ModelError("generated/manifest.json has no 'options' table (artifacts older "
+                         "than this gearsym: run 'gearsym derive')")
+    return schema
+
+
+def default_options() -> dict[str, str]:
+    """The default value of every model option."""
+    return {k: v["default"] for k, v in option_schema().items()}

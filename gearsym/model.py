@@ -1,44 +1,80 @@
-"""Load a generated model: the C backend (compiled, cached) or the CasADi backend.
+"""A generated model: its names, its configuration and its backend.
 
 >>> import gearsym
 >>> model = gearsym.load_model("gear4")             # doctest: +SKIP
 >>> model.state_names[:2], model.nx                  # doctest: +SKIP
 (('theta1', 'theta2'), 8)
 
-The names and orders come from ``generated/manifest.json``. ``$GEARSYM_BACKEND`` (``c`` or
-``casadi``) forces a backend; by default the C backend is used and, when no working C compiler
-exists, the runtime says so once on stderr and falls back to CasADi.
+A :class:`Model` is what identifies a model everywhere — in a result, in a saved file, in a
+checkpoint: its variant, its options, the printed-error switches of ``gear4-paper`` and its
+backend (:attr:`Model.ref`). The names and orders come from ``generated/manifest.json``.
+``$GEARSYM_BACKEND`` (``c`` or ``casadi``) forces a backend; by default the C backend is used
+and, when no working C compiler exists, the runtime says so once on stderr and falls back to
+CasADi. A model option set that is not shipped in ``generated/`` (e.g.
+``{"turbine": "aero"}``) is derived on demand into the cache (SymPy, a few seconds, once).
 
-A model option set that is not shipped in ``generated/`` (e.g. ``{"turbine": "aero"}``) is
-derived on demand into the cache (this imports SymPy and takes a few seconds, once).
+The printed-error switches (``err_*``, 1 = as printed, 0 = repaired) configure the model, like
+its options: ``load_model("gear4-paper", switches={"err_helix18": 0})``. They are never part
+of a parameter set.
 """
 
 from __future__ import annotations
 
-import ctypes
-import functools
-import json
-import os
 import sys
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import _manifest
-from .errors import BuildError, ModelError, ParameterError
+from . import artifacts
+from .backend import Backend, choose, open_backend
+from .errors import ModelError, ParameterError
 
-_DP = ctypes.POINTER(ctypes.c_double)
-_LP = ctypes.POINTER(ctypes.c_long)
-_OPTION_KEYS = ("mesh_damping", "backlash", "generator", "turbine")
-_DEFAULT_OPTIONS = {"mesh_damping": "gated", "backlash": "exact", "generator": "time",
-                    "turbine": "constant"}
+__all__ = ["Model", "ModelRef", "load_model"]
+
 _warned_fallback = False
 
 
-def _ptr(a: np.ndarray) -> Any:
-    return a.ctypes.data_as(_DP)
+@dataclass(frozen=True)
+class ModelRef:
+    """What identifies a model: enough to load it again (JSON-ready with :meth:`to_dict`)."""
+
+    variant: str
+    options: dict[str, str] = field(default_factory=dict)
+    switches: dict[str, float] = field(default_factory=dict)
+    backend: str = "c"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"variant": self.variant, "options": dict(self.options),
+                "switches": dict(self.switches), "backend": self.backend}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> ModelRef:
+        try:
+            return cls(str(d["variant"]), dict(d.get("options", {})),
+                       {k: float(v) for k, v in dict(d.get("switches", {})).items()},
+                       str(d.get("backend", "c")))
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
+            raise ModelError(f"not a model reference: {d!r}") from err
+
+    def load(self, backend: str | None = None) -> Model:
+        """The model this reference names (``backend`` overrides the recorded one)."""
+        return load_model(self.variant, backend=backend or self.backend,
+                          options=self.options, switches=self.switches)
+
+    def label(self) -> str:
+        """``gear4-paper [err_kr=0]`` — the variant and what differs from its defaults."""
+        from . import _manifest
+
+        try:
+            defaults = _manifest.default_options()
+        except ModelError:
+            defaults = {}
+        extra = [f"{k}={v}" for k, v in self.options.items() if defaults.get(k) != v]
+        extra += [f"{k}={v:g}" for k, v in self.switches.items() if v != 1.0]
+        return self.variant + (f" [{', '.join(extra)}]" if extra else "")
 
 
 class Model:
@@ -50,16 +86,19 @@ class Model:
         artifact name (``gear4``, ``gear4_smooth``, …) and variant (``gear4``).
     options : dict
         model options it was generated with.
+    switches : dict
+        the printed-error switches of ``gear4-paper`` and their values (1 = as printed,
+        0 = repaired); empty for the other variants.
     state_names, param_names, output_names, coordinates : tuple of str
-        in ABI order.
-    switches : tuple of dict
-        printed errors of ``gear4-paper`` that can be switched off (1 = as printed).
-    backend : str
-        ``"c"`` or ``"casadi"``.
+        in ABI order (``param_names`` includes the switches, which are filled in by
+        :meth:`pack`).
+    backend : Backend
+        the backend that evaluates and integrates it (``backend.name`` is ``"c"`` or
+        ``"casadi"``).
     """
 
-    def __init__(self, entry: dict[str, Any], directory: Path, backend: str,
-                 name: str) -> None:
+    def __init__(self, name: str, entry: dict[str, Any], directory: Path, backend: Backend,
+                 switches: Mapping[str, float] | None = None) -> None:
         self.info = entry
         self.name = name
         self.variant: str = entry["variant"]
@@ -69,62 +108,124 @@ class Model:
         self.param_names: tuple[str, ...] = tuple(entry["params"])
         self.output_names: tuple[str, ...] = tuple(entry["outputs"])
         self.coordinates: tuple[str, ...] = tuple(entry["coordinates"])
-        self.switches: tuple[dict, ...] = tuple(entry.get("switches", ()))
+        self.switch_info: tuple[dict, ...] = tuple(entry.get("switches", ()))
         self.nx: int = int(entry["nx"])
         self.np: int = int(entry["np"])
         self.directory = directory
         self.backend = backend
-        self._lib: ctypes.CDLL | None = None
-        self._ca: dict | None = None
-        if backend == "c":
-            self._lib = _load_c(self)
-        else:
-            self._ca = self.casadi_functions()
+        self.switches: dict[str, float] = self._check_switches(switches or {})
 
     def __repr__(self) -> str:
-        return f"<Model {self.name} ({self.backend}), {self.nx} states, {self.np} parameters>"
+        return (f"<Model {self.ref.label()} ({self.backend.name}), {self.nx} states, "
+                f"{self.np} parameters>")
 
-    # ------------------------------------------------------------------ parameters
+    # ------------------------------------------------------------------ identity
+    @property
+    def ref(self) -> ModelRef:
+        """The model's identity (variant, options, switches, backend)."""
+        return ModelRef(self.variant, dict(self.options), dict(self.switches),
+                        self.backend.name)
+
     @property
     def switch_names(self) -> tuple[str, ...]:
-        return tuple(s["name"] for s in self.switches)
+        return tuple(s["name"] for s in self.switch_info)
 
+    def _check_switches(self, switches: Mapping[str, Any]) -> dict[str, float]:
+        if not isinstance(switches, Mapping):
+            raise ModelError(f"switches must be a mapping name -> 0 or 1, got "
+                             f"{type(switches).__name__}")
+        sw = {s["name"]: float(s["default"]) for s in self.switch_info}
+        problems = []
+        for k, v in switches.items():
+            if k not in sw:
+                known = ", ".join(sw) or f"none: {self.variant} has no printed-error switches"
+                problems.append(f"unknown switch {k!r} (known: {known})")
+            elif isinstance(v, bool) or v not in (0, 1):
+                problems.append(f"switch {k} = {v!r} must be 0 (repaired) or 1 (as printed)")
+            else:
+                sw[k] = float(v)
+        if problems:
+            raise ModelError(f"{self.variant}: " + "; ".join(problems))
+        return sw
+
+    def with_switches(self, **switches: float) -> Model:
+        """The same model (and backend) with some printed-error switches changed."""
+        return Model(self.name, self.info, self.directory, self.backend,
+                     {**self.switches, **switches})
+
+    # ------------------------------------------------------------------ parameters
     @property
     def physical_param_names(self) -> tuple[str, ...]:
         sw = set(self.switch_names)
         return tuple(n for n in self.param_names if n not in sw)
 
-    def pack(self, params: Mapping[str, float] | np.ndarray,
-             switches: Mapping[str, float] | None = None) -> np.ndarray:
-        """The parameter vector ``p`` in ABI order.
+    def as_params(self, params: Any) -> Any:
+        """``params`` as a validated :class:`~gearsym.params.Params`.
 
-        ``params`` is a mapping (e.g. :func:`gearsym.load_params`) holding at least the
-        model's physical parameters, or an already packed array. ``switches`` sets the
-        printed-error switches of ``gear4-paper`` (default 1 = as printed); an unknown switch
-        name is an error.
+        Accepts a ``Params``, a plain mapping (validated the same way: unknown or missing
+        names, non-finite values, constraints — every problem at once), the name of a shipped
+        set (``"table1"``) or a parameter file, or a packed vector in ABI order.
+        """
+        from .params import Params, load_params
+
+        if isinstance(params, Params):
+            out = params
+        elif isinstance(params, str):
+            if not params.strip():
+                raise ParameterError("empty parameter-set name (use e.g. 'table1')")
+            out = load_params(params)
+        elif isinstance(params, np.ndarray):
+            p = self._vector(params)
+            out = Params(dict(zip(self.physical_param_names,
+                                  (float(p[self.param_names.index(n)])
+                                   for n in self.physical_param_names), strict=True)),
+                         name="vector")
+        elif isinstance(params, Mapping):
+            out = Params(params, name="custom")
+        elif params is None:
+            raise ParameterError("no parameters given: pass a parameter set, e.g. "
+                                 "gearsym.load_params('table1'), or its name 'table1'")
+        else:
+            raise ParameterError(f"parameters must be a parameter set, a mapping, a set name "
+                                 f"or a vector, not {type(params).__name__}")
+        return out
+
+    def _vector(self, params: np.ndarray) -> np.ndarray:
+        p = np.ascontiguousarray(params, dtype=float)
+        if p.shape != (self.np,):
+            raise ParameterError(f"{self.name}: parameter vector has shape {p.shape}, "
+                                 f"expected ({self.np},)")
+        if not np.all(np.isfinite(p)):
+            raise ParameterError(f"{self.name}: parameter vector has non-finite values")
+        wrong = [f"{n}={p[self.param_names.index(n)]:g}" for n, v in self.switches.items()
+                 if p[self.param_names.index(n)] != v]
+        if wrong:
+            raise ParameterError(f"{self.name}: the vector's switch entries ({', '.join(wrong)})"
+                                 f" differ from the model's: switches belong to the model "
+                                 f"(load_model(..., switches=...) or model.with_switches())")
+        return p
+
+    def pack(self, params: Any) -> np.ndarray:
+        """The parameter vector ``p`` in ABI order, the switches filled in from the model.
+
+        ``params`` as for :meth:`as_params`; a packed vector is returned as it is (its switch
+        entries included).
         """
         if isinstance(params, np.ndarray):
-            p = np.ascontiguousarray(params, dtype=float)
-            if p.shape != (self.np,):
-                raise ParameterError(f"{self.name}: parameter vector has shape {p.shape}, "
-                                     f"expected ({self.np},)")
-            return p
-        sw = {s["name"]: float(s["default"]) for s in self.switches}
-        if switches:
-            unknown = sorted(set(switches) - set(sw))
-            if unknown:
-                raise ModelError(f"{self.name}: unknown switch(es) {', '.join(unknown)} "
-                                 f"(known: {', '.join(sw) or 'none'})")
-            sw.update({k: float(v) for k, v in switches.items()})
-        missing = [n for n in self.physical_param_names if n not in params]
-        if missing:
-            raise ParameterError(f"{self.name} needs parameter(s) {', '.join(missing)} "
-                                 "that the parameter set does not give")
-        vals = [float(params[n]) if n not in sw else sw[n] for n in self.param_names]
-        return np.array(vals, dtype=float)
+            return self._vector(params)
+        ps = self.as_params(params)
+        phys = ps.as_array(self.physical_param_names)
+        if not self.switches:
+            return phys
+        vals = iter(phys)
+        return np.array([self.switches[n] if n in self.switches else next(vals)
+                         for n in self.param_names], dtype=float)
 
     def _x(self, x: Any) -> np.ndarray:
-        a = np.ascontiguousarray(x, dtype=float)
+        try:
+            a = np.ascontiguousarray(x, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise ModelError(f"{self.name}: the state must be {self.nx} numbers: {err}") from None
         if a.shape != (self.nx,):
             raise ModelError(f"{self.name}: state vector has shape {a.shape}, "
                              f"expected ({self.nx},)")
@@ -132,211 +233,57 @@ class Model:
 
     # ------------------------------------------------------------------ evaluation
     def rhs(self, t: float, x: Any, p: Any) -> np.ndarray:
-        """dx/dt at (t, x) for parameters p (mapping or packed array)."""
-        x = self._x(x)
-        p = self.pack(p)
-        if self._lib is not None:
-            out = np.empty(self.nx)
-            self._lib_rhs(ctypes.c_double(t), _ptr(x), _ptr(p), _ptr(out))
-            return out
-        return np.asarray(self._ca["rhs"](t, x, p), dtype=float).ravel()
+        """dx/dt at (t, x) for parameters p (anything :meth:`pack` takes)."""
+        return self.backend.rhs(float(t), self._x(x), self.pack(p))
 
     def jac(self, t: float, x: Any, p: Any) -> np.ndarray:
-        """The Jacobian d(dx/dt)/dx, shape (nx, nx)."""
-        x = self._x(x)
-        p = self.pack(p)
-        if self._lib is not None:
-            out = np.empty((self.nx, self.nx))
-            self._lib_jac(ctypes.c_double(t), _ptr(x), _ptr(p), _ptr(out))
-            return out
-        return np.asarray(self._ca["jac_x"](t, x, p), dtype=float).reshape(self.nx, self.nx)
+        """The Jacobian ∂(dx/dt)/∂x, shape (nx, nx)."""
+        return self.backend.jac(float(t), self._x(x), self.pack(p))
+
+    def jac_p(self, t: float, x: Any, p: Any) -> np.ndarray:
+        """Parameter sensitivities ∂(dx/dt)/∂p, shape (nx, np)."""
+        return self.backend.jac_p(float(t), self._x(x), self.pack(p))
 
     def out(self, t: float, x: Any, p: Any) -> np.ndarray:
         """Derived outputs (see ``output_names``) at (t, x)."""
-        x = self._x(x)
-        p = self.pack(p)
-        if self._lib is not None:
-            y = np.empty(len(self.output_names))
-            self._lib_out(ctypes.c_double(t), _ptr(x), _ptr(p), _ptr(y))
-            return y
-        return np.asarray(self._ca["out"](t, x, p), dtype=float).ravel()
+        return self.backend.out(float(t), self._x(x), self.pack(p))
 
     def outputs(self, t: np.ndarray, x: np.ndarray, p: Any) -> dict[str, np.ndarray]:
         """Outputs along a trajectory: name → array over the rows of ``x``."""
-        t = np.asarray(t, dtype=float)
+        t = np.ascontiguousarray(t, dtype=float)
         x = np.ascontiguousarray(x, dtype=float)
-        p = self.pack(p)
-        ny = len(self.output_names)
-        if self._lib is not None:
-            if x.shape != (len(t), self.nx):
-                raise ModelError(f"{self.name}: outputs need x of shape ({len(t)}, {self.nx}), "
-                                 f"got {x.shape}")
-            t = np.ascontiguousarray(t)
-            y = np.empty((len(t), ny))
-            self.cfunc("out_n")(len(t), _ptr(t), _ptr(x), _ptr(p), _ptr(y))
-        else:
-            f = self._ca["out"].map(len(t))
-            y = np.asarray(f(t[None, :], x.T, np.repeat(p[:, None], len(t), 1))).T
+        if t.ndim != 1 or x.shape != (len(t), self.nx):
+            raise ModelError(f"{self.name}: outputs need x of shape ({len(t)}, {self.nx}), "
+                             f"got {x.shape}")
+        y = self.backend.outputs(t, x, self.pack(p))
         return {n: y[:, i].copy() for i, n in enumerate(self.output_names)}
 
-    def jac_p(self, t: float, x: Any, p: Any) -> np.ndarray:
-        """Parameter sensitivities d(dx/dt)/dp, shape (nx, np) (CasADi, any backend)."""
-        f = self.casadi_functions()["jac_p"]
-        return np.asarray(f(t, self._x(x), self.pack(p)), dtype=float).reshape(self.nx, self.np)
-
     # ------------------------------------------------------------------ raw access
-    @property
-    def lib(self) -> ctypes.CDLL:
-        """The loaded C library (C backend only)."""
-        if self._lib is None:
-            raise ModelError(f"{self.name} is loaded with the CasADi backend (no C library)")
-        return self._lib
-
     def cfunc(self, suffix: str) -> Any:
-        """The C function ``<prefix>_<suffix>`` of the library."""
-        return getattr(self.lib, f"{self.prefix}_{suffix}")
+        """The raw C function ``<prefix>_<suffix>`` (C backend only; for ABI-level use)."""
+        return self.backend.cfunc(suffix)
 
-    def casadi_functions(self) -> dict:
-        """The CasADi functions ``rhs``, ``jac_x``, ``jac_p``, ``out`` (loaded lazily)."""
-        if self._ca is None:
-            self._ca = _load_casadi(self.directory / f"{self.prefix}.casadi")
-        return self._ca
+    @property
+    def lib(self) -> Any:
+        """The loaded C library (C backend only)."""
+        lib = getattr(self.backend, "lib", None)
+        if lib is None:
+            raise ModelError(f"{self.name} is loaded with the {self.backend.name} backend "
+                             "(no C library)")
+        return lib
+
+    def casadi_functions(self) -> dict[str, Any]:
+        """The CasADi functions ``rhs``, ``jac_x``, ``jac_p``, ``out`` (either backend)."""
+        return self.backend.casadi_functions()
 
     @property
     def c_source(self) -> Path:
         return self.directory / f"{self.prefix}.c"
 
 
-def _declare(lib: ctypes.CDLL, prefix: str) -> None:
-    d, L, i = ctypes.c_double, ctypes.c_long, ctypes.c_int
-    sig = {
-        "rhs": (None, [d, _DP, _DP, _DP]), "jac": (None, [d, _DP, _DP, _DP]),
-        "out": (None, [d, _DP, _DP, _DP]), "out_n": (None, [L, _DP, _DP, _DP, _DP]),
-        "mesh_u_n": (None, [L, d, d, _DP, _DP, _DP]),
-        "rk4_step": (None, [d, d, _DP, _DP]),
-        "rk4": (L, [d, d, L, L, _DP, _DP, _DP]),
-        "rk4_events": (L, [d, d, L, L, _DP, _DP, _DP, _LP]),
-        "rk4_ensemble": (L, [L, d, d, L, L, _DP, _DP, _DP, _LP, i]),
-        "rk4_monodromy": (L, [d, d, L, _DP, _DP, _DP]),
-        "prepare": (None, [_DP, _DP]), "phasors": (None, [d, _DP, _DP]),
-        "excite": (None, [d, _DP, _DP, _DP]),
-        "rhs_prepared": (None, [_DP, _DP, _DP, _DP]),
-        "jac_prepared": (None, [_DP, _DP, _DP, _DP]),
-        "out_prepared": (None, [_DP, _DP, _DP, _DP]),
-        "mesh_index": (i, []),
-    }
-    for suffix, (res, args) in sig.items():
-        f = getattr(lib, f"{prefix}_{suffix}")
-        f.restype = res
-        f.argtypes = args
-
-
-def _load_c(model: Model) -> ctypes.CDLL:
-    from . import build
-
-    src = model.directory / f"{model.prefix}.c"
-    for attempt in (0, 1):
-        lib_path = build.build(src, force=attempt == 1)
-        try:
-            lib = ctypes.CDLL(str(lib_path))
-            _declare(lib, model.prefix)
-        except (OSError, AttributeError) as err:
-            if attempt == 1:
-                raise BuildError(f"cannot load {lib_path}: {err}") from err
-            continue  # foreign or broken library in the cache: rebuild once
-        break
-    model._lib_rhs = lib[f"{model.prefix}_rhs"]
-    model._lib_jac = lib[f"{model.prefix}_jac"]
-    model._lib_out = lib[f"{model.prefix}_out"]
-    return lib
-
-
-@functools.lru_cache(maxsize=32)
-def _load_casadi(path: Path) -> dict:
-    import casadi as ca
-
-    if not path.is_file():
-        raise ModelError(f"CasADi artifact missing: {path}")
-    d = ca.FileDeserializer(str(path))
-    out = {}
-    while True:
-        try:
-            f = d.unpack()
-        except RuntimeError:
-            break
-        out[f.name()] = f
-        if len(out) == 4:
-            break
-    return out
-
-
-def _resolve(name: str, options: Mapping[str, str] | None) -> tuple[str, dict, Path]:
-    man = _manifest.manifest()
-    variants = man["variants"]
-    base = _manifest.generated_dir()
-    opts = dict(_DEFAULT_OPTIONS)
-    if name in variants and not options:
-        return name, variants[name], base
-    variant = name
-    if name in variants:
-        variant = variants[name]["variant"]
-        opts.update(variants[name]["options"])
-    known_variants = sorted({v["variant"] for v in variants.values()})
-    if variant not in known_variants:
-        raise ModelError(f"unknown model {name!r} (known: {', '.join(known_variants)})")
-    if options:
-        bad = sorted(set(options) - set(_OPTION_KEYS))
-        if bad:
-            raise ModelError(f"unknown model option(s) {', '.join(bad)} "
-                             f"(known: {', '.join(_OPTION_KEYS)})")
-        opts.update(options)
-    for key, entry in variants.items():
-        if entry["variant"] == variant and entry["options"] == opts:
-            return key, entry, base
-    return _derive_on_demand(variant, opts)
-
-
-def _derive_on_demand(variant: str, opts: dict) -> tuple[str, dict, Path]:
-    """Generate a non-shipped option set into the cache (imports SymPy; once per option set)."""
-    from . import build
-
-    try:
-        from .derivation import derive as dv
-        from .derivation.physics import Options
-    except ImportError as err:  # pragma: no cover - the derivation is part of the package
-        raise ModelError(f"cannot derive {variant} with {opts}: {err}") from err
-    try:
-        Options(**opts)
-    except ValueError as err:
-        raise ModelError(str(err)) from err
-    src_hash = _manifest.manifest().get("sources_sha256", "x")[:16]
-    tag = "_".join(f"{k}-{opts[k]}" for k in _OPTION_KEYS)
-    d = build.cache_dir() / "derived" / src_hash / f"{variant}__{tag}"
-    entry_path = d / "entry.json"
-    if not entry_path.is_file():
-        print(f"gearsym: deriving {variant} with {opts} (once; cached in {d})", file=sys.stderr)
-        name, entry, files = dv._model_job((variant, opts))
-        d.mkdir(parents=True, exist_ok=True)
-        for fname, content in files.items():  # atomic: a concurrent reader never sees half
-            tmp = d / f".{fname}.{os.getpid()}"
-            tmp.write_bytes(content)
-            os.replace(tmp, d / fname)
-        tmp = entry_path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(json.dumps({"name": name, "entry": entry}))
-        os.replace(tmp, entry_path)
-    data = json.loads(entry_path.read_text())
-    return data["name"], data["entry"], d
-
-
-def _backend_choice(backend: str | None) -> str:
-    b = backend or os.environ.get("GEARSYM_BACKEND") or "auto"
-    if b not in ("auto", "c", "casadi"):
-        raise ModelError(f"unknown backend {b!r} (use 'c' or 'casadi')")
-    return b
-
-
 def load_model(name: str = "gear4", backend: str | None = None,
-               options: Mapping[str, str] | None = None) -> Model:
+               options: Mapping[str, str] | None = None,
+               switches: Mapping[str, float] | None = None) -> Model:
     """Load a generated model.
 
     Parameters
@@ -348,6 +295,8 @@ def load_model(name: str = "gear4", backend: str | None = None,
         ``"c"``, ``"casadi"`` or None (``$GEARSYM_BACKEND``, else C with CasADi fallback).
     options
         model options, e.g. ``{"backlash": "smooth"}``; non-shipped sets are derived on demand.
+    switches
+        printed-error switches of ``gear4-paper`` (1 = as printed, 0 = repaired).
 
     Returns
     -------
@@ -356,12 +305,14 @@ def load_model(name: str = "gear4", backend: str | None = None,
     global _warned_fallback
     from . import build
 
-    key, entry, directory = _resolve(name, options)
-    choice = _backend_choice(backend)
+    if options is not None and not isinstance(options, Mapping):
+        raise ModelError(f"options must be a mapping, got {type(options).__name__}")
+    key, entry, directory = artifacts.resolve(name, options)
+    choice = choose(backend)
     if choice == "casadi":
-        return Model(entry, directory, "casadi", key)
+        return Model(key, entry, directory, open_backend("casadi", entry, directory), switches)
     try:
-        return Model(entry, directory, "c", key)
+        be = open_backend("c", entry, directory)
     except build.CompilerUnavailable as err:
         if choice == "c":
             raise
@@ -369,4 +320,5 @@ def load_model(name: str = "gear4", backend: str | None = None,
             print(f"gearsym: warning: {err}; using the CasADi backend instead (slower)",
                   file=sys.stderr)
             _warned_fallback = True
-        return Model(entry, directory, "casadi", key)
+        be = open_backend("casadi", entry, directory)
+    return Model(key, entry, directory, be, switches)

@@ -69,6 +69,12 @@ def _spec() -> dict[str, dict[str, Any]]:
     return {entry["name"]: entry for entry in _manifest.parameter_table()}
 
 
+def _switch_owners() -> dict[str, str]:
+    """Printed-error switch name -> the variant it belongs to."""
+    return {sw["name"]: entry["variant"] for entry in _manifest.manifest()["variants"].values()
+            for sw in entry.get("switches", ())}
+
+
 # ---------------------------------------------------------------------------------------------
 # validation
 # ---------------------------------------------------------------------------------------------
@@ -110,8 +116,13 @@ def _problems(values: Mapping[Any, object]) -> list[str]:
     """Every problem of ``values`` (unknown, missing, non-numeric, non-finite, constraint)."""
     spec = _spec()
     problems: list[str] = []
+    switches = _switch_owners()
     for name in values:
-        if name not in spec:
+        if name in switches:
+            problems.append(f"{name!r} is not a parameter but a printed-error switch of "
+                            f"{switches[name]} (set it on the model: --switch {name}=0, or "
+                            f"load_model({switches[name]!r}, switches={{{name!r}: 0}}))")
+        elif name not in spec:
             problems.append(f"unknown parameter {name!r}{_suggest(name, spec)}")
     missing = [n for n, entry in spec.items() if entry.get("option") is None and n not in values]
     if missing:

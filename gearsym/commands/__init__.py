@@ -35,8 +35,8 @@ from typing import IO, TYPE_CHECKING, Any
 if TYPE_CHECKING:  # pragma: no cover
     from ..params import Params
 
-__all__ = ["add_model_options", "check_output_paths", "emit_json", "resolve_params",
-           "to_jsonable"]
+__all__ = ["add_model_options", "check_output_paths", "emit_json", "parse_switches",
+           "resolve_model", "resolve_params", "to_jsonable"]
 
 #: what each verb's ``--out`` may be: file suffixes, or "dir" for a directory
 OUT_KINDS: dict[str, tuple[str, ...] | str] = {
@@ -103,6 +103,33 @@ def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gea
                        help="print the result as JSON on stdout (nothing else on stdout)")
 
 
+def parse_switches(items: list[str] | None, option: str = "--switch") -> dict[str, float]:
+    """``NAME=0|1`` items → ``{name: value}``; a name given twice is an error."""
+    from ..errors import InputError
+
+    out: dict[str, float] = {}
+    for s in items or []:
+        k, sep, v = s.partition("=")
+        k = k.strip()
+        if not sep or not k or v.strip() not in ("0", "1"):
+            raise InputError(f"bad {option} {s!r}: use NAME=0 (repaired) or NAME=1 (as printed)")
+        if k in out:
+            raise InputError(f"{option} {k} given twice")
+        out[k] = float(v)
+    return out
+
+
+def resolve_model(args: argparse.Namespace, suffix: str = "") -> Any:
+    """The model named by ``--model`` (or ``--model-b`` …) with its ``--switch`` values and
+    ``--backend``."""
+    from ..model import load_model
+
+    attr = suffix.replace("-", "_")
+    name = getattr(args, f"model{attr}", None) or getattr(args, "model", "gear4")
+    switches = parse_switches(getattr(args, f"switch{attr}", None), f"--switch{suffix}")
+    return load_model(name, backend=getattr(args, "backend", None), switches=switches)
+
+
 def resolve_params(args: argparse.Namespace) -> Params:
     """The validated parameter set named by ``args.params`` with ``args.set`` applied.
 
@@ -114,7 +141,14 @@ def resolve_params(args: argparse.Namespace) -> Params:
     from ..params import load_params, parse_set
 
     overrides = parse_set(getattr(args, "set", None) or [])
-    return load_params(getattr(args, "params", None) or "table1", **overrides)
+    name = getattr(args, "params", None)
+    if name is None:
+        name = "table1"
+    if not str(name).strip():
+        from ..errors import ParameterError
+
+        raise ParameterError("--params is empty: give a shipped set name or a TOML file")
+    return load_params(name, **overrides)
 
 
 def to_jsonable(obj: Any) -> Any:

@@ -27,7 +27,7 @@ def add_linear_options(parser: argparse.ArgumentParser, suffix: str = "") -> Non
 def load(args: argparse.Namespace) -> tuple[Any, Any, dict[str, float]]:
     """(model, params, switches) from the common options."""
     from ..model import load_model
-    from .simulate import parse_switches
+    from . import parse_switches
 
     params = resolve_params(args)
     model = load_model(args.model, backend=args.backend)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import add_model_options, emit_json, resolve_params
+from . import add_model_options, emit_json, resolve_model, resolve_params
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,29 +53,15 @@ def parse_x0(text: str | None) -> object:
         raise InputError(f"bad --x0 {text!r}: {err}") from err
 
 
-def parse_switches(items: list[str]) -> dict[str, float]:
-    from ..errors import InputError
-
-    out = {}
-    for s in items:
-        k, sep, v = s.partition("=")
-        if not sep or v.strip() not in ("0", "1"):
-            raise InputError(f"bad --switch {s!r}: use NAME=0 or NAME=1")
-        out[k.strip()] = float(v)
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     from ..errors import SimulationError
-    from ..model import load_model
     from ..simulation import simulate
 
     params = resolve_params(args)
-    model = load_model(args.model, backend=args.backend)
+    model = resolve_model(args)
     try:
         r = simulate(model, params, t_end=args.t_end, dt=args.dt, every=args.every,
-                     x0=parse_x0(args.x0), method=args.method,
-                     switches=parse_switches(args.switch))
+                     x0=parse_x0(args.x0), method=args.method)
     except SimulationError as err:
         if err.result is not None and args.out:
             err.result.save(args.out)
@@ -96,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         how = (f"rtol {r.stats.get('rtol', 1e-10):g}, output every {args.dt * args.every:g} s"
                + (f", {r.stats['nfev']} RHS evaluations" if "nfev" in r.stats else ""))
-    print(f"{model.name} ({model.backend}), {args.method}, {how} in "
+    print(f"{model.ref.label()} ({model.backend.name}), {args.method}, {how} in "
           f"{r.stats['wall_time_s'] * 1e3:.1f} ms")
     print(f"t = {r.t[0]:g} … {r.t[-1]:g} s, {len(r.t)} samples")
     for n, v in zip(r.state_names, r.x[-1], strict=True):

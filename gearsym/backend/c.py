@@ -1,0 +1,150 @@
+"""The C backend: the generated C99 compiled into the cache and called through ctypes.
+
+The ctypes signatures are not typed here: they come from the manifest's ``c_abi`` table,
+which the generator writes from the same description as the prototypes of every header. The
+library's ``<prefix>_abi_version()`` must equal the manifest's ABI version and the version
+this runtime speaks (:data:`ABI_VERSION`); anything else is refused with one line.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import _manifest
+from ..errors import BuildError, ModelError
+from . import Backend
+
+__all__ = ["ABI_VERSION", "CBackend", "ptr"]
+
+#: the version of the generated C ABI this runtime speaks (``<V>_ABI_VERSION`` in the headers)
+ABI_VERSION = 2
+
+_DP = ctypes.POINTER(ctypes.c_double)
+_I64P = ctypes.POINTER(ctypes.c_int64)
+_CTYPES: dict[str, Any] = {
+    "void": None, "double": ctypes.c_double, "int64_t": ctypes.c_int64,
+    "double *": _DP, "const double *": _DP, "int64_t *": _I64P,
+}
+
+
+def ptr(a: np.ndarray | None) -> Any:
+    """A ``double *`` (or ``int64_t *`` for an int64 array) to a C-contiguous array, or NULL."""
+    if a is None:
+        return None
+    if a.dtype == np.int64:
+        return a.ctypes.data_as(_I64P)
+    return a.ctypes.data_as(_DP)
+
+
+def _abi_table() -> tuple[int, dict[str, tuple[Any, list[Any]]]]:
+    abi = _manifest.manifest().get("c_abi")
+    if not abi:
+        raise ModelError("generated/manifest.json has no 'c_abi' table (artifacts older than "
+                         "this gearsym: run 'gearsym derive')")
+    version = int(abi["version"])
+    if version != ABI_VERSION:
+        raise ModelError(f"the generated C has ABI version {version}; this gearsym speaks "
+                         f"version {ABI_VERSION} (run 'gearsym derive')")
+    table = {}
+    for suffix, (ret, args) in abi["functions"].items():
+        try:
+            table[suffix] = (_CTYPES[ret], [_CTYPES[a] for a in args])
+        except KeyError as err:
+            raise ModelError(f"manifest c_abi: unknown C type {err} in {suffix}") from None
+    return version, table
+
+
+def _load(source: Path, prefix: str) -> ctypes.CDLL:
+    from .. import build
+
+    version, table = _abi_table()
+    for attempt in (0, 1):
+        lib_path = build.build(source, force=attempt == 1)
+        try:
+            lib = ctypes.CDLL(str(lib_path))
+            for suffix, (res, args) in table.items():
+                f = getattr(lib, f"{prefix}_{suffix}")
+                f.restype = res
+                f.argtypes = args
+            got = int(lib[f"{prefix}_abi_version"]())
+        except (OSError, AttributeError) as err:
+            if attempt == 1:
+                raise BuildError(f"cannot load {lib_path}: {err}") from err
+            continue  # foreign or broken library in the cache: rebuild once
+        if got != version:
+            if attempt == 0:
+                continue
+            raise ModelError(f"{lib_path.name}: C ABI version {got}, expected {version} "
+                             f"(the library does not match generated/{source.name})")
+        return lib
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+class CBackend(Backend):
+    """The compiled generated C (see the module docstring)."""
+
+    name = "c"
+
+    def __init__(self, entry: dict[str, Any], directory: Path) -> None:
+        super().__init__(entry, directory)
+        self.lib = _load(self.directory / f"{self.prefix}.c", self.prefix)
+        f = self.cfunc
+        self._rhs, self._jac, self._out = f("rhs"), f("jac"), f("out")
+
+    def cfunc(self, suffix: str) -> Any:
+        return getattr(self.lib, f"{self.prefix}_{suffix}")
+
+    # ------------------------------------------------------------------ evaluation
+    def rhs(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        dx = np.empty(self.nx)
+        self._rhs(t, ptr(x), ptr(p), ptr(dx))
+        return dx
+
+    def jac(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        J = np.empty((self.nx, self.nx))
+        self._jac(t, ptr(x), ptr(p), ptr(J))
+        return J
+
+    def out(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        y = np.empty(self.ny)
+        self._out(t, ptr(x), ptr(p), ptr(y))
+        return y
+
+    def outputs(self, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        y = np.empty((len(t), self.ny))
+        self.cfunc("out_n")(len(t), ptr(t), ptr(x), ptr(p), ptr(y))
+        return y
+
+    def mesh_u(self, t0: float, h: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        u = np.empty(len(x))
+        self.cfunc("mesh_u_n")(len(x), t0, h, ptr(x), ptr(p), ptr(u))
+        return u
+
+    # ------------------------------------------------------------------ integration
+    def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+            p: np.ndarray, out: np.ndarray | None) -> int:
+        return int(self.cfunc("rk4")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out)))
+
+    def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+                   p: np.ndarray, out: np.ndarray | None) -> tuple[int, int]:
+        nev = ctypes.c_int64(0)
+        done = self.cfunc("rk4_events")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out),
+                                        ctypes.byref(nev))
+        return int(done), int(nev.value)
+
+    def rk4_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
+                     P: np.ndarray, out: np.ndarray, status: np.ndarray,
+                     n_threads: int) -> None:
+        self.cfunc("rk4_ensemble")(len(X), t0, h, n_steps, every, ptr(X), ptr(P), ptr(out),
+                                   ptr(status), int(n_threads))
+
+    def monodromy(self, t0: float, period: float, n_steps: int, x: np.ndarray,
+                  p: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        xx = np.array(x, dtype=float)
+        M = np.empty((self.nx, self.nx))
+        done = int(self.cfunc("rk4_monodromy")(t0, period, n_steps, ptr(xx), ptr(p), ptr(M)))
+        return xx, M, done

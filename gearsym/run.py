@@ -1,0 +1,344 @@
+"""Simulation results that carry their model: a trajectory (:class:`Run`), many trajectories
+(:class:`EnsembleRun`), and their files.
+
+A result holds its :class:`~gearsym.model.Model` (variant, options, switches, backend) and its
+full :class:`~gearsym.params.Params`; a saved run stores both (the model as a
+:class:`~gearsym.model.ModelRef`), so a run read back with :func:`load_run` computes every
+derived signal (``u``, ``mesh_force``, energies, …) of any option set, without the code that
+made it.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import zipfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError, ModelError
+from .model import Model, ModelRef
+from .params import Params
+from .units import label
+
+__all__ = ["Run", "EnsembleRun", "load_run"]
+
+_FORMAT = 2  # of the saved .npz (1: model by artifact name only)
+
+
+class Run:
+    """A simulated trajectory.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        sample times [s].
+    x : ndarray, shape (n, nx)
+        states at those times, columns named ``state_names``.
+    model : Model
+        the model that made it (loaded again on first use for a run read from a file).
+    params : Params
+        the full parameter set used.
+    method, dt : str, float
+        integrator and its step (``nan`` for adaptive methods).
+    success : bool
+        False when the run stopped early (``message`` says why).
+    stats : dict
+        integrator statistics (steps, events, wall time, …).
+    """
+
+    def __init__(self, t: np.ndarray, x: np.ndarray, model: Model | ModelRef, params: Params,
+                 method: str = "rk4", dt: float = float("nan"), success: bool = True,
+                 message: str = "", stats: dict[str, Any] | None = None,
+                 u_steps: np.ndarray | None = None) -> None:
+        self.t = t
+        self.x = x
+        if isinstance(model, Model):
+            self._model: Model | None = model
+            self.model_ref = model.ref
+            self.state_names: tuple[str, ...] = model.state_names
+        else:
+            self._model = None
+            self.model_ref = model
+            self.state_names = ()
+        self.params = params
+        self.method = method
+        self.dt = float(dt)
+        self.success = success
+        self.message = message
+        self.stats: dict[str, Any] = dict(stats or {})
+        #: the mesh deflection u at every step of a fixed-step run, for contact diagnostics
+        #: that do not miss what happens between the stored samples (8 bytes per step)
+        self._u_steps = u_steps
+        self._signals: dict[str, np.ndarray] | None = None
+
+    def __repr__(self) -> str:
+        return (f"<Run {self.model_ref.label()} {self.method}: {len(self.t)} samples, "
+                f"t = {self.t[0]:g}…{self.t[-1]:g} s>" if len(self.t) else "<Run (empty)>")
+
+    # ------------------------------------------------------------------ the model
+    @property
+    def model(self) -> Model:
+        """The model of the run (loaded from :attr:`model_ref` on first use)."""
+        if self._model is None:
+            self._model = self.model_ref.load()
+            if self.state_names and self.state_names != self._model.state_names:
+                raise ModelError(f"the run's states {self.state_names} are not those of "
+                                 f"{self.model_ref.label()} {self._model.state_names}")
+        return self._model
+
+    @property
+    def p(self) -> np.ndarray:
+        """The packed parameter vector (ABI order, switches included)."""
+        return self.model.pack(self.params)
+
+    # ------------------------------------------------------------------ signals
+    def _outputs(self) -> dict[str, np.ndarray]:
+        if self._signals is None:
+            self._signals = self.model.outputs(self.t, self.x, self.p) if len(self.t) else {}
+        return self._signals
+
+    @property
+    def signal_names(self) -> tuple[str, ...]:
+        """Every signal :meth:`signal` knows: states, model outputs and ``contact``."""
+        return tuple(self.state_names) + tuple(self.model.output_names) + ("contact",)
+
+    def signal(self, name: str) -> np.ndarray:
+        """A state column, a model output (``u``, ``mesh_force``, …) or ``contact`` (+1/0/−1)."""
+        if name in self.state_names:
+            return self.x[:, self.state_names.index(name)]
+        if name == "contact":
+            from .contact import contact_state
+
+            return contact_state(self.signal("u"), self.params["sigma"])
+        if name in self.model.output_names:
+            return self._outputs()[name]
+        raise InputError(f"unknown signal {name!r} (known: {', '.join(self.signal_names)})")
+
+    @property
+    def speeds(self) -> np.ndarray:
+        """The rates q̇ (the second half of the state)."""
+        return self.x[:, self.x.shape[1] // 2:]
+
+    def u_steps(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(t, u)`` at every integration step of a fixed-step run, or None (adaptive
+        methods, runs too long to keep every step, CSV files)."""
+        if self._u_steps is None:
+            return None
+        return self.t[0] + self.dt * np.arange(len(self._u_steps)), self._u_steps
+
+    def contact(self, discard: float = 0.0) -> Any:
+        """Contact diagnostics (:func:`gearsym.contact.contact_diagnostics`) of the run.
+
+        For fixed-step runs every integration step is analysed, not only the stored samples,
+        so that no contact loss or impact between samples is missed (``resolution`` of the
+        result says what was analysed).
+        """
+        from .contact import contact_diagnostics
+
+        steps = self.u_steps()
+        t, u = steps if steps is not None else (self.t, self.signal("u"))
+        return contact_diagnostics(t, u, self.params["sigma"], discard=discard)
+
+    def spectrum(self, name: str, discard: float = 0.0, **kw: Any) -> Any:
+        """Amplitude spectrum of a signal (uniform sampling required; a shorter last interval,
+        which ends the record at ``t_end``, is left out)."""
+        from .spectra import amplitude_spectrum
+
+        y = self.signal(name)
+        dts = np.diff(self.t)
+        if len(dts) > 1 and dts[-1] < dts[0] * (1 - 1e-9):
+            dts, y = dts[:-1], y[:-1]
+        if len(dts) == 0 or not np.allclose(dts, dts[0], rtol=1e-9, atol=0):
+            raise InputError("the spectrum needs uniformly sampled data (use a fixed-step run)")
+        return amplitude_spectrum(y, float(dts[0]), discard=discard, **kw)
+
+    # ------------------------------------------------------------------ I/O
+    def to_dict(self, samples: bool = True) -> dict[str, Any]:
+        """JSON-ready: the model reference, the parameter set, statistics and (optionally)
+        the samples."""
+        d: dict[str, Any] = {
+            "model": self.model_ref.to_dict(), "method": self.method, "dt": self.dt,
+            "success": self.success, "message": self.message, "n_samples": len(self.t),
+            "t_start": float(self.t[0]) if len(self.t) else None,
+            "t_end": float(self.t[-1]) if len(self.t) else None,
+            "state_names": list(self.state_names), "params": self.params.to_dict(),
+            "params_name": self.params.name, "provenance": self.params.provenance,
+            "final_state": dict(zip(self.state_names, map(float, self.x[-1]), strict=True))
+            if len(self.t) else {},
+            "stats": self.stats,
+        }
+        if samples:
+            d["t"] = self.t.tolist()
+            d["x"] = self.x.tolist()
+        return d
+
+    def save(self, path: str | Path) -> Path:
+        """Save to ``.npz`` (everything) or ``.csv`` (t and the states, named columns)."""
+        path = Path(path)
+        meta = self.to_dict(samples=False)
+        meta["format"] = _FORMAT
+        if path.suffix == ".npz":
+            steps = self.u_steps()
+            extra = {} if steps is None else {"u_steps": steps[1]}
+            np.savez_compressed(path, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
+        elif path.suffix == ".csv":
+            with open(path, "w", newline="") as fh:
+                fh.write("# gearsym run " + json.dumps(meta) + "\n")
+                w = csv.writer(fh)
+                w.writerow(["t", *self.state_names])
+                for ti, xi in zip(self.t, self.x, strict=True):
+                    w.writerow([repr(float(ti)), *(repr(float(v)) for v in xi)])
+        else:
+            raise InputError(f"cannot save to {path.name!r}: use a .npz or .csv file name")
+        return path
+
+    def plot(self, path: str | Path | None = None, signals: Sequence[str] | None = None) -> Any:
+        """Time series of a few signals (default: θ̇1, θ̇4, u, mesh force)."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        names = list(signals) if signals else ["theta1_dot", "theta4_dot", "u", "mesh_force"]
+        fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(8, 1.8 * len(names)))
+        axes = np.atleast_1d(axes)
+        for ax, n in zip(axes, names, strict=True):
+            ax.plot(self.t, self.signal(n), lw=0.8)
+            ax.set_ylabel(label(n))
+            ax.grid(alpha=0.3)
+            if n == "u":
+                s = self.params["sigma"]
+                ax.axhline(s, color="k", ls=":", lw=0.7)
+                ax.axhline(-s, color="k", ls=":", lw=0.7)
+        axes[-1].set_xlabel("t [s]")
+        axes[0].set_title(f"{self.model_ref.label()} ({self.method}, dt={self.dt:g})")
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=120)
+            plt.close(fig)
+        return fig
+
+
+def _params_from_meta(meta: dict[str, Any]) -> Params:
+    return Params(meta["params"], name=meta.get("params_name", "saved"),
+                  provenance=meta.get("provenance"))
+
+
+def _model_from_meta(meta: dict[str, Any]) -> tuple[ModelRef, dict[str, Any]]:
+    """The model reference of a saved run, and its parameters without switches."""
+    params = dict(meta["params"])
+    m = meta["model"]
+    if isinstance(m, dict):
+        return ModelRef.from_dict(m), params
+    # format 1: the artifact name only; the switches were saved among the parameters
+    from . import artifacts
+
+    _, entry, _ = artifacts.resolve(str(m))
+    switches = {s["name"]: float(params.pop(s["name"])) for s in entry.get("switches", ())
+                if s["name"] in params}
+    return ModelRef(entry["variant"], dict(entry["options"]), switches, "c"), params
+
+
+def load_run(path: str | Path) -> Run:
+    """Read a run saved by :meth:`Run.save` (``.npz`` or ``.csv``)."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path} is a directory, not a run file")
+    if not path.is_file():
+        raise InputError(f"no such file: {path}")
+    try:
+        if path.suffix == ".npz":
+            with np.load(path, allow_pickle=False) as z:
+                if "meta" not in z.files or "t" not in z.files or "x" not in z.files:
+                    raise InputError(f"{path} is not a gearsym run file (it holds "
+                                     f"{', '.join(z.files) or 'nothing'})")
+                meta = json.loads(str(z["meta"]))
+                t, x = z["t"], z["x"]
+                u_steps = z["u_steps"] if "u_steps" in z.files else None
+        elif path.suffix == ".csv":
+            with open(path) as fh:
+                first = fh.readline()
+                if not first.startswith("# gearsym run "):
+                    raise InputError(f"{path} is not a gearsym run file (no header line)")
+                meta = json.loads(first[len("# gearsym run "):])
+                data = np.loadtxt(fh, delimiter=",", skiprows=1, ndmin=2)
+            t, x = data[:, 0], data[:, 1:]
+            u_steps = None
+        else:
+            raise InputError(f"cannot read {path.name!r}: use a .npz or .csv file")
+        ref, values = _model_from_meta(meta)
+        meta["params"] = values
+        params = _params_from_meta(meta)
+    except InputError:
+        raise
+    except (ValueError, KeyError, TypeError, OSError, EOFError, zipfile.BadZipFile) as err:
+        what = ("not a gearsym run file" if isinstance(err, zipfile.BadZipFile | KeyError)
+                or "pickle" in str(err) else _one_line(err))
+        raise InputError(f"cannot read run {path}: {what}") from None
+    if x.ndim != 2 or t.shape != (x.shape[0],) or len(meta.get("state_names", ())) != x.shape[1]:
+        raise InputError(f"cannot read run {path}: inconsistent shapes t {t.shape}, x {x.shape}")
+    run = Run(t, x, ref, params, meta.get("method", "rk4"), meta.get("dt", float("nan")),
+              meta.get("success", True), meta.get("message", ""), meta.get("stats", {}),
+              u_steps=u_steps)
+    run.state_names = tuple(meta["state_names"])
+    return run
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
+
+
+class EnsembleRun:
+    """Many runs of one model integrated together (``x`` has shape (members, n, nx)).
+
+    Attributes
+    ----------
+    t, x : ndarray
+        sample times (shared) and states per member.
+    p : ndarray, shape (members, np)
+        packed parameter vector of each member.
+    status : ndarray of int64
+        steps completed per member (``< stats["n_steps"]``: the member diverged).
+    model : Model
+        the model of every member.
+    """
+
+    def __init__(self, t: np.ndarray, x: np.ndarray, p: np.ndarray, status: np.ndarray,
+                 model: Model, dt: float, stats: dict[str, Any] | None = None,
+                 params: Sequence[Params] | None = None) -> None:
+        self.t, self.x, self.p, self.status = t, x, p, status
+        self.model = model
+        self.dt = float(dt)
+        self.stats: dict[str, Any] = dict(stats or {})
+        self._params = list(params) if params is not None else None
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return self.model.state_names
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return self.model.param_names
+
+    def params(self, i: int) -> Params:
+        """The parameter set of member ``i``."""
+        if self._params is not None:
+            return self._params[i]
+        return self.model.as_params(self.p[i])
+
+    def member(self, i: int) -> Run:
+        """Member ``i`` as a :class:`Run` (with the ensemble's model)."""
+        n = self.stats.get("n_steps")
+        ok = bool(self.status[i] >= n) if n is not None else True
+        return Run(self.t, self.x[i], self.model, self.params(i), "rk4", self.dt, ok)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (arrays as lists): status, sample times and final states."""
+        return {"model": self.model.ref.to_dict(), "dt": self.dt,
+                "n_members": int(self.x.shape[0]), "state_names": list(self.state_names),
+                "status": self.status.tolist(), "stats": self.stats, "t": self.t.tolist(),
+                "final_states": self.x[:, -1, :].tolist()}
