@@ -208,8 +208,8 @@ class Model:
     def pack(self, params: Any) -> np.ndarray:
         """The parameter vector ``p`` in ABI order, the switches filled in from the model.
 
-        ``params`` as for :meth:`as_params`; a packed vector is returned as it is (its switch
-        entries included).
+        ``params`` as for :meth:`as_params`; a packed vector is returned as it is, and its
+        switch entries must equal the model's (switches belong to the model).
         """
         if isinstance(params, np.ndarray):
             return self._vector(params)
@@ -220,6 +220,17 @@ class Model:
         vals = iter(phys)
         return np.array([self.switches[n] if n in self.switches else next(vals)
                          for n in self.param_names], dtype=float)
+
+    def _abi_p(self, p: Any) -> np.ndarray:
+        """For the raw evaluations: a packed vector is the ABI's own parameter vector (its
+        switch entries included) and is used as it is; anything else is packed."""
+        if isinstance(p, np.ndarray):
+            a = np.ascontiguousarray(p, dtype=float)
+            if a.shape != (self.np,):
+                raise ParameterError(f"{self.name}: parameter vector has shape {a.shape}, "
+                                     f"expected ({self.np},)")
+            return a
+        return self.pack(p)
 
     def _x(self, x: Any) -> np.ndarray:
         try:
@@ -234,19 +245,19 @@ class Model:
     # ------------------------------------------------------------------ evaluation
     def rhs(self, t: float, x: Any, p: Any) -> np.ndarray:
         """dx/dt at (t, x) for parameters p (anything :meth:`pack` takes)."""
-        return self.backend.rhs(float(t), self._x(x), self.pack(p))
+        return self.backend.rhs(float(t), self._x(x), self._abi_p(p))
 
     def jac(self, t: float, x: Any, p: Any) -> np.ndarray:
         """The Jacobian ∂(dx/dt)/∂x, shape (nx, nx)."""
-        return self.backend.jac(float(t), self._x(x), self.pack(p))
+        return self.backend.jac(float(t), self._x(x), self._abi_p(p))
 
     def jac_p(self, t: float, x: Any, p: Any) -> np.ndarray:
         """Parameter sensitivities ∂(dx/dt)/∂p, shape (nx, np)."""
-        return self.backend.jac_p(float(t), self._x(x), self.pack(p))
+        return self.backend.jac_p(float(t), self._x(x), self._abi_p(p))
 
     def out(self, t: float, x: Any, p: Any) -> np.ndarray:
         """Derived outputs (see ``output_names``) at (t, x)."""
-        return self.backend.out(float(t), self._x(x), self.pack(p))
+        return self.backend.out(float(t), self._x(x), self._abi_p(p))
 
     def outputs(self, t: np.ndarray, x: np.ndarray, p: Any) -> dict[str, np.ndarray]:
         """Outputs along a trajectory: name → array over the rows of ``x``."""
@@ -255,7 +266,7 @@ class Model:
         if t.ndim != 1 or x.shape != (len(t), self.nx):
             raise ModelError(f"{self.name}: outputs need x of shape ({len(t)}, {self.nx}), "
                              f"got {x.shape}")
-        y = self.backend.outputs(t, x, self.pack(p))
+        y = self.backend.outputs(t, x, self._abi_p(p))
         return {n: y[:, i].copy() for i, n in enumerate(self.output_names)}
 
     # ------------------------------------------------------------------ raw access

@@ -119,9 +119,11 @@ class _Runner:
             # gear6's mesh mode (about 50 Hz with the assumed K_m0) is beyond RK4's stability
             # limit at dt = 0.01 s; it runs at a fifth of the step, sampled on the same grid
             k = 5 if variant == "gear6" else 1
-            self.cache[key] = simulate(self.models[variant], params, t_end=self.s.t_end,
-                                       dt=self.s.dt / k, every=self.s.every * k,
-                                       switches=switches)
+            model = self.models[variant]
+            if switches:
+                model = model.with_switches(**switches)
+            self.cache[key] = simulate(model, params, t_end=self.s.t_end,
+                                       dt=self.s.dt / k, every=self.s.every * k)
         return self.cache[key]
 
     def spectrum(self, run: Run, signal: str) -> Spectrum:
@@ -340,7 +342,7 @@ def _conclusions(runner: _Runner) -> list[Conclusion]:
 def _error_effects(runner: _Runner) -> tuple[dict[str, float], list[dict]]:
     """Each printed error of gear4-paper switched on alone (all others repaired)."""
     m = runner.models["gear4-paper"]
-    sw = [s["name"] for s in m.switches]
+    sw = list(m.switch_names)
     p = load_params("table1")
     base = runner.run("gear4-paper", p, {s: 0.0 for s in sw})
     y0 = {sig: _steady(base, sig, runner.s.discard) for sig in ("theta1_dot", "theta4_dot")}
@@ -356,7 +358,7 @@ def _error_effects(runner: _Runner) -> tuple[dict[str, float], list[dict]]:
                                  / (np.std(y) or 1.0)))
         effects[s] = eff
     return effects, [{"name": s["name"], "finding": s.get("finding", ""),
-                      "description": s.get("description", "")} for s in m.switches] + [
+                      "description": s.get("description", "")} for s in m.switch_info] + [
         {"name": "_check", "finding": "", "description": f"max |gear4-paper(all off) - gear4| "
                                                         f"= {check:.3g}"}]
 

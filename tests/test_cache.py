@@ -35,7 +35,7 @@ res = {}
 for name in sys.argv[1:] or ["gear4"]:
     m = gearsym.load_model(name)
     x = np.linspace(-1e-3, 2e-3, m.nx)
-    res[name] = {"backend": m.backend, "rhs": m.rhs(0.37, x, p).tolist()}
+    res[name] = {"backend": m.backend.name, "rhs": m.rhs(0.37, x, p).tolist()}
 print(json.dumps(res))
 """
 
@@ -168,7 +168,7 @@ def test_forced_c_backend_without_compiler_exits_2_from_the_cli(tmp_path):
 def test_gearsym_backend_casadi_forces_casadi(monkeypatch, load_c, table1):
     monkeypatch.setenv("GEARSYM_BACKEND", "casadi")
     m = gearsym.load_model("gear4")
-    assert m.backend == "casadi"
+    assert m.backend.name == "casadi"
     with pytest.raises(ModelError):
         m.lib  # noqa: B018
     x = np.linspace(-1e-3, 2e-3, m.nx)

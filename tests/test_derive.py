@@ -248,7 +248,7 @@ p = gearsym.load_params("table1")
 m = gearsym.load_model("gear4")
 mc = gearsym.load_model("gear4", backend="casadi")
 print(json.dumps({"gearsym": gearsym.__file__, "generated": str(_manifest.generated_dir()),
-                  "backend": m.backend, "models": sorted(_manifest.manifest()["variants"]),
+                  "backend": m.backend.name, "models": sorted(_manifest.manifest()["variants"]),
                   "rhs": m.rhs(0, [0] * 8, p).tolist(), "rhs_casadi": mc.rhs(0, [0] * 8, p).tolist()}))
 """
 

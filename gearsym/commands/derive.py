@@ -21,20 +21,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--serial", action="store_true", help="use one process")
 
 
+def _is_checkout(root: Path) -> bool:
+    return (root / "derivation").is_dir() and (root / "pyproject.toml").is_file() \
+        and (root / "generated").is_dir()
+
+
 def _default_out() -> Path:
-    root = Path(__file__).resolve().parents[2]
-    if (root / "derivation").is_dir() and (root / "pyproject.toml").is_file():
-        return root / "generated"
-    raise InputError("not a gearsym source checkout: give --out DIR")
+    """The checkout's ``generated/``: the checkout this gearsym runs from (editable install),
+    else the current directory when it is a gearsym checkout."""
+    for root in (Path(__file__).resolve().parents[2], Path.cwd()):
+        if _is_checkout(root):
+            return root / "generated"
+    raise InputError("not in a gearsym source checkout (no derivation/, generated/ and "
+                     "pyproject.toml here): run from the checkout root or give --out DIR")
 
 
 def run(args: argparse.Namespace) -> int:
     if os.environ.get("PYTHONHASHSEED") != "0":
         # determinism: no hash-ordered iteration may leak into generated text
         env = dict(os.environ, PYTHONHASHSEED="0")
-        argv = [sys.executable, "-m", "gearsym", "derive"]
-        argv += ["--check"] if args.check else []
+        # -P: the current directory is not put on sys.path, so that a checkout's source tree
+        # (whose gearsym/ lacks the mapped gearsym.derivation) never shadows the installation
+        if not args.out:
+            _default_out()  # fail here, in one line, outside a checkout
+        argv = [sys.executable, "-P", "-m", "gearsym", "derive"]
         argv += ["--out", args.out] if args.out else []
+        argv += ["--check"] if args.check else []
         argv += ["--serial"] if args.serial else []
         return subprocess.run(argv, env=env).returncode
     from ..derivation import derive as dv
