@@ -48,6 +48,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 PROG = "gearsym"
 
+#: verbs that write files (``--out``/``--plot``) or can be asked for more than fits: they
+#: take ``--force``
+WRITERS = ("simulate", "spectrum", "reproduce", "modes", "mac", "campbell", "frf", "floquet",
+           "bench")
+
 
 class UsageError(Exception):
     """A command-line usage error (reported as one line, exit 2)."""
@@ -101,6 +106,10 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.Argument
         # also accepted after the verb; SUPPRESS keeps the top-level value when absent
         verbs[verb].add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                                  help="show the traceback of an error")
+        if verb in WRITERS:
+            verbs[verb].add_argument("--force", action="store_true",
+                                     help="overwrite existing output files, and run a request "
+                                          "larger than the memory limit")
     return parser, verbs
 
 

@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
+from .fileio import save_figure
 
 __all__ = [
     "DRIVE",
@@ -353,5 +354,5 @@ def plot_contact(
     )
     ax.legend(loc="best", fontsize="small")
     if path is not None:
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        save_figure(fig, path, dpi=120, bbox_inches="tight")
     return ax

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .errors import InputError
+from .fileio import save_figure
 
 __all__ = ["mac_matrix", "plot_mac", "track_modes", "tracking_mac", "reorder"]
 
@@ -135,7 +136,7 @@ def plot_mac(
     ax.set_ylabel("modes a")
     fig.colorbar(image, ax=ax, label="MAC")
     if path is not None:
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        save_figure(fig, path, dpi=120, bbox_inches="tight")
     return ax
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from . import _manifest
 from .errors import InputError
+from .fileio import atomic_write, save_figure
 from .model import Model, load_model
 from .params import Params, load_params
 from .simulation import Run, simulate
@@ -177,7 +178,7 @@ def _figure_cases(runner: _Runner, cases: list[tuple[str, Params]], signal: str,
             r += 1
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -200,7 +201,7 @@ def _figure_excitations(runner: _Runner, path3: Path, path4: Path) -> list[Path]
         a2.set_xlim(0, 3.0)
         a2.set_title("spectrum", fontsize=9)
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
         out.append(path)
     return out
@@ -225,7 +226,7 @@ def _figure_gear6(runner: _Runner, path: Path) -> Path:
         ax.set_title(f"gear6: {label} - spectrum of theta4_dot", fontsize=9)
     fig.suptitle("The 6-DOF model without the no-slip constraint rotates (reference)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -243,7 +244,7 @@ def _bar(path: Path, title: str, data: dict[str, dict[str, float]], ylabel: str)
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -447,7 +448,8 @@ def reproduce(out_dir: str | Path, settings: Settings | None = None,
         runner.close()
     wall = time.perf_counter() - t_start
     report = out / "report.md"
-    report.write_text(_report_text(s, concl, effects, sw_info, figs, n_runs, wall))
+    with atomic_write(report) as tmp:
+        tmp.write_text(_report_text(s, concl, effects, sw_info, figs, n_runs, wall))
     return Reproduction(out, report, figs, concl, effects, wall)
 
 

@@ -19,7 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from . import limits
 from .errors import InputError, ModelError
+from .fileio import atomic_write, save_figure
 from .model import Model, ModelRef
 from .params import Params
 from .units import label
@@ -179,21 +181,24 @@ class Run:
     def save(self, path: str | Path) -> Path:
         """Save to ``.npz`` (everything) or ``.csv`` (t and the states, named columns)."""
         path = Path(path)
+        if path.suffix not in (".npz", ".csv"):
+            raise InputError(f"cannot save to {path.name!r}: use a .npz or .csv file name")
         meta = self.to_dict(samples=False)
         meta["format"] = _FORMAT
-        if path.suffix == ".npz":
-            steps = self.u_steps()
-            extra = {} if steps is None else {"u_steps": steps[1]}
-            np.savez_compressed(path, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
-        elif path.suffix == ".csv":
-            with open(path, "w", newline="") as fh:
-                fh.write("# gearsym run " + json.dumps(meta) + "\n")
-                w = csv.writer(fh)
-                w.writerow(["t", *self.state_names])
-                for ti, xi in zip(self.t, self.x, strict=True):
-                    w.writerow([repr(float(ti)), *(repr(float(v)) for v in xi)])
-        else:
-            raise InputError(f"cannot save to {path.name!r}: use a .npz or .csv file name")
+        steps = self.u_steps()
+        nbytes = self.x.nbytes + self.t.nbytes + (0 if steps is None else steps[1].nbytes)
+        limits.check_disk(path, nbytes * (3 if path.suffix == ".csv" else 1), f"saving {path}")
+        with atomic_write(path) as tmp:
+            if path.suffix == ".npz":
+                extra = {} if steps is None else {"u_steps": steps[1]}
+                np.savez_compressed(tmp, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
+            else:
+                with open(tmp, "w", newline="") as fh:
+                    fh.write("# gearsym run " + json.dumps(meta) + "\n")
+                    w = csv.writer(fh)
+                    w.writerow(["t", *self.state_names])
+                    for ti, xi in zip(self.t, self.x, strict=True):
+                        w.writerow([repr(float(ti)), *(repr(float(v)) for v in xi)])
         return path
 
     def plot(self, path: str | Path | None = None, signals: Sequence[str] | None = None) -> Any:
@@ -218,7 +223,7 @@ class Run:
         axes[0].set_title(f"{self.model_ref.label()} ({self.method}, dt={self.dt:g})")
         fig.tight_layout()
         if path is not None:
-            fig.savefig(path, dpi=120)
+            save_figure(fig, path, dpi=120)
             plt.close(fig)
         return fig
 

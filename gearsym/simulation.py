@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from . import limits
 from .errors import InputError, ModelError, SimulationError
 from .model import Model, load_model
 from .params import Params
@@ -104,9 +105,27 @@ def _divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step
     return SimulationError(msg, Run(t, x, model, params, method, dt, False, msg))
 
 
+def _check_size(model: Model, n_steps: int, every: int, members: int = 1,
+                adaptive: bool = False, force: bool = False) -> None:
+    """Refuse a run whose samples (states, times and the derived outputs an analysis of them
+    computes) cannot fit in memory, before anything is allocated."""
+    n_samples = (n_steps // every + 2) * members
+    per_sample = 8 * (model.nx + 1 + len(model.output_names))
+    nbytes = n_samples * per_sample * (3 if adaptive else 1)
+    if not adaptive and members == 1:
+        nbytes += min(_STEPS_BYTES, 8 * (model.nx + 1) * (n_steps + 1))
+    # measured: ~40 ns per RK4 step of gear4 in C; an order more through CasADi
+    per_step = 4e-8 if model.backend.name == "c" else 2e-6
+    what = (f"a run of {n_steps:,} steps storing {n_samples:,} samples" if members == 1 else
+            f"an ensemble of {members} members x {n_steps:,} steps ({n_samples:,} samples)")
+    limits.check_memory(nbytes, what, "store fewer samples (a larger 'every' / --every) or "
+                        "a shorter span", force=force,
+                        seconds=None if adaptive else per_step * n_steps * members)
+
+
 def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 0.01,
              every: int = 10, x0: Any = None, t0: float = 0.0, method: str = "rk4",
-             rtol: float = 1e-10, atol: float = 1e-12) -> Run:
+             rtol: float = 1e-10, atol: float = 1e-12, force: bool = False) -> Run:
     """Integrate ``model`` from ``t0`` to ``t_end``.
 
     Parameters
@@ -127,6 +146,9 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
         one of ``rk4`` (default), ``rk4-events``, ``dop853``, ``radau``, ``rk45``, ``cvodes``.
     rtol, atol
         tolerances of the adaptive methods.
+    force
+        run even when the estimated memory exceeds what the machine has available
+        (:mod:`gearsym.limits`).
 
     Returns
     -------
@@ -141,6 +163,8 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
     n_steps, every = _time_grid(t0, t_end, dt, every)
+    _check_size(model, n_steps, every, adaptive=method not in ("rk4", "rk4-events"),
+                force=force)
     ps = model.as_params(params)
     p = model.pack(params if isinstance(params, np.ndarray) else ps)
     x = _x0(model, x0)
@@ -278,7 +302,7 @@ def solve_reference(model: Model | str, params: Any, t_end: float, dt_out: float
 
 def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 0.01,
                       every: int = 10, x0: Any = None, t0: float = 0.0,
-                      n_threads: int = 0) -> EnsembleRun:
+                      n_threads: int = 0, force: bool = False) -> EnsembleRun:
     """Integrate many parameter sets and/or initial states in one call (RK4, all cores).
 
     ``params`` is a sequence of parameter sets (or mappings, names), an array (members × np),
@@ -325,6 +349,7 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
             raise InputError("x0 must be finite")
     X = np.ascontiguousarray(X)
     n_steps, every = _time_grid(t0, t_end, dt, every)
+    _check_size(model, n_steps, every, members=nm, force=force)
     rows = n_steps // every + 1
     out = np.full((nm, rows, model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)

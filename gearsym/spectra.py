@@ -35,6 +35,7 @@ import numpy as np
 import scipy.signal
 
 from .errors import InputError
+from .fileio import save_figure
 
 __all__ = [
     "Spectrum",
@@ -269,7 +270,7 @@ class Spectrum:
                      f"({self.window}, n = {self.n_samples})")
         ax.grid(True, which="both", alpha=0.3)
         if path is not None:
-            fig.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(fig, path, dpi=120, bbox_inches="tight")
         return ax
 
 

@@ -45,6 +45,25 @@ OUT_KINDS: dict[str, tuple[str, ...] | str] = {
 }
 
 
+#: verbs whose ``--out`` file is a checkpoint that an existing file resumes
+RESUMABLE = ("floquet",)
+#: verbs whose ``--out`` folder must be empty (or ``--force``)
+DIR_REFUSE_NONEMPTY = ("reproduce",)
+
+
+def probe_writable(folder: str, option: str) -> None:
+    """Refuse a folder that cannot be written to (checked before any work)."""
+    import tempfile
+
+    from ..errors import InputError
+
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".gearsym-probe."):
+            pass
+    except OSError as err:
+        raise InputError(f"{option}: cannot write to {folder}: {err.strerror or err}") from None
+
+
 def check_output_paths(verb: str, args: argparse.Namespace) -> None:
     """Refuse unusable ``--out`` and ``--plot`` paths before any work is done (a long run must
     not fail at its end because of a typo). Raises InputError."""
@@ -57,9 +76,13 @@ def check_output_paths(verb: str, args: argparse.Namespace) -> None:
         if os.path.isdir(path):
             raise InputError(f"{option} {path} is a folder; give a file name")
 
+    from ..fileio import refuse_existing
+
+    force = bool(getattr(args, "force", False))
     plot = getattr(args, "plot", None)
     if plot:
         parent_ok(plot, "--plot")
+        refuse_existing(plot, "--plot", force)
         suffix = os.path.splitext(plot)[1].lower().lstrip(".")
         from matplotlib.backend_bases import FigureCanvasBase
 
@@ -67,6 +90,7 @@ def check_output_paths(verb: str, args: argparse.Namespace) -> None:
         if suffix not in known:
             raise InputError(f"--plot {plot}: give a file name ending in one of "
                              f"{', '.join('.' + k for k in sorted(known))}")
+        probe_writable(os.path.dirname(os.path.abspath(plot)), "--plot")
     out = getattr(args, "out", None)
     kind = OUT_KINDS.get(verb)
     if not out or kind is None:
@@ -74,14 +98,21 @@ def check_output_paths(verb: str, args: argparse.Namespace) -> None:
     if kind == "dir":
         if os.path.exists(out) and not os.path.isdir(out):
             raise InputError(f"--out {out} exists and is not a folder")
+        if verb in DIR_REFUSE_NONEMPTY and os.path.isdir(out) and os.listdir(out) and not force:
+            raise InputError(f"--out {out} is a folder that is not empty: give --force to "
+                             "write into it, or another name")
         return
     parent_ok(out, "--out")
     if os.path.splitext(out)[1].lower() not in kind:
         raise InputError(f"--out {out}: give a file name ending in {' or '.join(kind)}")
+    if verb not in RESUMABLE:
+        refuse_existing(out, "--out", force)
+    probe_writable(os.path.dirname(os.path.abspath(out)), "--out")
 
 
 def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gear4") -> None:
-    """Add ``--model``, ``--params``, repeated ``--set NAME=VALUE`` and ``--json``.
+    """Add ``--model``, ``--params``, repeated ``--set NAME=VALUE``, ``--switch NAME=0|1``,
+    ``--backend`` and ``--json``.
 
     Parameters
     ----------
@@ -99,6 +130,10 @@ def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gea
     group.add_argument("--set", action="append", default=[], dest="set", metavar="NAME=VALUE",
                        help="override one parameter (repeatable); VALUE is a number or pi "
                             "arithmetic such as pi/12")
+    group.add_argument("--switch", action="append", default=[], metavar="NAME=0|1",
+                       help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
+    group.add_argument("--backend", choices=["c", "casadi"], default=None,
+                       help="model backend (default: C, CasADi if no compiler)")
     group.add_argument("--json", action="store_true",
                        help="print the result as JSON on stdout (nothing else on stdout)")
 

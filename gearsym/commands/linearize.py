@@ -14,14 +14,14 @@ from . import add_model_options, emit_json, resolve_params
 
 
 def add_linear_options(parser: argparse.ArgumentParser, suffix: str = "") -> None:
-    """``--switch[-b] NAME=0|1`` (repeatable) and ``--backend``."""
+    """``--switch-b NAME=0|1`` for the second model of a comparison (``--switch`` and
+    ``--backend`` are common options)."""
+    if not suffix:
+        return
     g = parser.add_argument_group("model options")
     g.add_argument(f"--switch{suffix}", action="append", default=[],
                    dest=f"switch{suffix.replace('-', '_')}", metavar="NAME=0|1",
                    help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
-    if not suffix:
-        g.add_argument("--backend", choices=["c", "casadi"], default=None,
-                       help="model backend (default: C, CasADi if no compiler)")
 
 
 def load(args: argparse.Namespace) -> tuple[Any, Any, dict[str, float]]:

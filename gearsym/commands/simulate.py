@@ -19,10 +19,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="initial state: comma-separated values in state order, or "
                         "NAME=VALUE pairs (default: rest)")
     g.add_argument("--method", default="rk4",
-                   choices=["rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes"])
-    g.add_argument("--switch", action="append", default=[], metavar="NAME=0|1",
-                   help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
-    g.add_argument("--backend", choices=["c", "casadi"], default=None)
+                   choices=["rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes"],
+                   help="integrator: fixed-step RK4 (default), RK4 split at the contact "
+                        "events, or an adaptive reference (SciPy DOP853/Radau/RK45, CasADi "
+                        "CVODES)")
+    g.add_argument("--discard", type=float, default=0.0, metavar="T",
+                   help="leave the first T seconds (start-up) out of the contact statistics "
+                        "and the summary (default 0)")
     o = parser.add_argument_group("output")
     o.add_argument("--out", metavar="FILE.npz|FILE.csv", help="save the run")
     o.add_argument("--plot", metavar="FILE.png", help="plot the time series")
@@ -61,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     model = resolve_model(args)
     try:
         r = simulate(model, params, t_end=args.t_end, dt=args.dt, every=args.every,
-                     x0=parse_x0(args.x0), method=args.method)
+                     x0=parse_x0(args.x0), method=args.method, force=args.force)
     except SimulationError as err:
         if err.result is not None and args.out:
             err.result.save(args.out)
@@ -73,10 +76,10 @@ def run(args: argparse.Namespace) -> int:
         r.plot(args.plot)
     if args.json:
         d = r.to_dict()
-        d["contact"] = r.contact().to_dict()
+        d["contact"] = r.contact(discard=args.discard).to_dict()
         emit_json(d)
         return 0
-    c = r.contact()
+    c = r.contact(discard=args.discard)
     if "n_steps" in r.stats:
         how = f"dt = {args.dt:g} s, {r.stats['n_steps']} steps"
     else:
@@ -89,10 +92,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {n:12s} {v: .6g}")
     first = (" (the first contact from the initial gap)"
              if c.impacts == 1 and c.separations == 0 else "")
-    print(f"mesh: drive {c.fraction_drive:.1%}, gap {c.fraction_gap:.1%}, "
+    span = f"t = {c.t_start:g} … {c.t_end:g} s" + (f" (first {args.discard:g} s discarded)"
+                                                   if args.discard else "")
+    print(f"mesh, {span}: drive {c.fraction_drive:.1%}, gap {c.fraction_gap:.1%}, "
           f"back {c.fraction_back:.1%}; {c.impacts} impact(s){first}, {c.separations} "
           f"separation(s) (u analysed every {c.resolution:.3g} s); regime: {c.regime}; "
-          f"max |mesh force| {abs(r.signal('mesh_force')).max():.4g} N")
+          f"max |mesh force| {abs(r.signal('mesh_force')[r.t >= r.t[0] + args.discard]).max():.4g} N")
     if "lambda2" in model.output_names:
         l2, l3 = abs(r.signal("lambda2")).max(), abs(r.signal("lambda3")).max()
         print(f"no-slip constraint: max axial constraint force |lambda2| {l2:.4g} N, "

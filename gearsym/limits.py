@@ -1,0 +1,93 @@
+"""Resource limits: refuse, before any work, a request that cannot fit in memory or on disk.
+
+A request is estimated (bytes, and time where it can be estimated) and compared with what the
+machine has: the memory the kernel reports as available (``MemAvailable``) and the free space
+of the target file system. A request above the limit raises :class:`ResourceLimitError`, a
+one-line :class:`~gearsym.errors.InputError` that states the estimate and names the fix;
+``force=True`` (``--force`` on the command line) overrides it deliberately.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from .errors import InputError
+
+__all__ = ["ResourceLimitError", "available_memory", "check_disk", "check_memory",
+           "format_bytes"]
+
+#: fraction of the available memory a single request may use
+MEMORY_FRACTION = 0.8
+
+
+class ResourceLimitError(InputError):
+    """A request would exceed the machine's memory or disk."""
+
+
+def format_bytes(n: float) -> str:
+    """``1.5 GiB`` style."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if abs(n) < 1024 or unit == "PiB":
+            return f"{n:.3g} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1024
+    return f"{n:.3g} PiB"  # pragma: no cover
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (``MemAvailable``, else free pages)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 2**62
+
+
+def check_memory(nbytes: float, what: str, fix: str, *, force: bool = False,
+                 seconds: float | None = None) -> None:
+    """Refuse ``what`` if it needs more than :data:`MEMORY_FRACTION` of the available memory.
+
+    Parameters
+    ----------
+    nbytes
+        the estimate.
+    what, fix
+        what is being asked for, and how to ask for less (both go into the message).
+    force
+        do it anyway.
+    seconds
+        an estimate of the run time, quoted in the message when known.
+    """
+    limit = MEMORY_FRACTION * available_memory()
+    if force or nbytes <= limit:
+        return
+    took = f", about {_duration(seconds)}" if seconds else ""
+    raise ResourceLimitError(f"{what} needs about {format_bytes(nbytes)} of memory{took}; "
+                             f"{format_bytes(limit)} can be used: {fix} (or force it)")
+
+
+def check_disk(path: str | os.PathLike[str], nbytes: float, what: str, *,
+               force: bool = False) -> None:
+    """Refuse to write ``nbytes`` to ``path`` if its file system has less free space."""
+    folder = Path(path).resolve().parent
+    while not folder.exists():
+        folder = folder.parent
+    free = shutil.disk_usage(folder).free
+    if force or nbytes <= free:
+        return
+    raise ResourceLimitError(f"{what} would write about {format_bytes(nbytes)} to {folder}, "
+                             f"which has {format_bytes(free)} free (or force it)")
+
+
+def _duration(s: float) -> str:
+    for unit, size in (("days", 86400), ("h", 3600), ("min", 60)):
+        if s >= size:
+            return f"{s / size:.3g} {unit}"
+    return f"{s:.3g} s"
