@@ -25,13 +25,18 @@ from .physics import Options
 
 SOURCE_DIR = Path(__file__).resolve().parent
 MANAGED_SUFFIXES = (".c", ".h", ".casadi", ".json", ".md")
+#: the derivation's source files: Python modules and the C templates of the code generator
+SOURCE_SUFFIXES = (".py", ".c", ".h")
 
 
 def source_hashes() -> dict[str, str]:
     """sha256 of every derivation source file (the inputs of the generated artifacts)."""
     out = {}
-    for p in sorted(SOURCE_DIR.glob("*.py")):
-        out[f"derivation/{p.name}"] = hashlib.sha256(p.read_bytes()).hexdigest()
+    files = [p for p in SOURCE_DIR.rglob("*")
+             if p.suffix in SOURCE_SUFFIXES and p.is_file() and "__pycache__" not in p.parts]
+    for p in sorted(files, key=lambda q: q.relative_to(SOURCE_DIR).as_posix()):
+        rel = p.relative_to(SOURCE_DIR).as_posix()
+        out[f"derivation/{rel}"] = hashlib.sha256(p.read_bytes()).hexdigest()
     return out
 
 
@@ -126,7 +131,7 @@ def jobs() -> list[tuple[str, dict[str, str]]]:
 def build_artifacts(parallel: int | None = None,
                     progress: Callable[[str], None] | None = None) -> dict[str, bytes]:
     """Every generated file, by name, as bytes."""
-    from . import symbols
+    from . import cgen, symbols
 
     js = jobs()
     workers = parallel if parallel is not None else min(len(js), os.cpu_count() or 1)
@@ -163,6 +168,7 @@ def build_artifacts(parallel: int | None = None,
         "variants": dict(sorted(variants.items())),
         "default_models": {"gear6": "gear6", "gear4": "gear4", "gear4-paper": "gear4-paper"},
         "audit": {k: hashlib.sha256(v).hexdigest() for k, v in sorted(audit_files.items())},
+        "c_abi": cgen.abi.manifest_table(),
     }
     files["manifest.json"] = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode()
     return dict(sorted(files.items()))

@@ -6,16 +6,21 @@
  *     cc -std=c99 -O2 -I../generated gear4_rk4.c ../generated/gear4.c -lm -o gear4_rk4
  *     ./gear4_rk4 [t_end [dt [every]]] > gear4.csv
  *
- * (or `make` / `make run`). Defaults: t_end = 20 s, dt = 1e-3 s, every = 10.
+ * (or `make` / `make run`). Defaults: t_end = 20 s, dt = 1e-3 s, every = 10; t_end must be a
+ * whole number of steps of dt (t_end = 1, dt = 0.3 is refused, not cut short at 0.9 s).
  * Output: CSV on stdout, header "t,theta1,...,theta4_dot" (the state names of gear4.h), then
  * the initial state and the state after every `every` steps (and at t_end). Exit status 1
- * with a message on stderr if the state becomes non-finite (dt too large).
+ * with a message on stderr if the state becomes non-finite (dt too large), 2 on bad usage.
+ * Every count of the generated ABI is an int64_t (<stdint.h>); GEAR4_ABI_VERSION is checked
+ * against the library's gear4_abi_version().
  *
  * The model: gearsym's gear4 variant, Lagrange's equations of the single-mesh helical gear
  * drivetrain of Arreyndip, Dikande & Joseph, Math. Comput. Appl. 23(1):12 (2018) with the
  * no-slip constraint; states and parameters are documented in gear4.h. SI units throughout.
  */
+#include <inttypes.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -76,14 +81,15 @@ int main(int argc, char **argv)
     double p[GEAR4_NP];
     double x[GEAR4_NX] = {0.0}; /* start at rest: every angle and rate zero */
     double t_end = 20.0, dt = 1e-3;
-    long every = 10, n_steps, n;
+    double span;
+    int64_t every = 10, n_steps, n;
     int i, bad = argc > 4;
     char *end = NULL;
 
     /* a number must be the whole argument ("abc" or "2x" is an error, not 0) */
     if (argc > 1) { t_end = strtod(argv[1], &end); bad |= end == argv[1] || *end != '\0'; }
     if (argc > 2) { dt = strtod(argv[2], &end); bad |= end == argv[2] || *end != '\0'; }
-    if (argc > 3) { every = strtol(argv[3], &end, 10); bad |= end == argv[3] || *end != '\0'; }
+    if (argc > 3) { every = strtoll(argv[3], &end, 10); bad |= end == argv[3] || *end != '\0'; }
     if (bad || !(t_end >= 0.0) || !(dt > 0.0) || every < 1) {
         fprintf(stderr, "usage: %s [t_end [dt [every]]]  (t_end >= 0, dt > 0, every >= 1)\n",
                 argv[0]);
@@ -96,7 +102,23 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    n_steps = (long)(t_end / dt + 0.5);
+    /* t_end must be a whole number of steps: n_steps * dt == t_end up to rounding */
+    span = t_end / dt;
+    if (!(span < 1e15)) {
+        fprintf(stderr, "t_end / dt = %g steps is too many\n", span);
+        return 2;
+    }
+    n_steps = (int64_t)(span + 0.5);
+    if (fabs(span - (double)n_steps) > 1e-9 * (span > 1.0 ? span : 1.0)) {
+        fprintf(stderr, "t_end = %g s is not a whole number of steps of dt = %g s "
+                "(%.6g steps)\n", t_end, dt, span);
+        return 2;
+    }
+    if (gear4_abi_version() != GEAR4_ABI_VERSION) {
+        fprintf(stderr, "gear4.c has ABI version %" PRId64 ", gear4.h %d: rebuild both\n",
+                gear4_abi_version(), GEAR4_ABI_VERSION);
+        return 2;
+    }
 
     printf("t");
     for (i = 0; i < GEAR4_NX; ++i) printf(",%s", gear4_state_names[i]);
@@ -105,11 +127,11 @@ int main(int argc, char **argv)
     /* gear4_rk4 integrates `chunk` steps in place (x is in/out); with out = NULL it stores
      * nothing, so the trajectory streams out one row per chunk with no buffer to allocate */
     for (n = 0; n < n_steps; n += every) {
-        const long chunk = (n_steps - n < every) ? n_steps - n : every;
-        const long done = gear4_rk4((double)n * dt, dt, chunk, chunk, x, p, NULL);
+        const int64_t chunk = (n_steps - n < every) ? n_steps - n : every;
+        const int64_t done = gear4_rk4((double)n * dt, dt, chunk, chunk, x, p, NULL);
         if (done < chunk) {
-            fprintf(stderr, "state became non-finite at t = %g s (step %ld): dt too large?\n",
-                    (double)(n + done + 1) * dt, n + done + 1);
+            fprintf(stderr, "state became non-finite at t = %g s (step %" PRId64 "): "
+                    "dt too large?\n", (double)(n + done + 1) * dt, n + done + 1);
             return 1;
         }
         print_row((double)(n + chunk) * dt, x);

@@ -30,7 +30,7 @@ from . import _manifest
 from .errors import BuildError, ModelError, ParameterError
 
 _DP = ctypes.POINTER(ctypes.c_double)
-_LP = ctypes.POINTER(ctypes.c_long)
+_LP = ctypes.POINTER(ctypes.c_int64)
 _OPTION_KEYS = ("mesh_damping", "backlash", "generator", "turbine")
 _DEFAULT_OPTIONS = {"mesh_damping": "gated", "backlash": "exact", "generator": "time",
                     "turbine": "constant"}
@@ -208,7 +208,7 @@ class Model:
 
 
 def _declare(lib: ctypes.CDLL, prefix: str) -> None:
-    d, L, i = ctypes.c_double, ctypes.c_long, ctypes.c_int
+    d, L = ctypes.c_double, ctypes.c_int64
     sig = {
         "rhs": (None, [d, _DP, _DP, _DP]), "jac": (None, [d, _DP, _DP, _DP]),
         "out": (None, [d, _DP, _DP, _DP]), "out_n": (None, [L, _DP, _DP, _DP, _DP]),
@@ -216,14 +216,14 @@ def _declare(lib: ctypes.CDLL, prefix: str) -> None:
         "rk4_step": (None, [d, d, _DP, _DP]),
         "rk4": (L, [d, d, L, L, _DP, _DP, _DP]),
         "rk4_events": (L, [d, d, L, L, _DP, _DP, _DP, _LP]),
-        "rk4_ensemble": (L, [L, d, d, L, L, _DP, _DP, _DP, _LP, i]),
+        "rk4_ensemble": (L, [L, d, d, L, L, _DP, _DP, _DP, _LP, L]),
         "rk4_monodromy": (L, [d, d, L, _DP, _DP, _DP]),
         "prepare": (None, [_DP, _DP]), "phasors": (None, [d, _DP, _DP]),
         "excite": (None, [d, _DP, _DP, _DP]),
         "rhs_prepared": (None, [_DP, _DP, _DP, _DP]),
         "jac_prepared": (None, [_DP, _DP, _DP, _DP]),
         "out_prepared": (None, [_DP, _DP, _DP, _DP]),
-        "mesh_index": (i, []),
+        "mesh_index": (L, []), "abi_version": (L, []),
     }
     for suffix, (res, args) in sig.items():
         f = getattr(lib, f"{prefix}_{suffix}")

@@ -39,7 +39,7 @@ from .model import Model, load_model
 from .units import label
 
 _DP = ctypes.POINTER(ctypes.c_double)
-_LP = ctypes.POINTER(ctypes.c_long)
+_LP = ctypes.POINTER(ctypes.c_int64)
 METHODS = ("rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes")
 
 
@@ -412,7 +412,7 @@ def _fixed_step(model: Model, p: np.ndarray, x: np.ndarray, t0: float, dt: float
         if method == "rk4":
             done = model.cfunc("rk4")(t0, dt, n_steps, k, _ptr(xw), _ptr(p), _ptr(out))
         else:
-            nev = ctypes.c_long(0)
+            nev = ctypes.c_int64(0)
             done = model.cfunc("rk4_events")(t0, dt, n_steps, k, _ptr(xw), _ptr(p),
                                              _ptr(out), ctypes.byref(nev))
             stats["n_events"] = int(nev.value)

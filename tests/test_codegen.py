@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from gearsym import _manifest
 
 DP = ctypes.POINTER(ctypes.c_double)
-LP = ctypes.POINTER(ctypes.c_long)
+LP = ctypes.POINTER(ctypes.c_int64)
 
 
 def ptr(a: np.ndarray):
@@ -330,6 +330,12 @@ def test_rk4_loop_matches_repeated_steps(c_model, start):
     assert np.ptp(ref[:, 0]) > 0
 
 
+def test_abi_version_and_mesh_index(c_model):
+    """The library reports the manifest's ABI version and the output index of u (int64_t)."""
+    assert c_model.cfunc("abi_version")() == _manifest.manifest()["c_abi"]["version"] == 2
+    assert c_model.cfunc("mesh_index")() == c_model.output_names.index("u")
+
+
 def ensemble_block(model) -> int:
     """Ensemble members per SIMD block (``<V>_BLOCK`` in the generated header)."""
     header = (model.directory / f"{model.prefix}.h").read_text()
@@ -351,7 +357,6 @@ def test_rk4_ensemble_is_bit_identical_to_single_runs(c_model, draw_params, draw
     X = X0.copy()
     out = np.full((nm, rows, c_model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)
-    assert ctypes.sizeof(ctypes.c_long) == 8
     ok = c_model.cfunc("rk4_ensemble")(nm, t0, DT, n_steps, every, ptr(X), ptr(P), ptr(out),
                                        status.ctypes.data_as(LP), n_threads)
     assert ok == nm

@@ -203,6 +203,36 @@ def test_header_declares_the_manifest_abi(entry):
     assert "Not supported" not in (GENERATED / f"{v}.c").read_text()
 
 
+_PROTO = re.compile(r"^(void|int64_t|double) (\w+)\(([^;]*?)\);", re.M | re.S)
+
+
+def _c_type(arg: str) -> str:
+    """The type of one C parameter declaration ("const double *x" -> "const double *")."""
+    m = re.fullmatch(r"(.*?)\s*(\*?)\s*\w+", " ".join(arg.split()))
+    assert m, arg
+    return f"{m.group(1)} *" if m.group(2) else m.group(1)
+
+
+@pytest.mark.parametrize("entry", _entries(), ids=lambda e: e["prefix"])
+def test_manifest_c_abi_is_what_every_header_declares(entry):
+    """The manifest's ``c_abi`` table (what the runtime declares ctypes from) lists exactly the
+    prototypes of ``<v>.h``, argument by argument, and the header's ABI version."""
+    v, V = entry["prefix"], entry["prefix"].upper()
+    abi = _manifest.manifest()["c_abi"]
+    h = (GENERATED / f"{v}.h").read_text()
+    declared = {}
+    for ret, name, args in _PROTO.findall(h):
+        assert name.startswith(v + "_"), name
+        types = [] if args.strip() == "void" else [_c_type(a) for a in args.split(",")]
+        declared[name[len(v) + 1:]] = [ret, types]
+    assert declared == abi["functions"]
+    allowed = {"void", "double", "int64_t", "double *", "const double *", "int64_t *"}
+    assert {t for r, a in declared.values() for t in [r, *a]} <= allowed
+    assert re.search(rf"^#define {V}_ABI_VERSION {abi['version']}\b", h, re.M)
+    code = re.sub(r"/\*.*?\*/", "", h, flags=re.S)
+    assert "#include <stdint.h>" in code and not re.search(r"\b(long|int|short)\b", code)
+
+
 @pytest.mark.parametrize("extra", [[], ["-fopenmp"]], ids=["plain", "openmp"])
 def test_generated_c_has_no_mutable_globals(tmp_path, extra):
     """Thread safety: no object in a writable section (.data, .bss) of any compiled model."""
@@ -247,9 +277,13 @@ from gearsym import _manifest
 p = gearsym.load_params("table1")
 m = gearsym.load_model("gear4")
 mc = gearsym.load_model("gear4", backend="casadi")
+from gearsym.derivation.cgen import template
+runtime = template.read("runtime.c")  # the C template ships with the package
 print(json.dumps({"gearsym": gearsym.__file__, "generated": str(_manifest.generated_dir()),
                   "backend": m.backend, "models": sorted(_manifest.manifest()["variants"]),
-                  "rhs": m.rhs(0, [0] * 8, p).tolist(), "rhs_casadi": mc.rhs(0, [0] * 8, p).tolist()}))
+                  "rhs": m.rhs(0, [0] * 8, p).tolist(),
+                  "rhs_casadi": mc.rhs(0, [0] * 8, p).tolist(),
+                  "template": str(template.__file__), "runtime_c": len(runtime)}))
 """
 
 
@@ -290,6 +324,8 @@ def test_non_editable_install_finds_the_artifacts(tmp_path, load_c, table1):
     assert Path(info["gearsym"]).resolve().is_relative_to(here), info["gearsym"]
     assert Path(info["generated"]).resolve().is_relative_to(here), info["generated"]
     assert info["backend"] == "c"
+    assert Path(info["template"]).resolve().is_relative_to(here), info["template"]
+    assert info["runtime_c"] > 1000
     assert info["models"] == sorted(_manifest.manifest()["variants"])
     want = load_c("gear4").rhs(0.0, np.zeros(8), table1)
     assert info["rhs"] == want.tolist()

@@ -10,6 +10,7 @@ trajectory is compared with the Python runtime's (the same ``gear4_rk4`` chunks 
 from __future__ import annotations
 
 import ctypes
+import fnmatch
 import re
 import shutil
 import subprocess
@@ -128,6 +129,11 @@ def test_example_reports_divergence_and_bad_usage(example):
     assert "non-finite" in r.stderr
     r = run_example(example, 1.0, -1.0)
     assert r.returncode == 2 and "usage" in r.stderr
+    # a span that is not a whole number of steps is refused (it would stop at t = 0.9)
+    r = run_example(example, 1.0, 0.3)
+    assert r.returncode == 2 and "whole number of steps" in r.stderr and r.stdout == ""
+    r = run_example(example, 0.9, 0.3)  # 3 steps of 0.3 s (0.9 / 0.3 rounds to 3)
+    assert r.returncode == 0 and len(r.stdout.splitlines()) == 1 + 2
     for args in (("abc",), ("2x",), ("1", ""), ("1", "0.01", "3.5")):  # not read as 0 or 3
         r = run_example(example, *args)
         assert r.returncode == 2 and "usage" in r.stderr, args
@@ -139,7 +145,11 @@ def test_makefile_builds_the_example(tmp_path):
     if make is None:
         pytest.skip("make not installed")
     compiler()
-    shutil.copytree(REPO / "examples", tmp_path / "examples")
+    patterns = (REPO / "examples" / ".gitignore").read_text().split()
+    # a clean copy (without what a build in the checkout may have left)
+    shutil.copytree(REPO / "examples", tmp_path / "examples",
+                    ignore=shutil.ignore_patterns(*patterns))
+    source = {p.name for p in (tmp_path / "examples").iterdir()}
     (tmp_path / "generated").mkdir()
     for f in ("gear4.c", "gear4.h"):
         shutil.copy(GENERATED / f, tmp_path / "generated" / f)
@@ -148,3 +158,11 @@ def test_makefile_builds_the_example(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     r = run_example(tmp_path / "examples" / "gear4_rk4", 0.05, 0.001, 10)
     assert r.returncode == 0 and len(r.stdout.splitlines()) == 1 + 6
+    # what the Makefile builds is ignored by git (examples/.gitignore)
+    r = subprocess.run([make, "-C", str(tmp_path / "examples"), "run"], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    built = {p.name for p in (tmp_path / "examples").iterdir()} - source
+    assert built == {"gear4_rk4", "gear4_rk4.csv"}
+    for name in built:
+        assert any(fnmatch.fnmatch(name, pat) for pat in patterns), name

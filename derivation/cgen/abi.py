@@ -1,0 +1,108 @@
+"""The C ABI of a generated variant, described once.
+
+Every exported function ``<v>_<suffix>`` is a :class:`Function` here: its C return type, its
+argument types and names. The header prototypes (:func:`prototypes`) and the manifest's
+``c_abi`` table (:func:`manifest_table`), from which the runtime declares its ctypes
+signatures, are both printed from this description, so they cannot disagree. The definitions
+in the generated C are checked against the prototypes by the compiler (``<v>.c`` includes
+``<v>.h``).
+
+Every count, step count, status and index is ``int64_t``. :data:`ABI_VERSION` is printed as
+``<V>_ABI_VERSION`` in the header and returned by ``<v>_abi_version()``; it changes whenever a
+signature or the meaning of an argument changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+ABI_VERSION = 2
+
+#: the C types an exported function may take or return (the manifest uses these strings)
+C_TYPES = ("void", "double", "int64_t", "double *", "const double *", "int64_t *")
+
+
+@dataclass(frozen=True)
+class Function:
+    """One exported function ``<v>_<suffix>``: C return type, (C type, name) of each argument."""
+
+    suffix: str
+    returns: str
+    args: tuple[tuple[str, str], ...]
+    comment: str = ""
+
+    def __post_init__(self) -> None:
+        for ty in (self.returns, *(a for a, _ in self.args)):
+            if ty not in C_TYPES:
+                raise ValueError(f"{self.suffix}: C type {ty!r} is not one of {C_TYPES}")
+
+
+_D, _CP, _P, _I, _IP = "double", "const double *", "double *", "int64_t", "int64_t *"
+
+#: the exported functions, in groups (a blank line between groups in the header)
+GROUPS: tuple[tuple[Function, ...], ...] = (
+    (
+        Function("rhs", "void", ((_D, "t"), (_CP, "x"), (_CP, "p"), (_P, "dxdt"))),
+        Function("jac", "void", ((_D, "t"), (_CP, "x"), (_CP, "p"), (_P, "J"))),
+        Function("out", "void", ((_D, "t"), (_CP, "x"), (_CP, "p"), (_P, "y"))),
+        Function("out_n", "void", ((_I, "n"), (_CP, "t"), (_CP, "x"), (_CP, "p"), (_P, "y"))),
+        Function("mesh_u_n", "void", ((_I, "n"), (_D, "t0"), (_D, "h"), (_CP, "x"), (_CP, "p"),
+                                      (_P, "u"))),
+    ),
+    (
+        Function("prepare", "void", ((_CP, "p"), (_P, "pp"))),
+        Function("phasors", "void", ((_D, "t"), (_CP, "pp"), (_P, "ph"))),
+        Function("excite", "void", ((_D, "t"), (_CP, "ph"), (_CP, "pp"), (_P, "e"))),
+        Function("rhs_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "dxdt"))),
+        Function("jac_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "J"))),
+        Function("out_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "y"))),
+    ),
+    (
+        Function("rk4_step", "void", ((_D, "t"), (_D, "h"), (_P, "x"), (_CP, "p"))),
+        Function("rk4", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"), (_P, "x"),
+                             (_CP, "p"), (_P, "out"))),
+        Function("rk4_events", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"),
+                                    (_P, "x"), (_CP, "p"), (_P, "out"), (_IP, "n_events"))),
+        Function("rk4_ensemble", _I, ((_I, "n_members"), (_D, "t0"), (_D, "h"), (_I, "n_steps"),
+                                      (_I, "every"), (_P, "x"), (_CP, "p"), (_P, "out"),
+                                      (_IP, "status"), (_I, "n_threads"))),
+        Function("rk4_monodromy", _I, ((_D, "t0"), (_D, "period"), (_I, "n_steps"), (_P, "x"),
+                                       (_CP, "p"), (_P, "M"))),
+        Function("mesh_index", _I, (), "output index of the mesh deflection u"),
+        Function("abi_version", _I, (), "returns <V>_ABI_VERSION"),
+    ),
+)
+
+FUNCTIONS: tuple[Function, ...] = tuple(f for g in GROUPS for f in g)
+
+
+def _join(ty: str, name: str) -> str:
+    return f"{ty}{name}" if ty.endswith("*") else f"{ty} {name}"
+
+
+def prototype(fn: Function, prefix: str, width: int = 100) -> str:
+    """The C prototype of ``fn`` for variant ``prefix``, wrapped at ``width`` columns."""
+    head = f"{_join(fn.returns, prefix + '_' + fn.suffix)}("
+    args = [_join(ty, name) for ty, name in fn.args] or ["void"]
+    lines, cur = [], head
+    for k, a in enumerate(args):
+        piece = a + (", " if k + 1 < len(args) else ");")
+        if len(cur) + len(piece.rstrip()) > width and cur.strip() and not cur.endswith("("):
+            lines.append(cur.rstrip())
+            cur = " " * len(head)
+        cur += piece
+    if fn.comment:
+        cur += f"  /* {fn.comment.replace('<V>', prefix.upper())} */"
+    lines.append(cur)
+    return "\n".join(lines)
+
+
+def prototypes(prefix: str) -> str:
+    """Every exported prototype of variant ``prefix``, grouped, one per statement."""
+    return "\n\n".join("\n".join(prototype(f, prefix) for f in g) for g in GROUPS) + "\n"
+
+
+def manifest_table() -> dict:
+    """The manifest's ``c_abi``: ``{"version": …, "functions": {suffix: [ret, [args]]}}``."""
+    return {"version": ABI_VERSION,
+            "functions": {f.suffix: [f.returns, [ty for ty, _ in f.args]] for f in FUNCTIONS}}

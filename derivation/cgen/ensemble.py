@@ -1,0 +1,77 @@
+"""The fused SIMD ensemble kernel of a generated variant.
+
+One whole RK4 step per member inside one loop over a block of ``<V>_BLOCK`` members laid out
+as struct-of-arrays (member ``b`` of quantity ``i`` at ``[i * BLOCK + b]``): the stage values
+stay in registers (no memory traffic between four separate kernels) and gcc vectorises the
+loop across members. The statements are the scalar path's (:mod:`.functions`), with the
+access macros pointed at the block layout, and the phasors advance by the same rotation
+expressions: the operations and their order are those of the scalar path, so every member
+is bit-identical to the same run alone (no FP contraction, no reassociation).
+"""
+
+from __future__ import annotations
+
+from .functions import CX, Bodies
+from .printer import macro_function
+
+
+def _phasor_stage(V: str, src_ph: str, dst: str, e_dst: str, b: Bodies) -> list[str]:
+    """Rotate the phasors ``src_ph`` by ``rot`` into ``dst`` and evaluate the excitations."""
+    c_ = src_ph.replace("[j", "[(j + 1)") if "BLOCK" in src_ph else "phh[j + 1]"
+    return [f"for (j = 0; j + 1 < {V}_NPH; j += 2) {{",
+            f"    const double s = {src_ph}, c = {c_};",
+            f"    const double rs = rot[j * {V}_BLOCK + b], rc = rot[(j + 1) * {V}_BLOCK + b];",
+            f"    {dst}[j] = s * rc + c * rs;",
+            f"    {dst}[j + 1] = c * rc - s * rs;",
+            "}",
+            "{",
+            f"#define PH(i) {dst}[i]\n#define E(i) {e_dst}[i]",
+            *b.excite_rhs,
+            "#undef PH\n#undef E",
+            "}"]
+
+
+def step_block(v: str, b: Bodies) -> str:
+    """``<v>_step_block``: one RK4 step of every member of a block (in place)."""
+    V = v.upper()
+    stage = [f"double xs[{V}_NX], k1[{V}_NX], k2[{V}_NX], k3[{V}_NX], k4[{V}_NX];",
+             f"double phh[{V}_NPH_], ph1[{V}_NPH_], eh[{V}_NE_], e1[{V}_NE_];",
+             "int i, j;"]
+    # phasors at t + h/2 and t + h, advanced by the same rotation expressions as the scalar path
+    stage += _phasor_stage(V, f"ph0[j * {V}_BLOCK + b]", "phh", "eh", b)
+    stage += _phasor_stage(V, "phh[j]", "ph1", "e1", b)
+    rhs = [ln for ln in b.rhs if not ln.strip().startswith("(void)")]
+    for src_x, e_name, k_name, comb in (("x", "e0", "k1", None), ("xs", "eh", "k2", "hh * k1"),
+                                        ("xs", "eh", "k3", "hh * k2"),
+                                        ("xs", "e1", "k4", "h * k3")):
+        if comb is not None:
+            kk, ko = comb.split(" * ")
+            stage.append(f"for (i = 0; i < {V}_NX; ++i) xs[i] = xb[i * {V}_BLOCK + b] + "
+                         f"{kk} * {ko}[i];")
+        xm = f"xb[(i)*{V}_BLOCK + b]" if src_x == "x" else "xs[i]"
+        em = f"e0[(i)*{V}_BLOCK + b]" if e_name == "e0" else f"{e_name}[i]"
+        stage += ["{", f"#define X(i) {xm}\n#define E(i) {em}\n#define OUT(i) {k_name}[i]",
+                  *rhs, "#undef X\n#undef E\n#undef OUT", "}"]
+    stage.append(f"for (i = 0; i < {V}_NX; ++i) xb[i * {V}_BLOCK + b] = xb[i * {V}_BLOCK + b] "
+                 "+ h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);")
+    # the next step starts from the phasors and excitations at t + h
+    stage.append(f"for (j = 0; j < {V}_NPH; ++j) ph0[j * {V}_BLOCK + b] = ph1[j];")
+    stage += [f"e0[{k} * {V}_BLOCK + b] = e1[{k}];" for k in b.excite_rhs_index]
+    return (f"#define PP(i) pp[(i)*{V}_BLOCK + b]\n"
+            f"GEARSYM_WIDE static void {v}_step_block(double *restrict xb, {CX} pp, "
+            f"{CX} rot, double *restrict ph0, double *restrict e0, double t, double h)\n{{\n"
+            "    const double hh = 0.5 * h, h6 = h / 6.0;\n    int b;\n    (void)t;\n"
+            f"    for (b = 0; b < {V}_BLOCK; ++b) {{\n"
+            + "\n".join("        " + ln for ln in stage)
+            + "\n    }\n}\n#undef PP\n")
+
+
+def excite_block(v: str, b: Bodies) -> str:
+    """``<v>_excite_block``: the excitations the right-hand side needs, for a block."""
+    V = v.upper()
+    macros = {"PP(i)": f"pp[(i)*{V}_BLOCK + b]", "PH(i)": f"ph[(i)*{V}_BLOCK + b]",
+              "E(i)": f"e[(i)*{V}_BLOCK + b]"}
+    return macro_function(f"GEARSYM_WIDE static void {v}_excite_block(double t, {CX} ph, "
+                          f"{CX} pp, double *restrict e)",
+                          ["    (void)t; (void)ph; (void)pp; (void)e;"] + b.excite_rhs, macros,
+                          block=f"{V}_BLOCK")

@@ -1,0 +1,136 @@
+"""The per-variant functions of the generated C: parameter, time and state levels.
+
+:func:`bodies` prints, once per variant, the statements of every level of a lowered model
+(prepared parameters, phasors, excitations, right-hand side, Jacobian, outputs, the mesh
+deflection); :func:`scalar_functions` wraps them into the C functions on one state vector
+that the runtime template and the public ABI call. The ensemble kernel reuses the same
+statements (:mod:`.ensemble`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ..spec import Lowered
+from .printer import cse_block, macro_function, printer, state_body
+
+#: restrict-qualified input array (the generated bodies never alias their arguments)
+CX = "const double *restrict"
+
+
+@dataclass
+class Bodies:
+    """The printed statements of one variant (lists of C lines, 4-space indented)."""
+
+    rhs: list[str]
+    jac: list[str]
+    out: list[str]
+    u: list[str]
+    prepare: list[str]
+    excite: list[str]
+    phasors: list[str]
+    rotations: list[str]
+    #: what the right-hand side needs only (the integrators compute no more)
+    prepare_rhs: list[str]
+    phasors_rhs: list[str]
+    excite_rhs: list[str]
+    #: indices of the excitations the right-hand side needs
+    excite_rhs_index: list[int]
+
+
+def _phasor_arg(pr, a: sp.Expr, b: sp.Expr) -> str:
+    return pr.doprint(a) + "*t" + ("" if b == 0 else " + " + pr.doprint(b))
+
+
+def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
+    """Print every level of ``lo`` (the only place that runs CSE on the model)."""
+    nx = len(lo.spec.states)
+    rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs)]
+    jac_t = [(f"OUT({i * nx + j})", e) for i, row in enumerate(lo.jac)
+             for j, e in enumerate(row) if e != 0]
+    out_t = [(f"OUT({i})", lo.outputs[n]) for i, n in enumerate(output_names)]
+    rhs = state_body(lo, rhs_t, "w")
+    jac = state_body(lo, jac_t, "w")
+    out = state_body(lo, out_t, "w")
+    # the mesh deflection and its rate (the event-located RK4 interpolates u with both)
+    u = state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])], "w")
+
+    prepare = cse_block([(f"PP({i})", e) for i, (_, e) in enumerate(lo.prepared)], printer(lo),
+                        "q")
+    excite = cse_block([(f"E({i})", e) for i, (_, e) in enumerate(lo.excitation)], printer(lo),
+                       "z")
+    # the excitations the right-hand side needs (the integrators compute only those)
+    used = set().union(*[e.free_symbols for e in lo.rhs], lo.outputs["u"].free_symbols,
+                       lo.outputs["u_dot"].free_symbols,
+                       *[e.free_symbols for _, e in lo.intermediates])
+    excite_rhs = cse_block([(f"E({i})", e) for i, (s, e) in enumerate(lo.excitation)
+                            if s in used], printer(lo), "z")
+    pr = printer(lo)
+    phasors, rotations = [], []
+    for k, (a, b) in enumerate(lo.phasors):
+        arg = _phasor_arg(pr, a, b)
+        phasors.append(f"    PH({2 * k}) = sin({arg});")
+        phasors.append(f"    PH({2 * k + 1}) = cos({arg});")
+        rotations.append(f"    ROT({2 * k}) = sin({pr.doprint(a)}*half_h);")
+        rotations.append(f"    ROT({2 * k + 1}) = cos({pr.doprint(a)}*half_h);")
+    # the simple public call computes only what the right-hand side needs: the sin/cos its
+    # excitations use and the prepared parameters of those and of the state level
+    exc_used = [e for s_, e in lo.excitation if s_ in used]
+    ph_used = set().union(*[e.free_symbols for e in exc_used]) if exc_used else set()
+    phasors_rhs = []
+    pp_used = set(used)
+    for e in exc_used:
+        pp_used |= e.free_symbols
+    for k, ((a, b), (ss, cc)) in enumerate(zip(lo.phasors, lo.phasor_symbols, strict=True)):
+        arg = _phasor_arg(pr, a, b)
+        if ss in ph_used:
+            phasors_rhs.append(f"    PH({2 * k}) = sin({arg});")
+        if cc in ph_used:
+            phasors_rhs.append(f"    PH({2 * k + 1}) = cos({arg});")
+        if ss in ph_used or cc in ph_used:
+            pp_used |= a.free_symbols | sp.sympify(b).free_symbols
+    prepare_rhs = cse_block([(f"PP({i})", e) for i, (s_, e) in enumerate(lo.prepared)
+                             if s_ in pp_used], printer(lo), "q")
+    return Bodies(rhs, jac, out, u, prepare, excite, phasors, rotations, prepare_rhs,
+                  phasors_rhs, excite_rhs,
+                  [i for i, (s, _) in enumerate(lo.excitation) if s in used])
+
+
+def scalar_functions(v: str, nx: int, b: Bodies) -> str:
+    """The C functions of variant ``v`` on one state vector (public and static)."""
+    scal = {"X(i)": "x[i]", "PP(i)": "pp[i]", "E(i)": "e[i]", "OUT(i)": "out[i]"}
+    pmac = {"P(i)": "p[i]", "PP(i)": "pp[i]"}
+    phmac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}
+    emac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]", "E(i)": "e[i]"}
+    exc_pre = ["    (void)t; (void)ph; (void)pp; (void)e;"]
+    pre = ["    (void)x; (void)pp; (void)e;"]
+    src = [
+        macro_function(f"void {v}_prepare(const double *p, double *pp)", b.prepare, pmac),
+        macro_function(f"static void {v}_prepare_rhs(const double *p, double *pp)",
+                       ["    (void)p; (void)pp;"] + b.prepare_rhs, pmac),
+        macro_function(f"static void {v}_phasors_rhs(double t, const double *pp, double *ph)",
+                       ["    (void)t; (void)pp; (void)ph;"] + b.phasors_rhs, phmac),
+        macro_function(f"void {v}_phasors(double t, const double *pp, double *ph)",
+                       b.phasors or ["    (void)t; (void)pp; (void)ph;"], phmac),
+        macro_function(f"void {v}_excite(double t, const double *ph, const double *pp, "
+                       "double *e)", exc_pre + b.excite, emac),
+        macro_function(f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, "
+                       "double *restrict out)", pre + b.rhs, scal),
+        f"void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
+        f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
+        macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
+                       pre + b.u, scal),
+        macro_function(f"static inline void {v}_excite_rhs(double t, {CX} ph, {CX} pp, "
+                       "double *restrict e)", exc_pre + b.excite_rhs, emac),
+        macro_function(f"void {v}_jac_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)",
+                       pre + [f"    memset(out, 0, sizeof(double)*{nx * nx});"] + b.jac, scal),
+        macro_function(f"void {v}_out_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)",
+                       pre + b.out, scal),
+        macro_function(f"static void {v}_rotations(const double *pp, double half_h, "
+                       "double *rot)",
+                       ["    (void)pp; (void)half_h; (void)rot;"] + b.rotations,
+                       {"ROT(i)": "rot[i]", "PP(i)": "pp[i]"}),
+    ]
+    return "".join(src)

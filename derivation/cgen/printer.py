@@ -1,0 +1,142 @@
+"""The strict C99 printer of the generated code and its CSE blocks.
+
+Expressions of a :class:`~derivation.spec.Lowered` model are printed with access macros
+(``X(i)``, ``PP(i)``, ``E(i)``, ``PH(i)``, ``OUT(i)``) that each generated function defines for
+its own memory layout, so one printed body serves a single state vector and a block of
+ensemble members alike.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from ..spec import Lowered
+
+
+class Printer(C99CodePrinter):
+    """C99 printer: strict, array-mapped symbols, cheap small powers."""
+
+    def __init__(self, mapping: dict[sp.Symbol, str]) -> None:
+        super().__init__({"strict": True})
+        self._map = mapping
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802 (SymPy printer protocol)
+        name = self._map.get(expr)
+        if name is not None:
+            return name
+        return super()._print_Symbol(expr)
+
+    def _print_Pi(self, expr: sp.Expr) -> str:  # noqa: N802 (M_PI is not ISO C99)
+        return "3.14159265358979323846"
+
+    def _print_Exp1(self, expr: sp.Expr) -> str:  # noqa: N802
+        return "2.71828182845904523536"
+
+    def _print_Pow(self, expr: sp.Pow) -> str:  # noqa: N802
+        b, e = expr.base, expr.exp
+        if e.is_Integer:
+            n = int(e)
+            if 1 < n <= 4:
+                s = self.parenthesize(b, 100)
+                return "(" + "*".join([s] * n) + ")"
+            if n == -1:
+                return f"(1.0/{self.parenthesize(b, 100)})"
+            if -4 <= n < -1:
+                s = self.parenthesize(b, 100)
+                return "(1.0/(" + "*".join([s] * (-n)) + "))"
+        if e == sp.Rational(1, 2):
+            return f"sqrt({self._print(b)})"
+        if e == sp.Rational(-1, 2):
+            return f"(1.0/sqrt({self._print(b)}))"
+        if e == sp.Rational(3, 2):
+            return f"(({self._print(b)})*sqrt({self._print(b)}))"
+        if e == sp.Rational(-3, 2):
+            return f"(1.0/(({self._print(b)})*sqrt({self._print(b)})))"
+        return super()._print_Pow(expr)
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:  # noqa: N802
+        if expr.args[-1].cond != True:  # noqa: E712 (SymPy boolean)
+            raise ValueError("Piecewise without a default branch cannot be printed")
+        out = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        return out
+
+
+def cse_block(assign: list[tuple[str, sp.Expr]], printer: Printer, tmp: str,
+              indent: str = "    ") -> list[str]:
+    """CSE over all right-hand sides; returns C statements ``target = expr;``."""
+    exprs = [e for _, e in assign]
+    if not exprs:
+        return []
+    reps, red = sp.cse(exprs, symbols=sp.numbered_symbols(tmp, real=True), order="canonical")
+    lines = []
+    for s, e in reps:
+        printer._map[s] = str(s)
+        lines.append(f"{indent}const double {s} = {printer.doprint(e)};")
+    for (target, _), e in zip(assign, red, strict=True):
+        lines.append(f"{indent}{target} = {printer.doprint(e)};")
+    return lines
+
+
+def mapping(lo: Lowered) -> dict[sp.Symbol, str]:
+    """C text of every symbol of ``lo``: states, parameters, prepared values, excitations …"""
+    m: dict[sp.Symbol, str] = {}
+    for i, s in enumerate(lo.spec.states):
+        m[s] = f"X({i})"
+    for i, s in enumerate(lo.spec.params):
+        m[s] = f"P({i})"
+    for i, (s, _) in enumerate(lo.prepared):
+        m[s] = f"PP({i})"
+    for i, (s, _) in enumerate(lo.excitation):
+        m[s] = f"E({i})"
+    for k, (ss, cc) in enumerate(lo.phasor_symbols):
+        m[ss] = f"PH({2 * k})"
+        m[cc] = f"PH({2 * k + 1})"
+    for s, _ in lo.intermediates:
+        m[s] = str(s)
+    m[sp.Symbol("t")] = "t"
+    return m
+
+
+def printer(lo: Lowered) -> Printer:
+    """A fresh printer for ``lo`` (each CSE block names its temporaries in its own printer)."""
+    return Printer(mapping(lo))
+
+
+def state_body(lo: Lowered, targets: list[tuple[str, sp.Expr]], tmp: str) -> list[str]:
+    """Statements computing ``targets`` at the state level (the backlash arguments first)."""
+    pr = printer(lo)
+    lines = []
+    used = set().union(*[e.free_symbols for _, e in targets]) if targets else set()
+    for s, e in lo.intermediates:
+        if s in used or any(s in e2.free_symbols for _, e2 in targets):
+            lines.append(f"    const double {s} = {pr.doprint(e)};")
+    return lines + cse_block(targets, pr, tmp)
+
+
+def macro_function(sig: str, body: list[str], macros: dict[str, str], block: str = "") -> str:
+    """A C function ``sig { body }`` with its access macros defined around it.
+
+    With ``block`` (the name of the block-size constant) the body runs once per member ``b``
+    of an ensemble block.
+    """
+    d = "".join(f"#define {k} {val}\n" for k, val in macros.items())
+    u = "".join(f"#undef {k.split('(')[0]}\n" for k in macros)
+    if block:
+        inner = "\n".join("    " + ln for ln in body)
+        text = f"{sig}\n{{\n    int b;\n    for (b = 0; b < {block}; ++b) {{\n{inner}\n    }}\n}}\n"
+    else:
+        text = f"{sig}\n{{\n" + "\n".join(body) + "\n}\n"
+    return d + text + u
+
+
+def c_comment(text: str) -> str:
+    """``text`` safe inside a C comment."""
+    return text.replace("*/", "* /")
+
+
+def c_string(text: str) -> str:
+    """``text`` as a C string literal."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
