@@ -24,7 +24,8 @@ from .errors import InputError
 from .fileio import atomic_write, save_figure
 from .model import Model, load_model
 from .params import Params, load_params
-from .simulation import Run, simulate
+from .run import Run
+from .simulation import simulate
 from .spectra import Spectrum, amplitude_spectrum, broadband_level, find_peaks
 
 VARIANTS = ("gear4-paper", "gear4")

@@ -100,7 +100,7 @@ def test_a_plain_mapping_is_validated_like_a_parameter_set(table1):
         gearsym.simulate("gear4", bad, t_end=0.1, dt=1e-3)
     msg = str(err.value)
     assert "K_mO" in msg and "did you mean 'K_m0'" in msg
-    assert "missing parameter: K_l" in msg and "K_m0 = -5 must be positive" in msg
+    assert "missing parameter: K_l" in msg and "K_m0 = -5 must be nonnegative" in msg
 
 
 @pytest.mark.parametrize("params", [None, 3.0, ["table1"]])

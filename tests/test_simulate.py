@@ -8,7 +8,8 @@ from scipy.integrate import solve_ivp
 
 import gearsym
 from gearsym.errors import InputError, SimulationError
-from gearsym.simulation import load_run, simulate, simulate_ensemble, solve_reference
+from gearsym.run import load_run
+from gearsym.simulation import simulate, simulate_ensemble, solve_reference
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,16 @@ import argparse
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="reproduce-out", metavar="DIR",
                         help="output directory (default: reproduce-out)")
-    parser.add_argument("--t-end", type=float, default=1000.0)
-    parser.add_argument("--dt", type=float, default=0.01)
-    parser.add_argument("--discard", type=float, default=500.0)
-    parser.add_argument("--json", action="store_true")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--t-end", type=float, default=1000.0,
+                        help="length of every simulated study [s] (default 1000)")
+    parser.add_argument("--dt", type=float, default=0.01,
+                        help="RK4 step [s] (default 0.01, the paper's; gear6 runs at dt/5)")
+    parser.add_argument("--discard", type=float, default=500.0,
+                        help="start-up left out of every spectrum and verdict [s] (default 500)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the verdicts and measurements as JSON on stdout")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar on stderr")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -12,13 +12,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--discard", type=float, default=None,
                         help="seconds of transient to drop (default: the first quarter)")
     parser.add_argument("--window", default="hann", help="window (hann, flattop, rect, …)")
-    parser.add_argument("--max-peaks", type=int, default=20)
-    parser.add_argument("--json", action="store_true")
-    parser.add_argument("--plot", metavar="FILE.png")
+    parser.add_argument("--max-peaks", type=int, default=20,
+                        help="list at most this many peaks, largest first (default 20)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the spectrum and its peaks as JSON on stdout")
+    parser.add_argument("--plot", metavar="FILE.png", help="plot the spectrum with its peaks")
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..simulation import load_run
+    from ..run import load_run
     from ..spectra import find_peaks
     from . import emit_json
 
