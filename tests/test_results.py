@@ -113,3 +113,50 @@ def test_a_set_name_is_accepted_as_parameters(table1):
     a = gearsym.simulate("gear4", "table1", t_end=0.1, dt=1e-3)
     b = gearsym.simulate("gear4", table1, t_end=0.1, dt=1e-3)
     np.testing.assert_array_equal(a.x, b.x)
+
+
+# ---------------------------------------------------------------------------------------------
+# the C ABI version
+# ---------------------------------------------------------------------------------------------
+def _copy_generated(tmp_path, edit_header=None):
+    import shutil
+
+    from gearsym import _manifest
+
+    d = tmp_path / "generated"
+    shutil.copytree(_manifest.generated_dir(), d)
+    if edit_header:
+        h = d / "gear4.h"
+        h.write_text(edit_header(h.read_text()))
+    return d
+
+
+def test_a_library_of_another_abi_version_is_refused(tmp_path):
+    from gearsym import _manifest
+    from gearsym.backend import open_backend
+
+    d = _copy_generated(tmp_path, lambda s: s.replace("#define GEAR4_ABI_VERSION 2",
+                                                      "#define GEAR4_ABI_VERSION 99"))
+    entry = _manifest.manifest()["variants"]["gear4"]
+    with pytest.raises(ModelError, match="C ABI version 99, expected 2") as err:
+        open_backend("c", entry, d)
+    assert "\n" not in str(err.value)
+
+
+def test_artifacts_of_another_abi_version_are_refused_from_the_cli(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    d = _copy_generated(tmp_path)
+    man = json.loads((d / "manifest.json").read_text())
+    man["c_abi"]["version"] = 1
+    (d / "manifest.json").write_text(json.dumps(man))
+    import os
+
+    env = dict(os.environ, GEARSYM_GENERATED=str(d))
+    r = subprocess.run([sys.executable, "-m", "gearsym", "simulate", "--t-end", "1"],
+                       env=env, capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().count("\n") == 0
+    assert "ABI version 1" in r.stderr and "gearsym derive" in r.stderr
