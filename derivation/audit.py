@@ -511,7 +511,7 @@ def _procedure_table(ctx: Context) -> str:
         cF = sp.diff(rhs, pp.F)
         coord = pp.acceleration_on_left(eq)[0].name[:-5]
         rhs = sp.expand(rhs - cF * pp.F + g6[coord].N.get("F", 0) * pp.F)
-        repaired = repaired.with_equation(lab, pp._eq(eq.lhs, rhs.xreplace({pp.F: tr.mesh_group})))
+        repaired = repaired.with_equation(lab, pp.make_eq(eq.lhs, rhs.xreplace({pp.F: tr.mesh_group})))
     cells = {}
     for vw in (False, True):
         for rep in (False, True):
