@@ -28,10 +28,12 @@ MANAGED_SUFFIXES = (".c", ".h", ".casadi", ".json", ".md")
 
 
 def source_hashes() -> dict[str, str]:
-    """sha256 of every derivation source file (the inputs of the generated artifacts)."""
+    """sha256 of every derivation source file, subpackages included (the inputs of the
+    generated artifacts), keyed by its path from the repository root."""
     out = {}
-    for p in sorted(SOURCE_DIR.glob("*.py")):
-        out[f"derivation/{p.name}"] = hashlib.sha256(p.read_bytes()).hexdigest()
+    for p in sorted(SOURCE_DIR.rglob("*.py"), key=lambda q: q.relative_to(SOURCE_DIR).parts):
+        rel = p.relative_to(SOURCE_DIR).as_posix()
+        out[f"derivation/{rel}"] = hashlib.sha256(p.read_bytes()).hexdigest()
     return out
 
 

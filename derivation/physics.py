@@ -1,8 +1,8 @@
 """The physics of the 6-DOF drivetrain, described once by its energies and loads.
 
 Turbine (θ1) —K_l,C_l— gear wheel 1 (θ2, axial x2) ⇄ mesh ⇄ gear wheel 2 (θ3, axial x3)
-—K_h,C_h— generator (θ4). Sign convention of eq. (7) (DESIGN.md): the mesh deflection along the
-line of action is
+—K_h,C_h— generator (θ4). Sign convention of eq. (7) (docs/ARCHITECTURE.md): the mesh
+deflection along the line of action is
 
     u = r2 cosβ θ2 + r3 cosβ θ3 + sinβ x2 − sinβ x3 − e(t),
 

@@ -105,7 +105,7 @@ def dimension_dict(dim: object) -> dict:
 
 @dataclass(frozen=True)
 class Coordinates:
-    """Generalised coordinates of one model (names follow DESIGN.md)."""
+    """Generalised coordinates of one model (names follow docs/ARCHITECTURE.md)."""
 
     names: tuple[str, ...]
 

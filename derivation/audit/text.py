@@ -47,8 +47,8 @@ def meaning_findings(ctx: Context) -> list[Finding]:
             "", "",
             "\n".join(parts) + extra,
             f"A reader cannot tell from the text which quantity {_pretty(name)} denotes in "
-            "each place; gearsym uses the binding names (DESIGN.md) and the reading recorded "
-            "in derivation/paper.py."))
+            "each place; gearsym uses the binding names (docs/ARCHITECTURE.md) and the reading "
+            "recorded in derivation/paper/text.py."))
     return out
 
 
@@ -128,8 +128,8 @@ def spelling_findings(ctx: Context) -> list[Finding]:
             "warning" if extra else "info",
             f"One quantity, several names: {referent_text(ref)}",
             "", "", desc + "." + extra,
-            (f"gearsym's parameter files use the binding name `{ref}` (DESIGN.md) and record the "
-             "printed name in their provenance." if ref in P else
+            (f"gearsym's parameter files use the binding name `{ref}` (docs/ARCHITECTURE.md) "
+             "and record the printed name in their provenance." if ref in P else
              f"The transcription reads all of them as one quantity, `{ref}`.")))
     if variants:
         out.append(Finding(
