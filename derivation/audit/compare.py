@@ -29,6 +29,7 @@ class Cmp:
 
 
 def compare_rows(label: str, pr: Row, lr: Row, qr: Row | None) -> list[Cmp]:
+    """The comparisons of one equation: ``J`` (torque form) and every atom's coefficient."""
     out: list[Cmp] = []
     if pr.J is not None:
         out.append(Cmp(label, pr.coord, "J", pr.J, lr.J, qr.J if qr else None, "torque"))
@@ -95,6 +96,7 @@ _CROSS: dict[tuple[str, str], str] = {
 
 
 def group_id(c: Cmp) -> str:
+    """The id of the finding a disagreeing comparison belongs to."""
     role, pattern = classify(c)
     if (role, pattern) in _CROSS:
         return _CROSS[(role, pattern)]

@@ -17,6 +17,8 @@ from .forms import Row, assign_coordinates, lagrange_rows, printed_row, procedur
 
 @dataclass
 class Context:
+    """Everything the checks share (``brief``: findings need only their ids)."""
+
     tr: pp.Transcription
     g6: lagrange.EquationsOfMotion
     g4: lagrange.EquationsOfMotion
@@ -32,17 +34,20 @@ class Context:
     brief: bool = False
 
     def v(self, expr: sp.Expr, table: str = "Table 1") -> float:
+        """``expr`` evaluated at the values of ``table``."""
         return float(sp.N(sp.sympify(expr).xreplace(self.values[table])))
 
 
 @functools.lru_cache(maxsize=1)
 def lagrange_models() -> tuple[lagrange.EquationsOfMotion, lagrange.EquationsOfMotion,
-                         lagrange.ConstrainedResult, dict[str, Row], dict[str, Row]]:
+                               lagrange.ConstrainedResult, dict[str, Row], dict[str, Row]]:
+    """gear6, gear4, the multipliers and their rows (independent of the paper; cached)."""
     g6, g4, mult = lagrange.gear6(), lagrange.gear4(), lagrange.multipliers()
     return g6, g4, mult, lagrange_rows(g6), lagrange_rows(g4)
 
 
 def build_context(tr: pp.Transcription, brief: bool = False) -> Context:
+    """The :class:`Context` of a transcription."""
     g6, g4, mult, rows6, rows4 = lagrange_models()
     proc = pp.paper_procedure(tr)
     rowsP = procedure_rows(tr, proc)

@@ -42,6 +42,7 @@ def _cmp_line(c: Cmp, which: str) -> str:
 
 
 def symbolic_findings(ctx: Context) -> list[Finding]:
+    """One finding per group of disagreeing comparisons (printed vs Lagrange)."""
     groups: dict[str, list[Cmp]] = {}
     for c in ctx.cmps:
         if not c.agrees:
@@ -325,7 +326,7 @@ def _generator_torque_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
         "from eq. (19) and Lagrange",
         rf"\text{{eq. (11): }} {L(ctx.tr.equations['11'])}",
         aligned([rf"\text{{eq. (19): }} {L(ctx.tr.equations['19'].rhs)}",
-                  rf"\text{{Lagrange: }} I_4 \ddot\theta_4 = {L(row_expr(ctx.rows6['theta4']))}"]),
+                 rf"\text{{Lagrange: }} I_4 \ddot\theta_4 = {L(row_expr(ctx.rows6['theta4']))}"]),
         "Power-flow check: steady rotation of the 6-DOF model under the mean loads (the rigid-body "
         "mode, θ̇1 = θ̇2 = Ω, θ̇3 = θ̇4 = −(r2/r3) Ω, all accelerations zero), solved from the "
         "printed eqs. (8)–(13) and from Lagrange's gear6:\n\n" + table + "\n\n"

@@ -40,19 +40,23 @@ def plain(expr: object) -> str:
 
 
 def eq_list(labels: Iterable[str]) -> str:
+    """Equation labels, deduplicated and in equation order, comma-separated."""
     return ", ".join(sorted(set(labels), key=eq_key))
 
 
 def eq_key(label: str) -> tuple:
+    """Sort key of an equation label (its first number, then the label)."""
     m = re.search(r"\d+", label)
     return (int(m.group()) if m else 999, label)
 
 
 def aligned(lines: list[str]) -> str:
+    """One LaTeX line, or several in an ``aligned`` environment."""
     if len(lines) == 1:
         return lines[0]
     return r"\begin{aligned}" + r" \\ ".join(lines) + r"\end{aligned}"
 
 
 def idsafe(name: str) -> str:
+    """A name reduced to the characters allowed in a finding id."""
     return re.sub(r"[^A-Za-z0-9_]+", "", name.replace("(", "").replace(")", ""))

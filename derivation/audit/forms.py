@@ -32,20 +32,24 @@ PARAM_ROLE: dict[str, str] = {
     "T_1": "turbine-torque", "T_0": "turbine-torque", "f_i": "turbine-torque",
     "T_m0": "generator-torque", "T_j": "generator-torque", "w_j": "generator-torque",
 }
+#: the radii of the two gear wheels
 RADII = (P["r2"], P["r3"])
 
 # ---------------------------------------------------------------------------------------------
 # The common form: J q̈ = Σ N_a a
 # ---------------------------------------------------------------------------------------------
+#: the atoms (name, expression): states, rates, the mesh group F, the loads
 ATOMS: list[tuple[str, sp.Basic]] = (
     [(n, pp.S[n]) for n in COORDS6.names] + [(n + "_dot", pp.S[n + "_dot"]) for n in COORDS6.names]
     + [("F", pp.F), ("T_t", pp.T_t(t)), ("T_m", pp.T_m(t))])
 ATOM = dict(ATOMS)
+#: LaTeX of each atom ("1": the remainder, "J": the effective inertia)
 ATOM_LATEX = {n: L(a) for n, a in ATOMS} | {"F": "F", "T_t": "T_t(t)", "T_m": "T_m(t)",
-                                              "1": "1", "J": "J"}
+                                             "1": "1", "J": "J"}
 
 
 def same(a: sp.Expr | None, b: sp.Expr | None) -> bool:
+    """Whether two expressions are equal (rationally simplified; None only equals None)."""
     if a is None or b is None:
         return a is b
     return sp.cancel(sp.together(sp.expand(a) - sp.expand(b))) == 0

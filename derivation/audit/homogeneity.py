@@ -60,6 +60,7 @@ def _slug(expr: sp.Basic) -> str:
 
 
 def dimension_findings(ctx: Context) -> list[Finding]:
+    """One finding per inhomogeneous sum (grouped over places and readings of f'(u))."""
     tr = ctx.tr
     issues = _dimension_issues(tr)
     groups: dict[str, dict] = {}

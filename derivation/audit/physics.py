@@ -98,6 +98,7 @@ def _lagrange_stiffness() -> tuple[sp.Matrix, sp.Matrix, sp.Expr, sp.Expr, sp.Ma
 
 
 def rigid_body_findings(ctx: Context) -> list[Finding]:
+    """gear6 has a rigid-body mode; gear4 and the printed 4-DOF model have none."""
     K6, v, det6, rho, K4, det4 = _lagrange_stiffness()
     Kv = (K6 * v).applyfunc(sp.expand)
     if not (det6 == 0 and all(x == 0 for x in Kv)):
@@ -150,6 +151,7 @@ def _positive_poly(p: sp.Expr, x: sp.Symbol) -> bool:
 
 
 def constraint_findings(ctx: Context) -> list[Finding]:
+    """What the no-slip constraint does to the bearing springs and to the gear ratio."""
     S = pp.S
     q4, qd4 = ctx.g4.states[:4], ctx.g4.states[4:]
     K4 = _stiffness(ctx.g4.forcing, q4, qd4)
@@ -295,6 +297,7 @@ def _aero_t1() -> sp.Expr:
 
 
 def eq4_findings(ctx: Context) -> list[Finding]:
+    """Eq. (4): the 'average' turbine torque depends on the speed and is singular at rest."""
     eq = ctx.tr.equations["4"]
     d1 = pp.S["theta1_dot"]
     if not eq.rhs.has(d1):

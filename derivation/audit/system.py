@@ -103,7 +103,7 @@ def u_findings(ctx: Context) -> list[Finding]:
         rf"u = {L(tr.equations['7'].rhs)}",
         rf"u = {L(ctx.g6.outputs['u'])}",
         "$$" + aligned([rf"u_{{\text{{eq. 7}}}} - u_{{\text{{Lagrange}}}} = {L(d6)}",
-                         rf"u_{{\text{{procedure, 4-DOF}}}} - u_{{\text{{gear4}}}} = {L(d4)}"])
+                        rf"u_{{\text{{procedure, 4-DOF}}}} - u_{{\text{{gear4}}}} = {L(d4)}"])
         + "$$\n\nEq. (2)'s e_i(t) is used by " + (", ".join(f"eq. ({x})" for x in users)
                                                  if users else "no other equation")
         + "; ∂(printed 4-DOF right-hand side)/∂e_0 " + ("≢ 0." if dep else "≡ 0."),
@@ -113,6 +113,7 @@ def u_findings(ctx: Context) -> list[Finding]:
 
 
 def coefficient_findings(ctx: Context) -> list[Finding]:
+    """The coefficient table (printed vs procedure vs Lagrange) and the agreeing equations."""
     tr = ctx.tr
     head = ["| coefficient | printed | paper's procedure | Lagrange (gear4) | printed = Lagrange |",
             "|---|---|---|---|---|"]
@@ -176,6 +177,7 @@ def coefficient_findings(ctx: Context) -> list[Finding]:
 
 
 def eq6_findings(ctx: Context) -> list[Finding]:
+    """Eq. (6): points where the printed dead zone is undefined."""
     eq = ctx.tr.equations["6"]
     pw = eq.rhs
     if not isinstance(pw, sp.Piecewise):

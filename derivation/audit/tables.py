@@ -57,6 +57,7 @@ def _given(tr: pp.Transcription) -> dict[str, list[str]]:
 
 
 def usage_findings(ctx: Context) -> list[Finding]:
+    """Symbols used and never given, values given and never used, definitions never used."""
     tr = ctx.tr
     used = _model_symbols(tr)
     given = _given(tr)
@@ -137,6 +138,7 @@ def _quantity(ref: str) -> str:
 
 
 def table_findings(ctx: Context) -> list[Finding]:
+    """Table rows holding another kind of quantity, missing units, β missing from a table."""
     tr = ctx.tr
     out = []
     rows = _row_dimensions()
@@ -192,6 +194,7 @@ def table_findings(ctx: Context) -> list[Finding]:
 
 
 def caption_findings(ctx: Context) -> list[Finding]:
+    """Caption values against the tables (and the ×10 scaling of Figs. 5–6 c,d)."""
     tr = ctx.tr
     lines: list[str] = []
     bad: list[str] = []

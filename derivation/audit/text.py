@@ -19,6 +19,7 @@ from .system import printed_model_symbols
 
 
 def meaning_findings(ctx: Context) -> list[Finding]:
+    """Printed names that the text gives more than one meaning."""
     tr = ctx.tr
     by_name: dict[str, dict[str, list[pp.Statement]]] = {}
     for s in tr.statements:
@@ -63,6 +64,7 @@ def _where_eqs(refs: dict[str, list[pp.Statement]]) -> str:
 
 
 def referent_text(ref: str) -> str:
+    """A short description of a referent (coordinate or binding parameter)."""
     coord = {"theta1": "turbine angle θ1", "theta2": "gear wheel 1 angle (binding θ2)",
              "theta3": "gear wheel 2 angle (binding θ3)", "theta4": "generator angle θ4",
              "x2": "axial displacement of gear wheel 1 (binding x2)",
@@ -81,6 +83,7 @@ def _normal(name: str) -> str:
 
 
 def spelling_findings(ctx: Context) -> list[Finding]:
+    """Quantities printed under several names."""
     tr = ctx.tr
     by_ref: dict[str, dict[str, set[str]]] = {}
 
@@ -228,6 +231,7 @@ def where_findings(ctx: Context) -> list[Finding]:
 
 
 def claim_findings(ctx: Context) -> list[Finding]:
+    """Claims of the text (averages, frequencies, dependences, rankings) vs the equations."""
     from sympy.simplify.fu import TR8
     tr = ctx.tr
     out = []

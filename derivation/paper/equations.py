@@ -23,6 +23,7 @@ def make_eq(lhs: sp.Expr, rhs: sp.Expr) -> sp.Eq:
 
 
 def printed_equations() -> tuple[dict[str, sp.Eq], sp.Expr]:
+    """Eqs. (1)–(20) as printed, and the printed mesh group ``C_m f'(u) + K_m(t) f(u)``."""
     p, s = P, S
     b = p["beta"]
     cb, sb = sp.cos(b), sp.sin(b)
@@ -63,6 +64,7 @@ def printed_equations() -> tuple[dict[str, sp.Eq], sp.Expr]:
 
 
 def printed_coefficients() -> dict[str, sp.Expr]:
+    """The coefficient definitions under eq. (19), as printed."""
     p = P
     j2 = p["I2"] + p["m2"] * p["r2"]
     j3 = p["I3"] + p["m3"] * p["r3"]

@@ -16,6 +16,7 @@ _COORD_LIST = "§2, the generalised coordinates (θ1, θ2, θ3, θ4, x1, x2)"
 
 
 def statements() -> tuple[Statement, ...]:
+    """The statements of meaning: coordinate list, 'where …' clauses, glossary, captions."""
     st: list[Statement] = []
 
     def add(where: str, follows: tuple[str, ...], *items: tuple[str, str, str]) -> None:
@@ -110,6 +111,7 @@ def statements() -> tuple[Statement, ...]:
 
 
 def tables() -> tuple[TableEntry, ...]:
+    """Tables 1 and 2: every printed value with its row and printed name."""
     out: list[TableEntry] = []
     f = sp.Float
     for tab in ("Table 1", "Table 2"):
@@ -143,6 +145,7 @@ def tables() -> tuple[TableEntry, ...]:
 
 
 def figures() -> tuple[FigureValue, ...]:
+    """The parameter values of the figure captions and of §3's text."""
     f = sp.Float
     low = (("K_l", "1.0"), ("K_h", "0.01"), ("K_2", "0.005"), ("K_3", "0.005"), ("C_l", "0.05"),
            ("C_h", "0.009"), ("C_2", "0.01"), ("C_3", "0.01"), ("C_m", "0.001"), ("D_t", "0.01"),
@@ -168,6 +171,7 @@ def figures() -> tuple[FigureValue, ...]:
 
 
 def figure_tables() -> tuple[FigureTable, ...]:
+    """Which table each figure takes its other parameters from (caption or table title)."""
     out = [FigureTable("Fig. 5", "Table 1", "Table 1 title"),
            FigureTable("Fig. 6", "Table 1", "Table 1 title"),
            FigureTable("Fig. 6", "Table 1", "caption")]
@@ -178,6 +182,7 @@ def figure_tables() -> tuple[FigureTable, ...]:
 
 
 def claims() -> tuple[Claim, ...]:
+    """The claims of the text that can be checked against the equations."""
     p = P
     return (
         Claim("average", "1", (p["K_m0"],), K_m(t), "§2.1", "K_m(0) is the mesh average stiffness"),
@@ -204,6 +209,7 @@ def claims() -> tuple[Claim, ...]:
     )
 
 
+#: printed name → binding parameter name (None: no binding parameter)
 NAME_MAP: dict[str, str | None] = {
     **{f"I{i}": f"I{i}" for i in range(1, 5)},
     "m1": None, "m2": "m2", "m3": "m3", "m4": None,
@@ -216,6 +222,7 @@ NAME_MAP: dict[str, str | None] = {
     "x1": None, "w_i": None, "omega": None, "tau": None,
 }
 
+#: place-specific readings (place, printed name) → binding referent
 READINGS: dict[tuple[str, str], str] = {
     ("7", "x1"): "x2",  # by the coordinate list: x1 is the axial displacement of wheel 1 …
     ("7", "x2"): "x3",  # … and x2 that of wheel 2 (eqs. 12-15 call them x2 and x3)

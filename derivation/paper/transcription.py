@@ -1,6 +1,6 @@
-"""The :class:`Transcription` (the paper as printed, immutable) and :func:`transcription`, the
-paper's own: eqs. (1)–(20) and the coefficients (:mod:`.equations`) with the text, glossary,
-tables and captions (:mod:`.text`)."""
+"""The :class:`Transcription` (the paper as printed; immutable, hashed by identity) and
+:func:`transcription`, which assembles the paper's: eqs. (1)–(20) and the coefficients
+(:mod:`.equations`) with the text, glossary, tables and captions (:mod:`.text`)."""
 
 from __future__ import annotations
 
