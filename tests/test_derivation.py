@@ -63,7 +63,7 @@ def _mechanics_model() -> tuple:
               RigidBody("wheel1", C2, A2, p["m2"], (inertia(A2, 0, 0, p["I2"]), C2)),
               RigidBody("wheel2", C3, A3, p["m3"], (inertia(A3, 0, 0, p["I3"]), C3)),
               RigidBody("generator", C4, A4, 0, (inertia(A4, 0, 0, p["I4"]), C4))]
-    # loads, typed from DESIGN.md (eqs. 1, 2, 3, 5)
+    # loads, typed from docs/ARCHITECTURE.md (eqs. 1, 2, 3, 5)
     Km = p["K_m0"] + p["K_0"] * sp.sin(2 * sp.pi * p["f_m"] * t) ** 2
     e = p["e_0"] * sp.sin(2 * sp.pi * p["f_e"] * t)
     Tt = p["T_1"] + p["T_0"] * sp.sin(2 * sp.pi * p["f_i"] * t)
