@@ -16,7 +16,8 @@ Every finding (:class:`Finding`, :mod:`.finding`) is the outcome of a check that
   bearing stiffness, …) and by their pattern (``m r`` for ``m r²``, a spurious radius, the
   helix sign, a sign flip).
 * **dimension** (:mod:`.homogeneity`) — every sum of every printed equation and coefficient
-  definition is checked for homogeneity (:mod:`..dimensions`), with ``f'(u)`` read both ways.
+  definition is checked for homogeneity (:mod:`gearsym.derivation.dimensions`), with
+  ``f'(u)`` read both ways.
 * **physics** (:mod:`.physics`) — numeric and symbolic checks of consequences: the steady
   power flow of the 6-DOF model (which sign of ``T_m`` makes the generator absorb power), the
   rigid-body mode, what the no-slip constraint does to the bearing springs, the symmetry of the

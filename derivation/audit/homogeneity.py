@@ -1,5 +1,5 @@
 """Dimension findings: every sum of every printed equation and coefficient definition checked
-for homogeneity (:mod:`..dimensions`), with ``f'(u)`` read both ways."""
+for homogeneity (:mod:`gearsym.derivation.dimensions`), with ``f'(u)`` read both ways."""
 
 from __future__ import annotations
 
