@@ -30,7 +30,8 @@ SOURCE_SUFFIXES = (".py", ".c", ".h")
 
 
 def source_hashes() -> dict[str, str]:
-    """sha256 of every derivation source file (the inputs of the generated artifacts)."""
+    """sha256 of every derivation source file, subpackages included (the inputs of the
+    generated artifacts), keyed by its path from the repository root."""
     out = {}
     files = [p for p in SOURCE_DIR.rglob("*")
              if p.suffix in SOURCE_SUFFIXES and p.is_file() and "__pycache__" not in p.parts]
