@@ -15,8 +15,14 @@ import numpy as np
 import pytest
 
 from gearsym import bench
+from gearsym.bench import checkout
+from gearsym.bench.targets import Target, evaluate_targets, load_targets
+from gearsym.errors import InputError
 from gearsym.model import load_model
 from gearsym.params import load_params
+
+#: the contender definitions and oracles of the checkout (benchmarks/contenders)
+oracles = checkout.contenders()
 
 N_STEPS = 300     # 3 s from rest: the gap, the first impact and drive-side contact
 EVERY = 3
@@ -36,10 +42,9 @@ def casadi_c_library(setup, tmp_path_factory):
     """The CasADi contender compiled once; a function of the parameter vector it is given."""
     _, model, _, _ = setup
     work = tmp_path_factory.mktemp("casadi_c")
-    fn = bench.casadi_rhs_function(model.param_names)
-    src = bench.write_c_contender(work, "casadi_c", bench.casadi_c_rhs(fn, work))
-    bench.compile_shared(src, work / "casadi_c.so", bench.CASADI_C_FLAGS, include=[work])
-    return work / "casadi_c.so", fn
+    fn = oracles.casadi_rhs_function(model.param_names)
+    lib, _, _ = oracles.casadi_sx.compile_c(fn, work)
+    return lib, fn
 
 
 def _agreement(contender, refs):
@@ -58,7 +63,7 @@ def test_the_references_leave_the_backlash_gap(setup):
 
 def test_python_and_numpy_contenders_agree(setup):
     params, _, _, refs = setup
-    for c in (bench.python_contender(params), bench.numpy_contender(params)):
+    for c in (oracles.python_contender(params), oracles.numpy_contender(params)):
         a = _agreement(c, refs)
         assert a.ok, a
 
@@ -66,8 +71,8 @@ def test_python_and_numpy_contenders_agree(setup):
 def test_casadi_contenders_agree(setup, casadi_c_library):
     _, _, p, refs = setup
     lib, fn = casadi_c_library
-    c_c = bench.c_loop_contender("casadi-c", "CasADi C", lib, p, {}, "")
-    c_py = bench.casadi_py_contender(fn, p, {})
+    c_c = oracles.c_loop_contender("casadi-c", "CasADi C", lib, p, {}, "")
+    c_py = oracles.casadi_py_contender(fn, p, {})
     for c in (c_c, c_py):
         a = _agreement(c, refs)
         assert a.ok, a
@@ -76,7 +81,7 @@ def test_casadi_contenders_agree(setup, casadi_c_library):
 def test_scipy_contenders_agree_with_the_tight_reference(setup):
     params, _, _, refs = setup
     for method in ("RK45", "DOP853"):
-        c = bench.scipy_contender(method, params)
+        c = oracles.scipy_contender(method, params)
         a = _agreement(c, refs)
         assert a.ok and a.tolerance == bench.ADAPTIVE_RTOL, a
         assert c.stats["nfev"] > 0
@@ -92,7 +97,7 @@ def test_gearsym_ensembles_agree(setup):
 def test_numba_contender_agrees(setup):
     pytest.importorskip("numba")
     params, _, _, refs = setup
-    a = _agreement(bench.numba_contender(params), refs)
+    a = _agreement(oracles.numba_contender(params), refs)
     assert a.ok, a
 
 
@@ -106,7 +111,7 @@ def test_check_rejects_any_parameter_perturbed_by_1e_3(setup):
     passed = []
     for name in model.param_names:
         bad = params.replace(**{name: params[name] * (1 + 1e-3)})
-        if _agreement(bench.python_contender(bad), refs).ok:
+        if _agreement(oracles.python_contender(bad), refs).ok:
             passed.append(name)
     assert passed == []
 
@@ -115,7 +120,7 @@ def test_check_rejects_any_parameter_perturbed_by_1e_3(setup):
 def test_check_rejects_a_strong_parameter_perturbed_by_1e_6(setup, name):
     params, _, _, refs = setup
     bad = params.replace(**{name: params[name] * (1 + 1e-6)})
-    a = _agreement(bench.python_contender(bad), refs)
+    a = _agreement(oracles.python_contender(bad), refs)
     assert not a.ok and a.error > 10 * a.tolerance, a
 
 
@@ -124,14 +129,14 @@ def test_check_rejects_a_perturbed_c_contender(setup, casadi_c_library):
     lib, _ = casadi_c_library
     q = p.copy()
     q[model.param_names.index("K_h")] *= 1 + 1e-6
-    a = _agreement(bench.c_loop_contender("casadi-c", "CasADi C", lib, q, {}, ""), refs)
+    a = _agreement(oracles.c_loop_contender("casadi-c", "CasADi C", lib, q, {}, ""), refs)
     assert not a.ok, a
 
 
 def test_check_rejects_a_perturbed_adaptive_contender(setup):
     params, _, _, refs = setup
     bad = params.replace(T_1=params["T_1"] * (1 + 1e-3))
-    assert not _agreement(bench.scipy_contender("DOP853", bad), refs).ok
+    assert not _agreement(oracles.scipy_contender("DOP853", bad), refs).ok
 
 
 def test_trajectory_error_is_infinite_for_nan_or_a_wrong_shape(setup):
@@ -155,15 +160,81 @@ def test_a_crashing_contender_fails_the_check(setup):
 
 
 def test_target_verdicts_say_by_how_much():
-    met = bench.Target("speed", 6.0, 5.0, "x", True)
-    low = bench.Target("speed", 4.0, 5.0, "x", True)
-    slow = bench.Target("time", 1.5, 1.0, "s", False)
+    met = Target("speed", 6.0, 5.0, "x", True)
+    low = Target("speed", 4.0, 5.0, "x", True)
+    slow = Target("time", 1.5, 1.0, "s", False)
     assert met.met and met.verdict == "met"
     assert not low.met and "MISSED by 1.25x" in low.verdict and "20 % short" in low.verdict
     assert not slow.met and "MISSED by 1.50x" in slow.verdict
-    assert bench.Target("t", math.nan, 1.0, "s", False).verdict == "not measured"
-    noisy = bench.Target("threads", 1.0, 1.8, "x", True, measured_min=1.9)
+    assert Target("t", math.nan, 1.0, "s", False).verdict == "not measured"
+    noisy = Target("threads", 1.0, 1.8, "x", True, measured_min=1.9)
     assert not noisy.met and "met on the minima" in noisy.verdict
+
+
+def _report(ns_per_step: dict[str, float], system: dict) -> bench.BenchReport:
+    results = [bench.ContenderResult(k, k, "step", [v, 2 * v], 1, {}, None, "", None)
+               for k, v in ns_per_step.items()]
+    return bench.BenchReport({}, "", {}, results, {}, {}, {}, system, {}, [])
+
+
+def test_targets_come_from_the_data_file(tmp_path):
+    path = tmp_path / "targets.toml"
+    path.write_text('[[speedup]]\nname = "vs numba"\nslow = "numba"\nfast = "gearsym"\n'
+                    'at_least = 3.0\n\n[[wall_time]]\nname = "help"\nmeasure = "cli-help"\n'
+                    'below = 0.5\n\n[[wall_time]]\nname = "derive"\nmeasure = "derive"\n'
+                    'below = 2.0\n')
+    specs = load_targets(path)
+    # the samples are v and 2 v: medians 60 / 15, minima 40 / 10
+    report = _report({"gearsym": 10.0, "numba": 40.0},
+                     {"cli": {"help_s": {"median": 0.6, "min": 0.4}},
+                      "derive": {"error": "failed", "wall_s": 1.0}})
+    speed, helps, derive = evaluate_targets(report, specs)
+    assert (speed.name, speed.target, speed.unit, speed.higher_is_better) == \
+        ("vs numba", 3.0, "x", True)
+    assert speed.measured == pytest.approx(60.0 / 15.0) and speed.measured_min == 4.0
+    assert speed.met
+    assert (helps.measured, helps.measured_min, helps.target) == (0.6, 0.4, 0.5)
+    assert not helps.met and "met on the minima" in helps.verdict
+    assert derive.verdict == "not measured"       # build_artifacts() failed: no measurement
+
+
+def test_the_checkout_targets_load_and_name_known_contenders():
+    specs = load_targets(checkout.targets_file())
+    assert specs and all(s.kind in ("speedup", "wall_time") for s in specs)
+    assert {s.fast for s in specs if s.kind == "speedup"} <= set(bench.ALL_CONTENDERS)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[[speedup]]\nname = 'x'\nslow = 'matlab'\nfast = 'gearsym'\nat_least = 2\n", "matlab"),
+    ("[[wall_time]]\nname = 'x'\nmeasure = 'coffee'\nbelow = 2\n", "coffee"),
+    ("[[speedup]]\nname = 'x'\nslow = 'numba'\n", "lacks"),
+    ("[[speed]]\n", "unknown table"),
+    ("[[speedup\n", "cannot read"),
+])
+def test_a_bad_targets_file_is_one_line_error(tmp_path, text, match):
+    path = tmp_path / "targets.toml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=match) as err:
+        load_targets(path)
+    assert "\n" not in str(err.value)
+
+
+def test_the_checkout_defines_every_other_contender():
+    own = {"gearsym", "gearsym-ens1", "gearsym-ens2"}
+    assert set(oracles.BUILDERS) == set(bench.ALL_CONTENDERS) - own
+
+
+def test_bench_without_a_checkout_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
+    from gearsym.cli import main
+
+    monkeypatch.setattr(checkout, "ROOT", tmp_path)          # an installed package: no benchmarks/
+    monkeypatch.delitem(sys.modules, checkout.PACKAGE)
+    assert main(["bench", "--steps", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("gearsym: error: gearsym bench needs a source checkout (the "
+                          "benchmarks/ directory)")
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert main(["bench", "--help"]) == 0                    # the help needs no checkout
 
 
 @pytest.mark.slow

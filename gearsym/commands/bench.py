@@ -1,8 +1,10 @@
-"""``gearsym bench``: time gearsym against the tools a user would otherwise pick (issue 6).
+"""``gearsym bench``: time gearsym against the tools a user would otherwise pick.
 
 Prints a markdown report on stdout (``--json``: the machine-readable report instead), progress
 on stderr. ``--quick`` runs in under a minute; ``--steps N`` is a tiny mode (every timed call
-and the agreement check do N steps, one or two rounds) for tests.
+and the agreement check do N steps, one or two rounds) for tests. The contenders other than
+gearsym's own and the targets come from the source checkout's ``benchmarks/`` directory: from
+an installed package without one, the command fails with one line (exit 2).
 """
 
 from __future__ import annotations

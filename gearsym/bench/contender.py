@@ -1,0 +1,127 @@
+"""A contender, ready to check and to time, and gearsym's own contenders.
+
+The other contenders (hand-written right-hand sides, the SymPy and CasADi C, SciPy) are
+defined in the checkout's ``benchmarks/contenders`` package: each is a builder
+``build(ctx: BuildContext) -> Contender`` registered there by key.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import DT, ENSEMBLE_MEMBERS, NX
+from .native import arg, ptr
+
+
+class ContenderUnavailable(Exception):
+    """A contender cannot be built here (e.g. numba is absent): it is skipped, with this reason."""
+
+
+@dataclass
+class Contender:
+    """One contender, ready to check and to time.
+
+    Attributes
+    ----------
+    run
+        ``run(n)``: integrate ``n`` steps (SciPy: the span ``n * DT``) from rest, store nothing.
+    trajectory
+        ``trajectory(n, every)``: the states at ``0, every, 2 every, … n`` steps, shape
+        ``(rows, NX)`` or ``(members, rows, NX)``.
+    kind
+        ``"rk4"`` (checked against gearsym's RK4) or ``"adaptive"`` (against DOP853).
+    """
+
+    key: str
+    label: str
+    run: Callable[[int], Any]
+    trajectory: Callable[[int, int], np.ndarray]
+    unit: str = "step"
+    members: int = 1
+    kind: str = "rk4"
+    setup_s: dict[str, float] = field(default_factory=dict)
+    flops: dict[str, Any] | None = None
+    note: str = ""
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class BuildContext:
+    """What a contender builder gets.
+
+    Attributes
+    ----------
+    params
+        the parameter set (by name).
+    model
+        gearsym's loaded model (C backend).
+    p
+        the packed parameter vector (manifest order).
+    work
+        a scratch directory for generated C and compiled libraries.
+    probe
+        the set-up probe's result (:func:`~gearsym.bench.setup_timing.setup_probe`): its
+        times, and ``sympy_rhs.c`` written into ``work``.
+    op_counts
+        where a builder leaves the operation counts of its right-hand side by contender key
+        (the flop analysis reads ``casadi-c``).
+    shared
+        objects built once and used by several builders (e.g. the CasADi function).
+    """
+
+    params: Mapping[str, float]
+    model: Any
+    p: np.ndarray
+    work: Path
+    probe: Mapping[str, Any]
+    op_counts: dict[str, dict[str, int]] = field(default_factory=dict)
+    shared: dict[str, Any] = field(default_factory=dict)
+
+
+def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
+                       threads: Sequence[int]) -> list[Contender]:
+    """gearsym's single trajectory and its ensembles (one per thread count)."""
+    rk4 = model.cfunc("rk4")
+    ens = model.cfunc("rk4_ensemble")
+    pc = np.ascontiguousarray(p, dtype=float)
+
+    def run(n: int) -> None:
+        x = np.zeros(NX)
+        rk4(0.0, DT, n, 1, ptr(x), ptr(pc), None)
+
+    def traj(n: int, every: int) -> np.ndarray:
+        x = np.zeros(NX)
+        out = np.empty((n // every + 1, NX))
+        done = rk4(0.0, DT, n, every, ptr(x), ptr(pc), ptr(out))
+        if done != n:
+            raise RuntimeError(f"gearsym's RK4 stopped after {done} of {n} steps")
+        return out
+
+    out = [Contender("gearsym", "gearsym gear4_rk4 (one trajectory)", run, traj,
+                     setup_s=dict(setup_s))]
+    nm = ENSEMBLE_MEMBERS
+    P = np.ascontiguousarray(np.repeat(pc[None, :], nm, 0))
+    for nt in threads:
+        def run_e(n: int, nt: int = nt) -> None:
+            X = np.zeros((nm, NX))
+            status = np.zeros(nm, dtype=np.int64)
+            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, status), nt)
+
+        def traj_e(n: int, every: int, nt: int = nt) -> np.ndarray:
+            X = np.zeros((nm, NX))
+            status = np.zeros(nm, dtype=np.int64)
+            res = np.empty((nm, n // every + 1, NX))
+            ens(nm, 0.0, DT, n, every, ptr(X), ptr(P), ptr(res), arg(ens, 8, status), nt)
+            return res
+
+        out.append(Contender(f"gearsym-ens{nt}",
+                             f"gearsym gear4_rk4_ensemble, {nm} members, {nt} thread"
+                             f"{'s' if nt > 1 else ''}", run_e, traj_e, unit="member-step",
+                             members=nm, setup_s=dict(setup_s),
+                             note="per member-step"))
+    return out

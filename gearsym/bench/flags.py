@@ -1,0 +1,125 @@
+"""The compiler-flag sweep: gearsym's generated gear4 C compiled and timed under each flag set."""
+
+from __future__ import annotations
+
+import ctypes
+import statistics
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import BuildError
+from .agreement import trajectory_error
+from .config import DT, ENSEMBLE_MEMBERS, NX, Settings
+from .contender import Contender
+from .native import arg, compile_shared, ptr
+from .timing import calibrate, time_rounds
+
+#: compiler flag sets measured on the generated gear4 C (all add BASE_FLAGS)
+BASE_FLAGS = ("-std=c99", "-fno-math-errno", "-fPIC", "-shared")
+FLAG_SETS: dict[str, tuple[str, ...]] = {
+    "O2": ("-O2", "-ffp-contract=off"),
+    "O2-native": ("-O2", "-march=native", "-ffp-contract=off"),
+    "O3": ("-O3", "-ffp-contract=off"),
+    "O3-native": ("-O3", "-march=native", "-ffp-contract=off"),
+    "O3-native-noslp": ("-O3", "-march=native", "-fno-tree-slp-vectorize", "-ffp-contract=off"),
+    "O3-native-fma": ("-O3", "-march=native", "-ffp-contract=fast"),
+    "O3-native-noslp-fma": ("-O3", "-march=native", "-fno-tree-slp-vectorize",
+                            "-ffp-contract=fast"),
+    "O3-native-noslp-zmm": ("-O3", "-march=native", "-fno-tree-slp-vectorize",
+                            "-mprefer-vector-width=512", "-ffp-contract=off"),
+}
+
+
+def _like(lib: ctypes.CDLL, model: Any, suffix: str) -> Any:
+    """``<prefix>_<suffix>`` of ``lib``, with the signature the loaded model declares for it."""
+    ref = model.cfunc(suffix)
+    f = getattr(lib, f"{model.prefix}_{suffix}")
+    f.argtypes, f.restype = ref.argtypes, ref.restype
+    return f
+
+
+def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
+                  sets: Mapping[str, Sequence[str]] | None = None,
+                  progress: Callable[[str], None] | None = None,
+                  source: Path | None = None) -> dict[str, Any]:
+    """Single-trajectory and ensemble (1 thread) cost of the generated C under each flag set.
+
+    Each set is compiled from ``source`` (default ``generated/gear4.c``) into ``workdir`` (with
+    ``-fopenmp``), plus the set the runtime uses (``runtime``: ``build.flags()``); the sets are
+    timed interleaved in rounds. Also reports whether the ensemble's first member equals the
+    single run bit for bit, and the deviation from the first set's result.
+    """
+    from .. import build
+
+    sets = dict(FLAG_SETS if sets is None else sets)
+    runtime = [f for f in build.flags(build.compiler())
+               if f not in ("-fPIC", "-shared", "-fopenmp")]
+    sets["runtime"] = tuple(f for f in runtime if f not in BASE_FLAGS[:2])
+    src = model.c_source if source is None else source
+    omp = ["-fopenmp"] if build._openmp_works(tuple(build.compiler())) else []
+    libs: dict[str, Any] = {}
+    info: dict[str, dict[str, Any]] = {}
+    nm = ENSEMBLE_MEMBERS
+    P = np.ascontiguousarray(np.repeat(p[None, :], nm, 0))
+    n_check = 2000
+    ref = None
+    for name, fl in sets.items():
+        full = [*BASE_FLAGS[:2], *fl, *omp]
+        lib_path = workdir / f"gear4_{name}.so"
+        try:
+            wall = compile_shared(src, lib_path, [*full], include=[src.parent])
+        except BuildError as err:
+            info[name] = {"flags": " ".join(full), "error": str(err).splitlines()[0]}
+            continue
+        lib = ctypes.CDLL(str(lib_path))
+        rk4, ens = _like(lib, model, "rk4"), _like(lib, model, "rk4_ensemble")
+        xs = np.zeros(NX)
+        rk4(0.0, DT, n_check, 1, ptr(xs), ptr(p), None)
+        X = np.zeros((nm, NX))
+        st = np.zeros(nm, dtype=np.int64)
+        ens(nm, 0.0, DT, n_check, 1, ptr(X), ptr(P), None, arg(ens, 8, st), 1)
+        if ref is None:
+            ref = xs.copy()
+        info[name] = {"flags": " ".join(full), "compile_s": wall,
+                      "ensemble_equals_single": bool(np.array_equal(X[0], xs)),
+                      "deviation_from_first_set": trajectory_error(xs[None, :], ref[None, :])}
+
+        def run_single(n: int, rk4: Any = rk4) -> None:
+            x = np.zeros(NX)
+            rk4(0.0, DT, n, 1, ptr(x), ptr(p), None)
+
+        def run_ens(n: int, ens: Any = ens) -> None:
+            X = np.zeros((nm, NX))
+            s = np.zeros(nm, dtype=np.int64)
+            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, s), 1)
+
+        libs[name] = (lib, run_single, run_ens)
+        if progress:
+            progress(f"flags: compiled {name}")
+    if not libs:
+        return {"sets": info}
+    cs, steps = [], {}
+    tmp = Settings(fixed_steps=settings.fixed_steps, target_s=settings.flag_target_s)
+    for name, (_lib, rs, re_) in libs.items():
+        for kind, fn, members in (("single", rs, 1), ("ensemble", re_, nm)):
+            c = Contender(f"{name}|{kind}", name, fn, lambda n, e: np.empty(0), members=members)
+            cs.append(c)
+            steps[c.key] = calibrate(c, tmp)
+    samples = time_rounds(cs, steps, settings.flag_rounds)
+    for key, s in samples.items():
+        name, kind = key.split("|")
+        info[name][f"{kind}_ns"] = {"median": statistics.median(s), "min": min(s),
+                                    "max": max(s), "n": len(s)}
+    valid = {k: v for k, v in info.items() if "single_ns" in v}
+    best_single = min(valid, key=lambda k: valid[k]["single_ns"]["median"])
+    best_ens = min(valid, key=lambda k: valid[k]["ensemble_ns"]["median"])
+    exact = {k: v for k, v in valid.items() if v["ensemble_equals_single"]} or valid
+    return {"sets": info, "fastest_single": best_single, "fastest_ensemble": best_ens,
+            "fastest_single_exact": min(exact, key=lambda k: exact[k]["single_ns"]["median"]),
+            "fastest_ensemble_exact": min(exact,
+                                          key=lambda k: exact[k]["ensemble_ns"]["median"]),
+            "base_flags": " ".join(BASE_FLAGS[:2]) + (" -fopenmp" if omp else ""),
+            "runtime_default": " ".join(build.flags(build.compiler()))}
