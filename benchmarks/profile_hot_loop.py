@@ -4,12 +4,12 @@ Usage::
 
     python benchmarks/profile_hot_loop.py [--out FILE.md] [--keep DIR]
 
-Builds, in a temporary directory, a ``main()`` around
+Builds, in a temporary directory, a ``main()`` (``profile_driver.c``) around
 
 * gearsym's generated ``gear4_rk4`` (``generated/gear4.c``) with the runtime's flags
   (``gearsym.build.flags()``), and once more with ``-O3`` alone;
 * the two C contenders of ``gearsym bench``: the plain SymPy CSE print at ``-O2`` and CasADi's
-  generated C at ``-O3``, each driven by the harness's C RK4 loop;
+  generated C at ``-O3``, each driven by the contenders' C RK4 loop (``contenders/rk4_loop.c``);
 
 runs each under ``valgrind --tool=callgrind --branch-sim=yes`` for N1 and N2 steps (Table 1,
 from rest) and reports instructions, conditional branches and mispredictions per step from
@@ -36,21 +36,8 @@ from pathlib import Path
 
 N1, N2 = 1_000, 11_000
 
-DRIVER = r"""
-#include <stdio.h>
-#include <stdlib.h>
-long %(loop)s(double t0, double h, long n_steps, long every, double *x, const double *p,
-              double *out);
-static const double P[%(np)d] = {%(params)s};
-int main(int argc, char **argv)
-{
-    long n = argc > 1 ? atol(argv[1]) : 1000;
-    double x[8] = {0};
-    long done = %(loop)s(0.0, 0.01, n, n, x, P, 0);
-    printf("%%ld %%.17g %%.17g\n", done, x[0], x[7]);
-    return 0;
-}
-"""
+#: main() around an RK4 loop (the loop named by -DRK4_LOOP; steps and parameters as arguments)
+DRIVER = Path(__file__).with_name("profile_driver.c")
 
 _ROW = re.compile(r"^\s*((?:[\d,]+|\.)\s+){5}\s*")
 _COUNT = re.compile(r"[\d,]+|\.")
@@ -62,9 +49,9 @@ def _cc(cmd: list[str]) -> None:
         sys.exit(f"compile failed: {' '.join(cmd)}\n{r.stderr}")
 
 
-def _callgrind(exe: Path, n: int, out: Path) -> dict[str, int]:
+def _callgrind(exe: Path, n: int, out: Path, params: list[str]) -> dict[str, int]:
     r = subprocess.run(["valgrind", "--tool=callgrind", "--branch-sim=yes",
-                        f"--callgrind-out-file={out}", str(exe), str(n)],
+                        f"--callgrind-out-file={out}", str(exe), str(n), *params],
                        capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"valgrind failed on {exe.name}:\n{r.stderr[-3000:]}")
@@ -152,7 +139,10 @@ def main(argv: list[str] | None = None) -> int:
     if shutil.which("valgrind") is None:
         sys.exit("valgrind is not installed")
 
-    from gearsym import bench, build
+    from contenders import c_loop, casadi_sx, sympy_c
+
+    from gearsym import build
+    from gearsym.bench.setup_timing import setup_probe
     from gearsym.model import load_model
     from gearsym.params import load_params
 
@@ -166,35 +156,33 @@ def main(argv: list[str] | None = None) -> int:
     runtime = [f for f in build.flags(cc) if f not in ("-fPIC", "-shared")]
     if "-march=native" in runtime:
         runtime.append("-mno-avx512f")
-    params = ", ".join(repr(float(v)) for v in p)
+    params = [repr(float(v)) for v in p]
 
-    def driver(loop: str) -> Path:
-        d = work / f"main_{loop}.c"
-        d.write_text(DRIVER % {"loop": loop, "np": len(p), "params": params})
-        return d
+    def driver(loop: str) -> list[str]:
+        return [f"-DRK4_LOOP={loop}", str(DRIVER)]
 
     print("building drivers in", work, file=sys.stderr)
     builds: dict[str, tuple[Path, str]] = {}
     exe = work / "gearsym_runtime"
-    _cc([*cc, *runtime, "-g", str(work / "gear4.c"), str(driver("gear4_rk4")), "-o", str(exe),
+    _cc([*cc, *runtime, "-g", str(work / "gear4.c"), *driver("gear4_rk4"), "-o", str(exe),
          "-lm"])
     builds["gearsym gear4_rk4, runtime flags"] = (exe, " ".join(runtime))
     exe = work / "gearsym_O3"
     fl = ["-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno"]
-    _cc([*cc, *fl, "-g", str(work / "gear4.c"), str(driver("gear4_rk4")), "-o", str(exe), "-lm"])
+    _cc([*cc, *fl, "-g", str(work / "gear4.c"), *driver("gear4_rk4"), "-o", str(exe), "-lm"])
     builds["gearsym gear4_rk4, -O3 only"] = (exe, " ".join(fl))
-    bench.setup_probe(str(work))   # writes sympy_rhs.c
-    src = bench.write_c_contender(work, "sympy_c", (work / "sympy_rhs.c").read_text())
+    setup_probe(str(work))   # writes sympy_rhs.c
     exe = work / "sympy_c"
-    _cc([*cc, *bench.SYMPY_C_FLAGS, "-g", str(src), str(driver("bench_rk4")), "-o", str(exe),
-         "-lm"])
-    builds["SymPy CSE C, C RK4 loop"] = (exe, " ".join(bench.SYMPY_C_FLAGS))
-    fn = bench.casadi_rhs_function(model.param_names)
-    src = bench.write_c_contender(work, "casadi_c", bench.casadi_c_rhs(fn, work))
+    _cc([*cc, *sympy_c.FLAGS, "-g", *c_loop.loop_options("sympy_rhs.c", include=[work]),
+         *driver("bench_rk4"), "-o", str(exe), "-lm"])
+    builds["SymPy CSE C, C RK4 loop"] = (exe, " ".join(sympy_c.FLAGS))
+    fn = casadi_sx.casadi_rhs_function(model.param_names)
+    defines = casadi_sx.casadi_codegen(fn, work)
     exe = work / "casadi_c"
-    _cc([*cc, *bench.CASADI_C_FLAGS, f"-I{work}", "-g", str(src), str(driver("bench_rk4")),
-         "-o", str(exe), "-lm"])
-    builds["CasADi C, C RK4 loop"] = (exe, " ".join(bench.CASADI_C_FLAGS))
+    _cc([*cc, *casadi_sx.FLAGS, "-g",
+         *c_loop.loop_options("casadi_rhs.c", include=[work], defines=defines),
+         *driver("bench_rk4"), "-o", str(exe), "-lm"])
+    builds["CasADi C, C RK4 loop"] = (exe, " ".join(casadi_sx.FLAGS))
 
     lines = ["| code | flags | instructions / step | cond. branches / step | "
              "mispredicted / step | top functions (share of all instructions, 11 000 steps) |",
@@ -202,8 +190,8 @@ def main(argv: list[str] | None = None) -> int:
     per_step: dict[str, float] = {}
     for name, (exe, flags) in builds.items():
         print("callgrind:", name, file=sys.stderr)
-        a = _callgrind(exe, N1, work / f"{exe.name}.{N1}.out")
-        b = _callgrind(exe, N2, work / f"{exe.name}.{N2}.out")
+        a = _callgrind(exe, N1, work / f"{exe.name}.{N1}.out", params)
+        b = _callgrind(exe, N2, work / f"{exe.name}.{N2}.out", params)
         d = {k: (b[k] - a[k]) / (N2 - N1) for k in a}
         per_step[name] = d["Ir"]
         top = ", ".join(f"`{n}` {100 * a:.0f} % ({100 * m:.0f} % of mispredicts)"

@@ -1,0 +1,30 @@
+/* main() around one RK4 loop, for profile_hot_loop.py (callgrind). RK4_LOOP names the loop
+   (-DRK4_LOOP=gear4_rk4, or bench_rk4 of a C contender); the arguments are the number of
+   steps, then the packed parameter vector. Integrates from rest with dt = 0.01 and prints
+   the steps done and two final states. */
+#include <inttypes.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#define MAX_NP 256
+
+int64_t RK4_LOOP(double t0, double h, int64_t n_steps, int64_t every, double *x,
+                 const double *p, double *out);
+
+int main(int argc, char **argv)
+{
+    static double p[MAX_NP];
+    double x[8] = {0};
+    int64_t n, done;
+    int i;
+    if (argc < 2 || argc - 2 > MAX_NP) {
+        fprintf(stderr, "usage: %s N_STEPS P0 P1 ...\n", argv[0]);
+        return 2;
+    }
+    n = (int64_t)strtoll(argv[1], NULL, 10);
+    for (i = 2; i < argc; ++i) p[i - 2] = strtod(argv[i], NULL);
+    done = RK4_LOOP(0.0, 0.01, n, n, x, p, 0);
+    printf("%" PRId64 " %.17g %.17g\n", done, x[0], x[7]);
+    return 0;
+}
