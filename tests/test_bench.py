@@ -171,6 +171,21 @@ def test_target_verdicts_say_by_how_much():
     assert not noisy.met and "met on the minima" in noisy.verdict
 
 
+def test_the_flag_sweep_calls_its_libraries_with_the_models_signatures(setup, tmp_path):
+    """Each flag set's library is called through the signatures of the loaded model: the
+    runtime set reproduces the first set's state after 2000 steps, its ensemble bit for bit."""
+    from gearsym.bench.flags import measure_flags
+
+    _, model, p, _ = setup
+    info = measure_flags(model, p, tmp_path, bench.Settings().tiny(5),
+                         sets={"O2": ("-O2", "-ffp-contract=off")})
+    assert set(info["sets"]) == {"O2", "runtime"}
+    runtime = info["sets"]["runtime"]
+    assert runtime["ensemble_equals_single"]
+    assert runtime["deviation_from_first_set"] <= bench.RK4_RTOL
+    assert runtime["single_ns"]["n"] == 1 and runtime["ensemble_ns"]["median"] > 0
+
+
 def _report(ns_per_step: dict[str, float], system: dict) -> bench.BenchReport:
     results = [bench.ContenderResult(k, k, "step", [v, 2 * v], 1, {}, None, "", None)
                for k, v in ns_per_step.items()]
