@@ -239,6 +239,13 @@ def test_the_checkout_defines_every_other_contender():
     assert set(oracles.BUILDERS) == set(bench.ALL_CONTENDERS) - own
 
 
+def test_the_bench_help_lists_every_contender():
+    r = subprocess.run([sys.executable, "-m", "gearsym", "bench", "--help"],
+                       capture_output=True, text=True, check=True)
+    assert " ".join(r.stdout.split()).replace("- ", "-").count(
+        ", ".join(bench.ALL_CONTENDERS)) == 1
+
+
 def test_bench_without_a_checkout_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
     from gearsym.cli import main
 
