@@ -25,7 +25,7 @@ from .machine import loadavg, machine_info
 from .native import compile_shared
 from .report import BenchReport, ContenderResult
 from .setup_timing import run_setup_probe, time_cli, time_derive
-from .targets import evaluate_targets, load_targets
+from .targets import TargetSpec, evaluate_targets, load_targets
 from .timing import calibrate, time_rounds
 
 
@@ -92,7 +92,7 @@ def run_bench(settings: Settings | None = None, contenders: Sequence[str] | None
 def _run(settings: Settings, keys: list[str], skip: Sequence[str], command: str,
          say: Callable[[str], None], work: Path, t_start: float,
          builders: dict[str, Callable[[BuildContext], Contender]],
-         targets: list[Any]) -> BenchReport:
+         targets: list[TargetSpec]) -> BenchReport:
     from .. import build
     from ..model import load_model
     from ..params import load_params
