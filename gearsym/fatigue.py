@@ -1,0 +1,138 @@
+"""Rainflow cycle counting and damage-equivalent loads of a load history.
+
+Cycles are counted by the rainflow method of ASTM E1049-85 §5.4.4 with the maintained
+``rainflow`` package (reversals first; full cycles and, for the residue, half cycles). The
+damage-equivalent load for a Wöhler (S–N) exponent ``m`` is the constant range that, repeated
+``N_eq`` times, does the same Palmgren–Miner damage as the counted cycles::
+
+    DEL = (Σ_i n_i S_i^m / N_eq)^(1/m),   N_eq = f_eq·T
+
+with ``S_i`` the cycle ranges, ``n_i`` their counts (1 or 0.5), ``T`` the duration of the
+history and ``f_eq`` the equivalent frequency (1 Hz by default: a "1 Hz DEL"). No mean-stress
+correction is applied; the cycle means are reported.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["FatigueResult", "damage_equivalent_load", "rainflow_cycles"]
+
+
+def rainflow_cycles(y: Any) -> np.ndarray:
+    """Rainflow cycles of a history: array ``(k, 5)`` of (range, mean, count, i_start, i_end)
+    with count 1.0 for full cycles and 0.5 for half cycles (ASTM E1049 §5.4.4)."""
+    import rainflow
+
+    y = np.asarray(y, dtype=float)
+    if y.ndim != 1 or len(y) < 2:
+        raise InputError(f"rainflow counting needs a 1-D history of at least 2 samples "
+                         f"(shape {y.shape})")
+    bad = np.flatnonzero(~np.isfinite(y))
+    if len(bad):
+        raise InputError(f"load history has {y[bad[0]]!r} at sample {int(bad[0])}")
+    cycles = list(rainflow.extract_cycles(y.tolist()))
+    return np.array(cycles, dtype=float).reshape(len(cycles), 5)
+
+
+@dataclass(frozen=True)
+class FatigueResult:
+    """Rainflow cycles and the damage-equivalent load of one history.
+
+    Attributes
+    ----------
+    cycles : ndarray, shape (k, 5)
+        (range, mean, count, i_start, i_end) per counted cycle.
+    m, f_eq, duration, n_eq : float
+        Wöhler exponent, equivalent frequency [Hz], duration T [s], N_eq = f_eq·T.
+    del_ : float
+        Damage-equivalent load (the signal's unit); ``DEL`` is an alias.
+    signal : str
+        Name of the signal (informative).
+    """
+
+    cycles: np.ndarray
+    m: float
+    f_eq: float
+    duration: float
+    n_eq: float
+    del_: float
+    signal: str = ""
+
+    @property
+    def DEL(self) -> float:
+        return self.del_
+
+    @property
+    def ranges(self) -> np.ndarray:
+        return self.cycles[:, 0]
+
+    @property
+    def counts(self) -> np.ndarray:
+        return self.cycles[:, 2]
+
+    def histogram(self) -> list[tuple[float, float]]:
+        """``(range, total count)`` for each distinct range, sorted by range."""
+        out: dict[float, float] = {}
+        for rng, cnt in zip(self.ranges, self.counts, strict=True):
+            out[float(rng)] = out.get(float(rng), 0.0) + float(cnt)
+        return sorted(out.items())
+
+    def to_dict(self, cycles: bool = True) -> dict[str, Any]:
+        d: dict[str, Any] = {"signal": self.signal, "m": self.m, "f_eq": self.f_eq,
+                             "duration": self.duration, "n_eq": self.n_eq, "DEL": self.del_,
+                             "n_cycles": float(self.counts.sum()),
+                             "max_range": float(self.ranges.max()) if len(self.cycles) else 0.0}
+        if cycles:
+            d["cycles"] = [{"range": c[0], "mean": c[1], "count": c[2], "i_start": int(c[3]),
+                            "i_end": int(c[4])} for c in self.cycles.tolist()]
+        return d
+
+
+def _positive(name: str, value: float) -> float:
+    if not isinstance(value, int | float) or isinstance(value, bool) or not (
+            math.isfinite(value) and value > 0):
+        raise InputError(f"{name} = {value!r} must be a positive finite number")
+    return float(value)
+
+
+def damage_equivalent_load(t: Any, y: Any, m: float, f_eq: float = 1.0, *,
+                           signal: str = "") -> FatigueResult:
+    """Rainflow-count ``y(t)`` and compute its damage-equivalent load.
+
+    Parameters
+    ----------
+    t, y
+        Sample times [s] (increasing; only ``T = t[-1] − t[0]`` is used) and the load history.
+    m
+        Wöhler exponent (e.g. 3–5 for steel, ~10 for composites).
+    f_eq
+        Equivalent frequency [Hz]: ``N_eq = f_eq·T`` equivalent cycles.
+    signal
+        Name stored in the result.
+
+    Raises
+    ------
+    InputError
+        Non-positive ``m`` or ``f_eq``, mismatched or non-finite data, zero duration.
+    """
+    m = _positive("m", m)
+    f_eq = _positive("f_eq", f_eq)
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.shape != y.shape or t.ndim != 1:
+        raise InputError(f"times and load history must be 1-D of equal length "
+                         f"(shapes {t.shape} and {y.shape})")
+    if len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise InputError("times must be finite, at least 2 and strictly increasing")
+    cycles = rainflow_cycles(y)
+    duration = float(t[-1] - t[0])
+    n_eq = f_eq * duration
+    damage = float(np.sum(cycles[:, 2] * cycles[:, 0] ** m))
+    return FatigueResult(cycles, m, f_eq, duration, n_eq, (damage / n_eq) ** (1.0 / m), signal)
