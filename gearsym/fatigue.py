@@ -36,7 +36,7 @@ def rainflow_cycles(y: Any) -> np.ndarray:
                          f"(shape {y.shape})")
     bad = np.flatnonzero(~np.isfinite(y))
     if len(bad):
-        raise InputError(f"load history has {y[bad[0]]!r} at sample {int(bad[0])}")
+        raise InputError(f"load history has {float(y[bad[0]])!r} at sample {int(bad[0])}")
     cycles = list(rainflow.extract_cycles(y.tolist()))
     return np.array(cycles, dtype=float).reshape(len(cycles), 5)
 

@@ -159,7 +159,7 @@ def _read_npz(path: Path, column: str) -> tuple[np.ndarray, np.ndarray]:
             a = a.astype(float)
             bad = np.flatnonzero(~np.isfinite(a))
             if len(bad):
-                raise InputError(f"{path}: array {key!r} has {a[bad[0]]!r} at index "
+                raise InputError(f"{path}: array {key!r} has {float(a[bad[0]])!r} at index "
                                  f"{int(bad[0])} (not finite)")
             arrays[key] = a
     t, y = arrays[times[0]], arrays[column]

@@ -261,7 +261,7 @@ def _check_samples(t: Any, y: Any, kind: str, name: str) -> tuple[np.ndarray, np
     for label, a in (("time", t), ("value", y)):
         bad = np.flatnonzero(~np.isfinite(a))
         if len(bad):
-            raise InputError(f"{name}: {label} #{int(bad[0])} is {a[bad[0]]!r} (not finite)")
+            raise InputError(f"{name}: {label} #{int(bad[0])} is {float(a[bad[0]])!r} (not finite)")
     steps = np.diff(t)
     if np.any(steps <= 0.0):
         i = int(np.flatnonzero(steps <= 0.0)[0])
