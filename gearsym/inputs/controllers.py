@@ -28,8 +28,8 @@ Types (``type`` in the parameter mapping, e.g. a TOML ``[controller]`` table):
     ``H(s) = K_d·2ζ_dΩ s/(s² + 2ζ_dΩ s + Ω²)`` of ω_g (gain ``K_d`` and phase 0 at its
     centre), discretised by the bilinear (Tustin) transform with the centre pre-warped,
     ``Ω = (2/dt)·tan(π f_d dt)``, so that the discrete filter has gain exactly ``K_d`` at
-    ``f_d``. Coefficients from ``scipy.signal.cont2discrete(…, method="bilinear")``,
-    normalised to ``a0 = 1``; transposed direct form II with states ``z1, z2``::
+    ``f_d``. Coefficients from ``scipy.signal.cont2discrete(…, method="bilinear")`` of the
+    unit-gain filter, normalised to ``a0 = 1``, the numerator then multiplied by ``K_d``; transposed direct form II with states ``z1, z2``::
 
         d_j = b0·x_j + z1;   z1 ← b1·x_j − a1·d_j + z2;   z2 ← b2·x_j − a2·d_j,   x_j = ω_g,j
 
@@ -163,12 +163,12 @@ class BandPass:
         from scipy.signal import cont2discrete
 
         omega = 2.0 / dt * math.tan(math.pi * f_d * dt)
-        num = [K_d * 2.0 * zeta_d * omega, 0.0]
+        num = [2.0 * zeta_d * omega, 0.0]          # unit gain at the centre; K_d applied below
         den = [1.0, 2.0 * zeta_d * omega, omega**2]
         numd, dend, _ = cont2discrete((num, den), dt, method="bilinear")
         numd = np.ravel(numd) / dend[0]
         dend = np.ravel(dend) / dend[0]
-        self.b0, self.b1, self.b2 = (float(v) for v in numd)
+        self.b0, self.b1, self.b2 = (K_d * float(v) for v in numd)
         self.a1, self.a2 = float(dend[1]), float(dend[2])
         self.z1 = self.z2 = 0.0
         self.started = False
