@@ -35,6 +35,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
               "compare the paper's printed equations with Lagrange's equations"),
     "simulate": ("gearsym.commands.simulate", "integrate a model in time and save the run"),
     "spectrum": ("gearsym.commands.spectrum", "frequency spectrum (FFT) of a simulated run"),
+    "fatigue": ("gearsym.commands.fatigue",
+                "rainflow cycles and damage-equivalent load of a simulated run"),
     "reproduce": ("gearsym.commands.reproduce", "re-create the paper's figures"),
     "linearize": ("gearsym.commands.linearize",
                   "linearize a model about an operating point (A, B, C, D)"),

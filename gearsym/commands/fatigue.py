@@ -1,0 +1,47 @@
+"""``gearsym fatigue FILE --signal NAME --m M``: rainflow cycles and damage-equivalent load."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", metavar="FILE", help="a run saved by 'gearsym simulate --out'")
+    parser.add_argument("--signal", required=True,
+                        help="state or output name (e.g. mesh_force, T_m, lambda2)")
+    parser.add_argument("--m", type=float, required=True, metavar="M",
+                        help="Woehler (S-N) exponent, e.g. 4 for steel")
+    parser.add_argument("--f-eq", type=float, default=1.0, metavar="HZ",
+                        help="equivalent frequency: N_eq = f_eq * duration (default 1 Hz)")
+    parser.add_argument("--discard", type=float, default=0.0, metavar="SECONDS",
+                        help="seconds of transient to drop from the start (default 0)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the result (with every cycle) as JSON on stdout")
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..errors import InputError
+    from ..fatigue import damage_equivalent_load
+    from ..simulation import load_run
+    from ..units import unit
+    from . import emit_json
+
+    r = load_run(args.file)
+    y = r.signal(args.signal)
+    if not args.discard >= 0.0:
+        raise InputError(f"--discard {args.discard!r} must be >= 0")
+    keep = r.t >= r.t[0] + args.discard
+    if np.count_nonzero(keep) < 2:
+        raise InputError(f"--discard {args.discard:g} s leaves fewer than 2 samples")
+    res = damage_equivalent_load(r.t[keep], y[keep], args.m, args.f_eq, signal=args.signal)
+    if args.json:
+        emit_json({"file": str(args.file), "discard": args.discard, **res.to_dict()})
+        return 0
+    u = unit(args.signal)
+    u = f" {u}" if u else ""
+    print(f"{args.signal} of {args.file}: {res.counts.sum():g} cycles over {res.duration:g} s, "
+          f"largest range {res.to_dict(cycles=False)['max_range']:.6g}{u}")
+    print(f"  DEL (m = {res.m:g}, N_eq = {res.n_eq:g} at {res.f_eq:g} Hz) = {res.del_:.6g}{u}")
+    return 0
