@@ -9,12 +9,13 @@ frequency response of the analog band-pass at the bilinear transform's warped fr
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gearsym.errors import InputError
-from gearsym.inputs.controllers import BandPass, PIController, make_controller
+from gearsym.inputs.controllers import BandPass, PIController, make_controller, read_controller
 
 J, C, DT, W_REF = 10.0, 0.5, 0.01, 100.0
 PHI = math.exp(-C * DT / J)
@@ -112,8 +113,9 @@ def test_kw2_law_and_zero_order_hold() -> None:
         ctrl(0.1, {"theta4_dot": -1.0})
     with pytest.raises(InputError, match="skipped a sample instant"):
         ctrl(0.55, {"theta4_dot": -1.0})
+    ctrl.reset()
     with pytest.raises(InputError, match="needs the measurement 'theta4_dot'"):
-        ctrl.reset() or ctrl(0.0, {"theta1_dot": 1.0})
+        ctrl(0.0, {"theta1_dot": 1.0})
     ctrl.reset()
     assert ctrl(7.0, {"theta4_dot": -1.0}) == {"T_m": 2.0}           # clock restarts
 
@@ -193,3 +195,22 @@ def test_controller_validation_lists_every_problem() -> None:
                         anti_windup="back-calculation")
     assert ctrl.params["tracking_time"] == pytest.approx(50.0 / 200.0)
     assert ctrl.to_dict()["state"] == {"I": 0.0}
+
+
+def test_read_controller_from_toml(tmp_path: Path) -> None:
+    path = tmp_path / "ctrl.toml"
+    path.write_text('[controller]\ntype = "pi+damper"\ndt = 0.01\nomega_ref = 100.0\n'
+                    'kp = 50.0\nki = 200\nT_min = 0.0\nT_max = 1e3\nf_d = 2.0\n'
+                    'zeta_d = 0.2\nK_d = 30.0\nanti_windup = "back-calculation"\n')
+    ctrl = read_controller(path)
+    assert ctrl.type == "pi+damper" and ctrl.params["ki"] == 200.0
+    assert ctrl.params["tracking_time"] == pytest.approx(0.25)
+    path.write_text('[controller]\ntype = "kw2"\ndt = 0.1\n')
+    with pytest.raises(InputError, match=r"ctrl.toml: invalid kw2 controller: missing k"):
+        read_controller(path)
+    path.write_text('[control]\ntype = "kw2"\n')
+    with pytest.raises(InputError, match=r"no \[controller\] table \(tables: control\)"):
+        read_controller(path)
+    path.write_text("[controller\n")
+    with pytest.raises(InputError, match="not valid TOML"):
+        read_controller(path)

@@ -49,7 +49,9 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -57,7 +59,8 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = ["BandPass", "CONTROLLER_TYPES", "Controller", "KOmegaSquared", "MEASUREMENTS",
-           "PIController", "PIDamperController", "make_controller", "validate_controller"]
+           "PIController", "PIDamperController", "make_controller", "read_controller",
+           "validate_controller"]
 
 #: measured signals a controller may read from ``y``
 MEASUREMENTS = ("theta1_dot", "theta4_dot", "T_t", "T_m", "u")
@@ -334,6 +337,26 @@ class PIDamperController(PIController):
 
 _CLASSES: dict[str, type[Controller]] = {"kw2": KOmegaSquared, "pi": PIController,
                                          "pi+damper": PIDamperController}
+
+
+def read_controller(path: str | os.PathLike[str], table: str = "controller") -> Controller:
+    """A controller from the ``[controller]`` table (or ``table``) of a TOML file."""
+    import tomllib
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"no such controller file: {path}")
+    try:
+        doc = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise InputError(f"{path}: not valid TOML ({' '.join(str(err).split())})") from None
+    section = doc.get(table)
+    if not isinstance(section, dict):
+        raise InputError(f"{path}: no [{table}] table (tables: {', '.join(doc) or 'none'})")
+    try:
+        return make_controller(section)
+    except InputError as err:
+        raise InputError(f"{path}: {err}") from None
 
 
 def make_controller(params: Mapping[str, Any]) -> Controller:
