@@ -97,6 +97,18 @@ def test_csv_errors(tmp_path: Path, text: str, message: str) -> None:
         load_input(f"T_t={path}")
 
 
+def test_csv_of_a_saved_run(tmp_path: Path) -> None:
+    """A run saved as CSV (a '# gearsym run' comment line, then t and the states) is a
+    valid input file: a measured speed can drive another run."""
+    from gearsym.simulation import Run
+
+    t = np.linspace(0.0, 1.0, 11)
+    x = np.column_stack([t, -2.0 * t])
+    path = Run(t, x, ("theta1", "theta1_dot"), "gear4", {}).save(tmp_path / "run.csv")
+    table = load_input(f"T_t={path}:theta1_dot")
+    np.testing.assert_array_equal(table(t), -2.0 * t)
+
+
 def test_npz(tmp_path: Path) -> None:
     path = tmp_path / "series.npz"
     t = np.linspace(0.0, 2.0, 21)

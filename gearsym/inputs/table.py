@@ -197,7 +197,8 @@ class PiecewisePolynomial:
     # ------------------------------------------------------------------ identity, export
     def digest(self) -> str:
         """SHA-256 of the data that defines the values (degree, breakpoints, coefficients as
-        little-endian float64): equal digests, equal tables bit for bit."""
+        little-endian float64): equal digests, equal tables bit for bit. ``name`` and ``kind``
+        are labels, not part of the identity (nor of ``==``)."""
         h = hashlib.sha256()
         h.update(f"gearsym-pp1 degree={self._degree} n={len(self._c)}\n".encode())
         h.update(self._bp.astype("<f8").tobytes())
