@@ -91,6 +91,9 @@ def _is_number(value: object) -> bool:
 def validate_controller(params: Mapping[str, Any]) -> dict[str, Any]:
     """Check a controller mapping (``type`` and its parameters); return it completed with the
     defaults. Raises one InputError listing every problem."""
+    if not isinstance(params, Mapping):
+        raise InputError(f"invalid controller: expected a mapping of parameters, not "
+                         f"{type(params).__name__}")
     ctype = params.get("type")
     if ctype not in _SPECS:
         close = difflib.get_close_matches(str(ctype), CONTROLLER_TYPES, n=1)
