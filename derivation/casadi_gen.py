@@ -12,6 +12,9 @@ Functions written to ``<model>.casadi`` (in this order):
   independent route from the symbolic Jacobian in the C code)
 * ``jac_p(t, x, p) -> d(dxdt)/dp`` (parameter sensitivities; linearisation inputs)
 * ``out(t, x, p) -> y`` (derived outputs, as in the C ``_out``)
+* with the model inputs ``w`` in place of their built-in signals: ``rhs_in(t, x, w, p)``,
+  ``jac_x_in`` (∂/∂x), ``jac_w_in`` (∂/∂w), ``out_in``, and ``inputs_builtin(t, x, p) -> w``
+  (the built-in signals; ``rhs`` is ``rhs_in`` fed with them)
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ import sympy as sp
 from .spec import Lowered
 from .symbols import t as T_SYM
 
-FUNCTION_NAMES = ("rhs", "jac_x", "jac_p", "out")  # "jac" is reserved by CasADi
+FUNCTION_NAMES = ("rhs", "jac_x", "jac_p", "out",  # "jac" is reserved by CasADi
+                  "rhs_in", "jac_x_in", "jac_w_in", "out_in", "inputs_builtin")
 
 
 class Translator:
@@ -109,18 +113,28 @@ def functions(lo: Lowered, output_names: list[str]) -> list[ca.Function]:
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", len(spec.states))
     p = ca.SX.sym("p", len(spec.params))
+    w = ca.SX.sym("w", len(lo.inputs))
     symbols = {T_SYM: t}
     symbols |= {s: x[i] for i, s in enumerate(spec.states)}
     symbols |= {s: p[i] for i, s in enumerate(spec.params)}
+    symbols |= {s: w[i] for i, s in enumerate(lo.inputs)}
     tr = Translator(symbols)
     rhs = ca.vertcat(*[tr(e) for e in lo.rhs_plain])
     y = ca.vertcat(*[tr(lo.outputs_plain[n]) for n in output_names])
-    names = dict(input_names=["t", "x", "p"])
+    rhs_in = ca.vertcat(*[tr(e) for e in lo.rhs_in_plain])
+    y_in = ca.vertcat(*[tr(lo.outputs_in_plain[n]) for n in output_names])
+    w_b = ca.vertcat(*[tr(e) for e in lo.builtin_plain])
+    txp, txwp = ["t", "x", "p"], ["t", "x", "w", "p"]
     return [
-        ca.Function("rhs", [t, x, p], [rhs], *names.values(), ["dxdt"]),
-        ca.Function("jac_x", [t, x, p], [ca.jacobian(rhs, x)], *names.values(), ["J"]),
-        ca.Function("jac_p", [t, x, p], [ca.jacobian(rhs, p)], *names.values(), ["Jp"]),
-        ca.Function("out", [t, x, p], [y], *names.values(), ["y"]),
+        ca.Function("rhs", [t, x, p], [rhs], txp, ["dxdt"]),
+        ca.Function("jac_x", [t, x, p], [ca.jacobian(rhs, x)], txp, ["J"]),
+        ca.Function("jac_p", [t, x, p], [ca.jacobian(rhs, p)], txp, ["Jp"]),
+        ca.Function("out", [t, x, p], [y], txp, ["y"]),
+        ca.Function("rhs_in", [t, x, w, p], [rhs_in], txwp, ["dxdt"]),
+        ca.Function("jac_x_in", [t, x, w, p], [ca.jacobian(rhs_in, x)], txwp, ["J"]),
+        ca.Function("jac_w_in", [t, x, w, p], [ca.jacobian(rhs_in, w)], txwp, ["B"]),
+        ca.Function("out_in", [t, x, w, p], [y_in], txwp, ["y"]),
+        ca.Function("inputs_builtin", [t, x, p], [w_b], txp, ["w"]),
     ]
 
 

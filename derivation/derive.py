@@ -96,6 +96,8 @@ def _model_job(args: tuple[str, dict[str, str]]) -> tuple[str, dict, dict[str, b
         "switches": [{"name": s.name, "finding": s.finding, "description": s.description,
                       "default": s.default} for s in spec.switches],
         "outputs": outputs,
+        "inputs": [{"name": n, "unit": symbols.INPUT_UNIT[n],
+                    "description": symbols.INPUT_DESCRIPTION[n]} for n in spec.input_names],
         "casadi_functions": list(casadi_gen.FUNCTION_NAMES),
         "nx": len(spec.states),
         "np": len(spec.params),

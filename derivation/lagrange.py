@@ -132,20 +132,21 @@ def _equations(sys: Drivetrain, extra: dict[str, sp.Expr] | None = None) -> Equa
 
 
 @functools.lru_cache(maxsize=16)
-def gear6(opts: Options = Options()) -> EquationsOfMotion:
-    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3)."""
-    return _equations(Drivetrain(opts, constrained=False))
+def gear6(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
+    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3); with ``inputs`` the loads
+    are the input symbols (:func:`physics.excitations`)."""
+    return _equations(Drivetrain(opts, constrained=False, inputs=inputs))
 
 
 @functools.lru_cache(maxsize=16)
-def gear4(opts: Options = Options()) -> EquationsOfMotion:
+def gear4(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
     """4-DOF model, derivation (a): the no-slip constraint substituted into T, V, D and u.
 
     Its outputs include the axial constraint forces ``lambda2``, ``lambda3`` from derivation
     (b) (:func:`multipliers`).
     """
-    mult = multipliers(opts)
-    return _equations(Drivetrain(opts, constrained=True),
+    mult = multipliers(opts, inputs)
+    return _equations(Drivetrain(opts, constrained=True, inputs=inputs),
                       {"lambda2": mult.lam[0], "lambda3": mult.lam[1]})
 
 
@@ -159,9 +160,9 @@ class ConstrainedResult:
 
 
 @functools.lru_cache(maxsize=16)
-def multipliers(opts: Options = Options()) -> ConstrainedResult:
+def multipliers(opts: Options = Options(), inputs: bool = False) -> ConstrainedResult:
     """The 4-DOF model from gear6 by Lagrange multipliers, and the multipliers themselves."""
-    six = gear6(opts)
+    six = gear6(opts, inputs)
     q6 = six.states[:6]
     qd6 = six.states[6:]
     r2, r3 = P["r2"], P["r3"]

@@ -28,7 +28,7 @@ import sympy as sp
 from sympy.physics.mechanics import dynamicsymbols
 
 from . import backlash as bl
-from .symbols import COORDS4, COORDS6, P, t
+from .symbols import COORDS4, COORDS6, P, W, input_names, t
 
 MESH_DAMPING = ("gated", "always")
 BACKLASH = ("exact", "smooth")
@@ -85,8 +85,14 @@ class Options:
 
 
 def excitations(opts: Options, theta4: sp.Expr | None = None,
-                omega1: sp.Expr | None = None) -> dict[str, sp.Expr]:
-    """The excitation signals: K_m(t), e(t), T_t(t), T_m(t) (eqs. 1, 2, 3/4, 5)."""
+                omega1: sp.Expr | None = None, inputs: bool = False) -> dict[str, sp.Expr]:
+    """The excitation signals: K_m(t), e(t), T_t(t), T_m(t) (eqs. 1, 2, 3/4, 5).
+
+    With ``inputs`` the model inputs replace their built-in signals (:data:`symbols.W`):
+    ``T_t`` becomes the input symbol (or, with ``turbine=aero``, the wind speed ``v_wind`` in
+    eq. 4 does, the gust ``T_0 sin(2 pi f_i t)`` staying part of T_t) and ``T_m`` becomes the
+    input symbol (the ripple included, whatever the generator option).
+    """
     p = P
     km = p["K_m0"] + p["K_0"] * sp.sin(2 * sp.pi * p["f_m"] * t) ** 2
     e = p["e_0"] * sp.sin(2 * sp.pi * p["f_e"] * t)
@@ -95,12 +101,26 @@ def excitations(opts: Options, theta4: sp.Expr | None = None,
     else:
         if omega1 is None:
             raise ValueError("the aerodynamic turbine torque needs the turbine speed")
-        power = p["rho_air"] * sp.pi * p["R_blade"] ** 2 * p["v_wind"] ** 3 * p["C_p"]
+        v = W["v_wind"] if inputs else p["v_wind"]
+        power = p["rho_air"] * sp.pi * p["R_blade"] ** 2 * v**3 * p["C_p"]
         t1 = power / (2 * sp.sqrt(omega1**2 + p["omega_reg"] ** 2))
     tt = t1 + p["T_0"] * sp.sin(2 * sp.pi * p["f_i"] * t)
+    if inputs and opts.turbine == "constant":
+        tt = W["T_t"]
     arg = p["w_j"] * (t if opts.generator == "time" else theta4)
-    tm = p["T_m0"] + p["T_j"] * sp.sin(arg)
+    tm = W["T_m"] if inputs else p["T_m0"] + p["T_j"] * sp.sin(arg)
     return {"K_m": km, "e": e, "T_t": tt, "T_m": tm}
+
+
+def builtin_inputs(opts: Options) -> dict[sp.Symbol, sp.Expr]:
+    """The built-in signal of every input of ``opts`` (input symbol -> expression in t, the
+    state symbols and the parameters): what the inputs replace."""
+    theta4 = sp.Symbol("theta4", real=True)  # the state symbol (lagrange.state_symbols)
+    sig = {"T_t": P["T_1"] + P["T_0"] * sp.sin(2 * sp.pi * P["f_i"] * t),
+           "v_wind": P["v_wind"],
+           "T_m": P["T_m0"] + P["T_j"] * sp.sin(
+               P["w_j"] * (t if opts.generator == "time" else theta4))}
+    return {W[n]: sig[n] for n in input_names(opts.turbine)}
 
 
 @dataclass
@@ -117,6 +137,8 @@ class Drivetrain:
     #: (θ4 runs negative, so +T_m opposes the rotation and the generator absorbs power, as in
     #: the paper's eq. 19); eq. (11) prints −T_m. See the audit.
     generator_sign: int = +1
+    #: the loads T_t, T_m (or the wind speed) as the input symbols :data:`symbols.W`
+    inputs: bool = False
 
     def __post_init__(self) -> None:
         p = P
@@ -130,7 +152,7 @@ class Drivetrain:
         else:
             x2, x3 = self.q[4], self.q[5]
         self.x2, self.x3 = x2, x3
-        exc = excitations(self.opts, theta4=th4, omega1=th1.diff(t))
+        exc = excitations(self.opts, theta4=th4, omega1=th1.diff(t), inputs=self.inputs)
         self.exc = exc
         b = p["beta"]
         # mesh deflection along the line of action, eq. (7) minus the transmission error

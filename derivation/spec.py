@@ -16,9 +16,9 @@ import sympy as sp
 
 from . import backlash as bl
 from .lagrange import EquationsOfMotion
-from .physics import Options
+from .physics import Options, builtin_inputs
 from .structure import KEY, Lifter, compact
-from .symbols import COORDS4, COORDS6, CORE_PARAMS, P, t
+from .symbols import COORDS4, COORDS6, CORE_PARAMS, P, W, input_names, t
 
 VARIANTS = ("gear6", "gear4", "gear4-paper")
 
@@ -42,7 +42,13 @@ class Switch:
 
 @dataclass
 class ModelSpec:
-    """A model ready for code generation."""
+    """A model ready for code generation.
+
+    ``rhs`` and ``outputs`` are in (t, x, p) with the built-in signals; ``rhs_in`` and
+    ``outputs_in`` are the same in (t, x, w, p), the model inputs ``w`` (symbols ``inputs``, in
+    ABI order) in place of their built-in signals ``builtin`` (one expression in (t, x, p) per
+    input): ``rhs`` is ``rhs_in`` with ``w = builtin``.
+    """
 
     variant: str
     options: Options
@@ -52,6 +58,10 @@ class ModelSpec:
     outputs: dict[str, sp.Expr]
     switches: list[Switch] = field(default_factory=list)
     description: str = ""
+    inputs: list[sp.Symbol] = field(default_factory=list)
+    builtin: list[sp.Expr] = field(default_factory=list)
+    rhs_in: list[sp.Expr] = field(default_factory=list)
+    outputs_in: dict[str, sp.Expr] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -71,6 +81,10 @@ class ModelSpec:
     def state_names(self) -> list[str]:
         return [str(s) for s in self.states]
 
+    @property
+    def input_names(self) -> list[str]:
+        return list(input_names(self.options.turbine))
+
 
 def _params_for(opts: Options, switches: list[Switch]) -> list[sp.Symbol]:
     names = list(CORE_PARAMS) + list(opts.extra_params())
@@ -79,8 +93,16 @@ def _params_for(opts: Options, switches: list[Switch]) -> list[sp.Symbol]:
 
 def _from_eom(variant: str, eom: EquationsOfMotion, opts: Options, switches: list[Switch],
               description: str) -> ModelSpec:
+    """The spec from the equations with the inputs as symbols (the built-in form by
+    substituting the built-in signals)."""
+    bi = builtin_inputs(opts)
+    rhs_in = list(eom.rhs)
+    outs_in = dict(eom.outputs)
     return ModelSpec(variant, opts, list(eom.states), _params_for(opts, switches),
-                     list(eom.rhs), dict(eom.outputs), switches, description)
+                     [e.xreplace(bi) for e in rhs_in],
+                     {k: v.xreplace(bi) for k, v in outs_in.items()}, switches, description,
+                     [W[n] for n in input_names(opts.turbine)], list(bi.values()), rhs_in,
+                     outs_in)
 
 
 @functools.lru_cache(maxsize=32)
@@ -89,16 +111,16 @@ def build_spec(variant: str, opts: Options = Options()) -> ModelSpec:
     from . import lagrange
 
     if variant == "gear6":
-        return _from_eom(variant, lagrange.gear6(opts), opts, [],
+        return _from_eom(variant, lagrange.gear6(opts, inputs=True), opts, [],
                          "Lagrange's equations of the 6-DOF model (4 torsional + 2 axial DOF)")
     if variant == "gear4":
-        return _from_eom(variant, lagrange.gear4(opts), opts, [],
+        return _from_eom(variant, lagrange.gear4(opts, inputs=True), opts, [],
                          "Lagrange's equations with the no-slip constraint x2 = r2 th2, "
                          "x3 = r3 th3")
     if variant == "gear4-paper":
         from . import paper
 
-        eom = paper.gear4_paper(opts=opts, switches=True)
+        eom = paper.gear4_paper(opts=opts, switches=True, inputs=True)
         sw = [Switch(r.switch, r.id, r.description) for r in paper.REPAIRS]
         return _from_eom(variant, eom, opts, sw,
                          "the paper's eqs. (16)-(19) as printed (eq. 19's left side read as "
@@ -125,7 +147,10 @@ class Lowered:
     ``excitation``: list of (symbol, expression in t, phasor and prepared symbols);
     ``intermediates``: list of (symbol, expression) — the backlash arguments (mesh
     deflections) computed once at the state level;
-    ``rhs``, ``jac`` (dense list of lists), ``outputs`` (name → expression) at the state level.
+    ``rhs``, ``jac`` (dense list of lists), ``outputs`` (name → expression) at the state level;
+    the same with the model inputs (symbols ``inputs``) in place of their built-in signals:
+    ``rhs_in``, ``jac_in`` (∂/∂x at fixed w), ``jacw_in`` (∂/∂w, nx × nw), ``outputs_in``; and
+    ``builtin``, the built-in signal of each input at the state level.
     """
 
     spec: ModelSpec
@@ -141,6 +166,15 @@ class Lowered:
     rhs_plain: list[sp.Expr]
     jac_plain: list[list[sp.Expr]]
     outputs_plain: dict[str, sp.Expr]
+    inputs: list[sp.Symbol] = field(default_factory=list)
+    builtin: list[sp.Expr] = field(default_factory=list)
+    rhs_in: list[sp.Expr] = field(default_factory=list)
+    jac_in: list[list[sp.Expr]] = field(default_factory=list)
+    jacw_in: list[list[sp.Expr]] = field(default_factory=list)
+    outputs_in: dict[str, sp.Expr] = field(default_factory=dict)
+    builtin_plain: list[sp.Expr] = field(default_factory=list)
+    rhs_in_plain: list[sp.Expr] = field(default_factory=list)
+    outputs_in_plain: dict[str, sp.Expr] = field(default_factory=dict)
 
 
 def _intermediate_args(exprs: list[sp.Expr]) -> list[sp.Expr]:
@@ -154,12 +188,22 @@ def _intermediate_args(exprs: list[sp.Expr]) -> list[sp.Expr]:
 
 def lower(spec: ModelSpec) -> Lowered:
     """Compact, differentiate, name the backlash arguments, concretise and lift ``spec``."""
-    states = spec.states
+    states, ws = spec.states, spec.inputs
+
+    def jacobian(exprs: list[sp.Expr], wrt: list[sp.Symbol]) -> list[list[sp.Expr]]:
+        return [[compact(sp.diff(e, x), states) if e.has(x) else sp.Integer(0) for x in wrt]
+                for e in exprs]
+
     rhs = [compact(e, states) for e in spec.rhs]
-    jac = [[compact(sp.diff(e, x), states) if e.has(x) else sp.Integer(0) for x in states]
-           for e in rhs]
+    jac = jacobian(rhs, states)
     outs = {k: compact(v, states) for k, v in spec.outputs.items()}
-    flat = rhs + [e for row in jac for e in row] + list(outs.values())
+    rhs_in = [compact(e, states) for e in spec.rhs_in]
+    jac_in, jacw_in = jacobian(rhs_in, states), jacobian(rhs_in, ws)
+    outs_in = {k: compact(v, states) for k, v in spec.outputs_in.items()}
+    builtin = [compact(e, states) for e in spec.builtin]
+    flat_in = (rhs_in + [e for row in jac_in + jacw_in for e in row] + list(outs_in.values())
+               + builtin)
+    flat = rhs + [e for row in jac for e in row] + list(outs.values()) + flat_in
     args = _intermediate_args(flat)
     usyms = [sp.Symbol(f"U{k}", real=True) for k in range(len(args))]
     to_u = {}
@@ -175,18 +219,25 @@ def lower(spec: ModelSpec) -> Lowered:
     def plain(e: sp.Expr) -> sp.Expr:
         return conc(e).xreplace(back)
 
-    rhs_c = [conc(e) for e in rhs]
-    jac_c = [[conc(e) for e in row] for row in jac]
-    outs_c = {k: conc(v) for k, v in outs.items()}
-
     lf = Lifter(spec.params, t)
+
+    def lift(e: sp.Expr) -> sp.Expr:
+        return lf.lift(conc(e))
+
     inter = [(s, lf.lift(a)) for s, a in zip(usyms, args, strict=True)]
-    rhs_l = [lf.lift(e) for e in rhs_c]
-    jac_l = [[lf.lift(e) for e in row] for row in jac_c]
-    outs_l = {k: lf.lift(v) for k, v in outs_c.items()}
+    rhs_l = [lift(e) for e in rhs]
+    jac_l = [[lift(e) for e in row] for row in jac]
+    outs_l = {k: lift(v) for k, v in outs.items()}
+    rhs_in_l = [lift(e) for e in rhs_in]
+    jac_in_l = [[lift(e) for e in row] for row in jac_in]
+    jacw_in_l = [[lift(e) for e in row] for row in jacw_in]
+    outs_in_l = {k: lift(v) for k, v in outs_in.items()}
+    builtin_l = [lift(e) for e in builtin]
     prepared = [(s, e) for e, s in lf.pp.items()]
     excitation = [(s, e) for e, s in lf.ex.items()]
     ph_syms = [lf._ph_sym[k] for k in lf._ph_sym]
     return Lowered(spec, prepared, list(lf.phasors), ph_syms, excitation, inter, rhs_l, jac_l,
                    outs_l, [plain(e) for e in rhs], [[plain(e) for e in row] for row in jac],
-                   {k: plain(v) for k, v in outs.items()})
+                   {k: plain(v) for k, v in outs.items()}, list(ws), builtin_l, rhs_in_l,
+                   jac_in_l, jacw_in_l, outs_in_l, [plain(e) for e in builtin],
+                   [plain(e) for e in rhs_in], {k: plain(v) for k, v in outs_in.items()})

@@ -166,3 +166,25 @@ def parameter_table() -> list[dict]:
         }
         for n in ALL_PARAMS
     ]
+
+
+# ---------------------------------------------------------------------------------------------
+# Model inputs: the vector ``w`` of the generated ``*_in`` functions (never ``u``: u is the mesh
+# deflection). An input replaces its whole built-in signal. (name, unit, description)
+# ---------------------------------------------------------------------------------------------
+_INPUTS: list[tuple[str, str, str]] = [
+    ("T_t", "N m", "turbine torque on theta1; replaces T_1 + T_0 sin(2 pi f_i t)"),
+    ("v_wind", "m/s", "hub wind speed of the aerodynamic torque; replaces the parameter v_wind "
+                      "(the gust T_0 sin(2 pi f_i t) stays part of T_t)"),
+    ("T_m", "N m", "generator torque on theta4, positive brakes (like T_m0); replaces "
+                   "T_m0 + T_j sin(w_j t) (sin(w_j theta4) with generator=position)"),
+]
+INPUT_UNIT: dict[str, str] = {n: u for n, u, _ in _INPUTS}
+INPUT_DESCRIPTION: dict[str, str] = {n: d for n, _, d in _INPUTS}
+#: the SymPy symbol of each input (``w_<name>``: never the parameter of the same name)
+W: dict[str, sp.Symbol] = {n: sp.Symbol(f"w_{n}", real=True) for n, _, _ in _INPUTS}
+
+
+def input_names(turbine: str) -> tuple[str, ...]:
+    """The inputs of a model, in ABI order: (T_t | v_wind, T_m) by the turbine option."""
+    return ("v_wind" if turbine == "aero" else "T_t", "T_m")

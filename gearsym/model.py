@@ -107,6 +107,11 @@ class Model:
         self.state_names: tuple[str, ...] = tuple(entry["states"])
         self.param_names: tuple[str, ...] = tuple(entry["params"])
         self.output_names: tuple[str, ...] = tuple(entry["outputs"])
+        #: the model inputs w of the ``*_in`` functions, in ABI order (``T_t`` or ``v_wind``,
+        #: then ``T_m``), with their units and descriptions in ``input_info``
+        self.input_info: tuple[dict, ...] = tuple(entry.get("inputs", ()))
+        self.input_names: tuple[str, ...] = tuple(i["name"] for i in self.input_info)
+        self.nw: int = len(self.input_names)
         self.coordinates: tuple[str, ...] = tuple(entry["coordinates"])
         self.switch_info: tuple[dict, ...] = tuple(entry.get("switches", ()))
         self.nx: int = int(entry["nx"])
@@ -268,6 +273,39 @@ class Model:
                              f"got {x.shape}")
         y = self.backend.outputs(t, x, self._abi_p(p))
         return {n: y[:, i].copy() for i, n in enumerate(self.output_names)}
+
+    # ------------------------------------------------------------------ model inputs
+    def _w(self, w: Any) -> np.ndarray:
+        try:
+            a = np.ascontiguousarray(w, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise ModelError(f"{self.name}: the inputs must be {self.nw} numbers "
+                             f"({', '.join(self.input_names)}): {err}") from None
+        if a.shape != (self.nw,):
+            raise ModelError(f"{self.name}: input vector has shape {a.shape}, expected "
+                             f"({self.nw},) for {', '.join(self.input_names)}")
+        return a
+
+    def inputs_builtin(self, t: float, x: Any, p: Any) -> np.ndarray:
+        """The built-in signals of the inputs (``input_names``) at (t, x): what an input
+        replaces (``rhs_in`` fed with them is ``rhs``, bit for bit on the C backend)."""
+        return self.backend.inputs_builtin(float(t), self._x(x), self._abi_p(p))
+
+    def rhs_in(self, t: float, x: Any, w: Any, p: Any) -> np.ndarray:
+        """dx/dt at (t, x) with the inputs ``w`` in place of their built-in signals."""
+        return self.backend.rhs_in(float(t), self._x(x), self._w(w), self._abi_p(p))
+
+    def jac_in(self, t: float, x: Any, w: Any, p: Any) -> np.ndarray:
+        """∂(dx/dt)/∂x at fixed inputs ``w``, shape (nx, nx)."""
+        return self.backend.jac_in(float(t), self._x(x), self._w(w), self._abi_p(p))
+
+    def jacw_in(self, t: float, x: Any, w: Any, p: Any) -> np.ndarray:
+        """∂(dx/dt)/∂w, shape (nx, nw): the input matrix B of a linearisation."""
+        return self.backend.jacw_in(float(t), self._x(x), self._w(w), self._abi_p(p))
+
+    def out_in(self, t: float, x: Any, w: Any, p: Any) -> np.ndarray:
+        """The outputs at (t, x) with the inputs ``w``."""
+        return self.backend.out_in(float(t), self._x(x), self._w(w), self._abi_p(p))
 
     # ------------------------------------------------------------------ raw access
     def cfunc(self, suffix: str) -> Any:

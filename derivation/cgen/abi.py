@@ -16,10 +16,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 #: the C types an exported function may take or return (the manifest uses these strings)
-C_TYPES = ("void", "double", "int64_t", "double *", "const double *", "int64_t *")
+C_TYPES = ("void", "double", "int64_t", "double *", "const double *", "int64_t *",
+           "const int64_t *")
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,7 @@ class Function:
 
 
 _D, _CP, _P, _I, _IP = "double", "const double *", "double *", "int64_t", "int64_t *"
+_CIP = "const int64_t *"
 
 #: the exported functions, in groups (a blank line between groups in the header)
 GROUPS: tuple[tuple[Function, ...], ...] = (
@@ -56,6 +58,19 @@ GROUPS: tuple[tuple[Function, ...], ...] = (
         Function("rhs_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "dxdt"))),
         Function("jac_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "J"))),
         Function("out_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "y"))),
+    ),
+    (
+        Function("inputs_builtin", "void", ((_D, "t"), (_CP, "x"), (_CP, "p"), (_P, "w"))),
+        Function("rhs_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"),
+                                    (_P, "dxdt"))),
+        Function("jac_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"), (_P, "J"))),
+        Function("jacw_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"), (_P, "B"))),
+        Function("out_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"), (_P, "y"))),
+        Function("out_in_n", "void", ((_I, "n"), (_CP, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"),
+                                      (_P, "y"))),
+        Function("rk4_in", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"),
+                                (_P, "x"), (_CP, "p"), (_CIP, "src"), (_CP, "tab"), (_P, "out"),
+                                (_P, "wout"))),
     ),
     (
         Function("rk4_step", "void", ((_D, "t"), (_D, "h"), (_P, "x"), (_CP, "p"))),

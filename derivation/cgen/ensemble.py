@@ -35,12 +35,13 @@ def step_block(v: str, b: Bodies) -> str:
     """``<v>_step_block``: one RK4 step of every member of a block (in place)."""
     V = v.upper()
     stage = [f"double xs[{V}_NX], k1[{V}_NX], k2[{V}_NX], k3[{V}_NX], k4[{V}_NX];",
-             f"double phh[{V}_NPH_], ph1[{V}_NPH_], eh[{V}_NE_], e1[{V}_NE_];",
+             f"double phh[{V}_NPH_], ph1[{V}_NPH_], eh[{V}_NE_], e1[{V}_NE_], wv[{V}_NW];",
              "int i, j;"]
     # phasors at t + h/2 and t + h, advanced by the same rotation expressions as the scalar path
     stage += _phasor_stage(V, f"ph0[j * {V}_BLOCK + b]", "phh", "eh", b)
     stage += _phasor_stage(V, "phh[j]", "ph1", "e1", b)
     rhs = [ln for ln in b.rhs if not ln.strip().startswith("(void)")]
+    win = [ln for ln in b.win if not ln.strip().startswith("(void)")]
     for src_x, e_name, k_name, comb in (("x", "e0", "k1", None), ("xs", "eh", "k2", "hh * k1"),
                                         ("xs", "eh", "k3", "hh * k2"),
                                         ("xs", "e1", "k4", "h * k3")):
@@ -50,8 +51,10 @@ def step_block(v: str, b: Bodies) -> str:
                          f"{kk} * {ko}[i];")
         xm = f"xb[(i)*{V}_BLOCK + b]" if src_x == "x" else "xs[i]"
         em = f"e0[(i)*{V}_BLOCK + b]" if e_name == "e0" else f"{e_name}[i]"
-        stage += ["{", f"#define X(i) {xm}\n#define E(i) {em}\n#define OUT(i) {k_name}[i]",
-                  *rhs, "#undef X\n#undef E\n#undef OUT", "}"]
+        # the built-in inputs, then the right-hand side fed with them (as the scalar path)
+        stage += ["{", f"#define X(i) {xm}\n#define E(i) {em}\n#define OUT(i) wv[i]",
+                  "{", *win, "}", "#undef OUT", f"#define W(i) wv[i]\n#define OUT(i) {k_name}[i]",
+                  "{", *rhs, "}", "#undef X\n#undef E\n#undef W\n#undef OUT", "}"]
     stage.append(f"for (i = 0; i < {V}_NX; ++i) xb[i * {V}_BLOCK + b] = xb[i * {V}_BLOCK + b] "
                  "+ h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);")
     # the next step starts from the phasors and excitations at t + h

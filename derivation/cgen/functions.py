@@ -24,9 +24,15 @@ CX = "const double *restrict"
 class Bodies:
     """The printed statements of one variant (lists of C lines, 4-space indented)."""
 
+    #: the right-hand side with the inputs w (``W(i)``); the built-in right-hand side is this
+    #: fed with ``win``, the built-in signals of the inputs (so both give the same bits)
     rhs: list[str]
+    win: list[str]
     jac: list[str]
     out: list[str]
+    jac_in: list[str]
+    jacw_in: list[str]
+    out_in: list[str]
     u: list[str]
     prepare: list[str]
     excite: list[str]
@@ -46,14 +52,22 @@ def _phasor_arg(pr, a: sp.Expr, b: sp.Expr) -> str:
 
 def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
     """Print every level of ``lo`` (the only place that runs CSE on the model)."""
-    nx = len(lo.spec.states)
-    rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs)]
-    jac_t = [(f"OUT({i * nx + j})", e) for i, row in enumerate(lo.jac)
-             for j, e in enumerate(row) if e != 0]
+    nx, nw = len(lo.spec.states), len(lo.inputs)
+
+    def dense(rows: list[list[sp.Expr]], ncol: int) -> list[tuple[str, sp.Expr]]:
+        return [(f"OUT({i * ncol + j})", e) for i, row in enumerate(rows)
+                for j, e in enumerate(row) if e != 0]
+
+    rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs_in)]
     out_t = [(f"OUT({i})", lo.outputs[n]) for i, n in enumerate(output_names)]
     rhs = state_body(lo, rhs_t, "w")
-    jac = state_body(lo, jac_t, "w")
+    win = state_body(lo, [(f"OUT({i})", e) for i, e in enumerate(lo.builtin)], "wb")
+    jac = state_body(lo, dense(lo.jac, nx), "w")
     out = state_body(lo, out_t, "w")
+    jac_in = state_body(lo, dense(lo.jac_in, nx), "w")
+    jacw_in = state_body(lo, dense(lo.jacw_in, nw), "w")
+    out_in = state_body(lo, [(f"OUT({i})", lo.outputs_in[n])
+                             for i, n in enumerate(output_names)], "w")
     # the mesh deflection and its rate (the event-located RK4 interpolates u with both)
     u = state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])], "w")
 
@@ -62,7 +76,8 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
     excite = cse_block([(f"E({i})", e) for i, (_, e) in enumerate(lo.excitation)], printer(lo),
                        "z")
     # the excitations the right-hand side needs (the integrators compute only those)
-    used = set().union(*[e.free_symbols for e in lo.rhs], lo.outputs["u"].free_symbols,
+    used = set().union(*[e.free_symbols for e in lo.rhs_in + lo.builtin],
+                       lo.outputs["u"].free_symbols,
                        lo.outputs["u_dot"].free_symbols,
                        *[e.free_symbols for _, e in lo.intermediates])
     excite_rhs = cse_block([(f"E({i})", e) for i, (s, e) in enumerate(lo.excitation)
@@ -93,14 +108,17 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
             pp_used |= a.free_symbols | sp.sympify(b).free_symbols
     prepare_rhs = cse_block([(f"PP({i})", e) for i, (s_, e) in enumerate(lo.prepared)
                              if s_ in pp_used], printer(lo), "q")
-    return Bodies(rhs, jac, out, u, prepare, excite, phasors, rotations, prepare_rhs,
+    return Bodies(rhs, win, jac, out, jac_in, jacw_in, out_in, u, prepare, excite, phasors,
+                  rotations, prepare_rhs,
                   phasors_rhs, excite_rhs,
                   [i for i, (s, _) in enumerate(lo.excitation) if s in used])
 
 
-def scalar_functions(v: str, nx: int, b: Bodies) -> str:
+def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
     """The C functions of variant ``v`` on one state vector (public and static)."""
     scal = {"X(i)": "x[i]", "PP(i)": "pp[i]", "E(i)": "e[i]", "OUT(i)": "out[i]"}
+    scal_w = scal | {"W(i)": "w[i]"}
+    pre_w = ["    (void)x; (void)pp; (void)e; (void)w;"]
     pmac = {"P(i)": "p[i]", "PP(i)": "pp[i]"}
     phmac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}
     emac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]", "E(i)": "e[i]"}
@@ -116,8 +134,13 @@ def scalar_functions(v: str, nx: int, b: Bodies) -> str:
                        b.phasors or ["    (void)t; (void)pp; (void)ph;"], phmac),
         macro_function(f"void {v}_excite(double t, const double *ph, const double *pp, "
                        "double *e)", exc_pre + b.excite, emac),
-        macro_function(f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, "
-                       "double *restrict out)", pre + b.rhs, scal),
+        macro_function(f"static inline void {v}_w_core({CX} x, {CX} pp, {CX} e, "
+                       "double *restrict out)", pre + b.win, scal),
+        macro_function(f"static inline void {v}_rhs_core_in({CX} x, {CX} pp, {CX} e, "
+                       f"{CX} w, double *restrict out)", pre_w + b.rhs, scal_w),
+        f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
+        f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
+        f"    {v}_rhs_core_in(x, pp, e, w, out);\n}}\n",
         f"void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
         macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
@@ -128,6 +151,16 @@ def scalar_functions(v: str, nx: int, b: Bodies) -> str:
                        pre + [f"    memset(out, 0, sizeof(double)*{nx * nx});"] + b.jac, scal),
         macro_function(f"void {v}_out_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)",
                        pre + b.out, scal),
+        macro_function(f"static void {v}_jac_core_in({CX} x, {CX} pp, {CX} e, {CX} w, "
+                       "double *restrict out)",
+                       pre_w + [f"    memset(out, 0, sizeof(double)*{nx * nx});"] + b.jac_in,
+                       scal_w),
+        macro_function(f"static void {v}_jacw_core_in({CX} x, {CX} pp, {CX} e, {CX} w, "
+                       "double *restrict out)",
+                       pre_w + [f"    memset(out, 0, sizeof(double)*{nx * nw});"] + b.jacw_in,
+                       scal_w),
+        macro_function(f"static void {v}_out_core_in({CX} x, {CX} pp, {CX} e, {CX} w, "
+                       "double *restrict out)", pre_w + b.out_in, scal_w),
         macro_function(f"static void {v}_rotations(const double *pp, double half_h, "
                        "double *rot)",
                        ["    (void)pp; (void)half_h; (void)rot;"] + b.rotations,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 
+from .. import symbols
 from ..spec import Lowered
 from . import abi, template
 from .printer import c_comment
@@ -38,6 +39,9 @@ def header(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[st
           for i, n in enumerate(spec.param_names)]
     h.append(" * Outputs y[] of _out (index: name):\n")
     h += [f" *   {i:2d}  {n}\n" for i, n in enumerate(output_names)]
+    h.append(" * Inputs w[] of the _in functions (index: name [unit] description):\n")
+    h += [f" *   {i:2d}  {n} [{symbols.INPUT_UNIT[n]}] {c_comment(symbols.INPUT_DESCRIPTION[n])}\n"
+          for i, n in enumerate(spec.input_names)]
     h.append(" */\n")
     h.append(template.render("runtime.h", v))
     guard = f"GEARSYM_{V}_H"
@@ -46,6 +50,8 @@ def header(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[st
     h.append(f"#define {V}_ABI_VERSION {abi.ABI_VERSION}  /* see {v}_abi_version() */\n"
              f"#define {V}_NX {len(spec.states)}\n#define {V}_NP {len(spec.params)}\n"
              f"#define {V}_NY {len(output_names)}\n"
+             f"#define {V}_NW {len(spec.input_names)}  /* model inputs */\n"
+             f"#define {V}_NSRC {3 * (len(spec.input_names) + 1)}  /* src[] of {v}_rk4_in */\n"
              f"#define {V}_NPP {len(lo.prepared)}  /* prepared parameters */\n"
              f"#define {V}_NE {len(lo.excitation)}  /* excitation signals */\n"
              f"#define {V}_NPH {2 * len(lo.phasors)}  /* phasor values (sin, cos pairs) */\n"
@@ -55,9 +61,15 @@ def header(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[st
     h.append("enum {\n" + "".join(f"    {V}_P_{n} = {i},\n"
                                   for i, n in enumerate(spec.param_names)) + "};\n")
     h.append("enum {\n" + "".join(f"    {V}_Y_{n.upper()} = {i},\n"
-                                  for i, n in enumerate(output_names)) + "};\n\n")
+                                  for i, n in enumerate(output_names)) + "};\n")
+    h.append("enum {\n" + "".join(f"    {V}_W_{n.upper()} = {i},\n"
+                                  for i, n in enumerate(spec.input_names)) + "};\n")
+    h.append(f"enum {{ {V}_SRC_BUILTIN = 0, {V}_SRC_CONST = 1, {V}_SRC_TABLE = 2, "
+             f"{V}_SRC_CONTROLLER = 3 }};\n"
+             f"enum {{ {V}_CTL_NONE = 0, {V}_CTL_KW2 = 1, {V}_CTL_PI = 2, "
+             f"{V}_CTL_PI_DAMPER = 3 }};\n\n")
     h += [f"extern const char *const {v}_{what}_names[{V}_{n}];\n"
-          for what, n in (("state", "NX"), ("param", "NP"), ("output", "NY"))]
+          for what, n in (("state", "NX"), ("param", "NP"), ("output", "NY"), ("input", "NW"))]
     h.append("\n" + abi.prototypes(v))
     h.append("\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
     return "".join(h)

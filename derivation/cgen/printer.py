@@ -1,7 +1,7 @@
 """The strict C99 printer of the generated code and its CSE blocks.
 
 Expressions of a :class:`~derivation.spec.Lowered` model are printed with access macros
-(``X(i)``, ``PP(i)``, ``E(i)``, ``PH(i)``, ``OUT(i)``) that each generated function defines for
+(``X(i)``, ``PP(i)``, ``E(i)``, ``PH(i)``, ``W(i)``, ``OUT(i)``) that each generated function defines for
 its own memory layout, so one printed body serves a single state vector and a block of
 ensemble members alike.
 """
@@ -94,6 +94,8 @@ def mapping(lo: Lowered) -> dict[sp.Symbol, str]:
     for k, (ss, cc) in enumerate(lo.phasor_symbols):
         m[ss] = f"PH({2 * k})"
         m[cc] = f"PH({2 * k + 1})"
+    for i, s in enumerate(lo.inputs):
+        m[s] = f"W({i})"
     for s, _ in lo.intermediates:
         m[s] = str(s)
     m[sp.Symbol("t")] = "t"

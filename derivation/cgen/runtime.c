@@ -8,11 +8,16 @@
  * What the generated part of <v>.c provides before this text:
  *   constants   GS_NX GS_NP GS_NY GS_NPP GS_NE GS_NPH GS_BLOCK GS_Y_U GS_P_sigma
  *               GS_ABI_VERSION (the header); GS_NPP_ GS_NE_ GS_NPH_ (the same, at least 1,
- *               for array sizes) and GS_RESYNC (the source); GEARSYM_WIDE (an attribute)
+ *               for array sizes) and GS_RESYNC (the source); GEARSYM_WIDE, GEARSYM_NOSLP
+ *               (attributes)
  *   public      GS_FN(prepare) GS_FN(phasors) GS_FN(excite) GS_FN(rhs_prepared)
- *               GS_FN(jac_prepared) GS_FN(out_prepared)
+ *               GS_FN(jac_prepared) GS_FN(out_prepared); GS_NW GS_NSRC GS_X_THETA4_DOT and
+ *               the GS_SRC_* and GS_CTL_* enums (the header)
  *   static      GS_FN(prepare_rhs), GS_FN(phasors_rhs), GS_FN(excite_rhs): only what the
- *               right-hand side needs; GS_FN(rhs_core)(x, pp, e, dxdt);
+ *               right-hand side needs; GS_FN(rhs_core)(x, pp, e, dxdt), which is
+ *               GS_FN(w_core)(x, pp, e, w) (the built-in inputs) fed to
+ *               GS_FN(rhs_core_in)(x, pp, e, w, dxdt); GS_FN(jac_core_in),
+ *               GS_FN(jacw_core_in), GS_FN(out_core_in) (x, pp, e, w, out);
  *               GS_FN(u_core)(x, pp, e, {u, du/dt}); GS_FN(rotations)(pp, half_h, rot): the
  *               phasor rotations by a*half_h; the ensemble kernels GS_FN(excite_block)(t, ph,
  *               pp, e) and GS_FN(step_block)(xb, pp, rot, ph0, e0, t, h) on a block of
@@ -60,6 +65,72 @@ void GS_FN(out_n)(int64_t n, const double *t, const double *x, const double *p, 
 }
 
 int64_t GS_FN(mesh_index)(void) { return GS_Y_U; }
+
+/* ---------------------------------------------------------------- model inputs */
+/* the time-level values of the right-hand side (what GS_FN(rhs) computes first) */
+static void GS_FN(levels_rhs)(double t, const double *p, double *pp, double *e)
+{
+    double ph[GS_NPH_];
+    GS_FN(prepare_rhs)(p, pp);
+    GS_FN(phasors_rhs)(t, pp, ph);
+    GS_FN(excite_rhs)(t, ph, pp, e);
+}
+
+static void GS_FN(levels)(double t, const double *p, double *pp, double *e)
+{
+    double ph[GS_NPH_];
+    GS_FN(prepare)(p, pp);
+    GS_FN(phasors)(t, pp, ph);
+    GS_FN(excite)(t, ph, pp, e);
+}
+
+void GS_FN(inputs_builtin)(double t, const double *x, const double *p, double *w)
+{
+    double pp[GS_NPP_], e[GS_NE_];
+    GS_FN(levels_rhs)(t, p, pp, e);
+    GS_FN(w_core)(x, pp, e, w);
+}
+
+void GS_FN(rhs_in)(double t, const double *x, const double *w, const double *p, double *dxdt)
+{
+    double pp[GS_NPP_], e[GS_NE_];
+    GS_FN(levels_rhs)(t, p, pp, e);
+    GS_FN(rhs_core_in)(x, pp, e, w, dxdt);
+}
+
+void GS_FN(jac_in)(double t, const double *x, const double *w, const double *p, double *J)
+{
+    double pp[GS_NPP_], e[GS_NE_];
+    GS_FN(levels)(t, p, pp, e);
+    GS_FN(jac_core_in)(x, pp, e, w, J);
+}
+
+void GS_FN(jacw_in)(double t, const double *x, const double *w, const double *p, double *B)
+{
+    double pp[GS_NPP_], e[GS_NE_];
+    GS_FN(levels)(t, p, pp, e);
+    GS_FN(jacw_core_in)(x, pp, e, w, B);
+}
+
+void GS_FN(out_in)(double t, const double *x, const double *w, const double *p, double *y)
+{
+    double pp[GS_NPP_], e[GS_NE_];
+    GS_FN(levels)(t, p, pp, e);
+    GS_FN(out_core_in)(x, pp, e, w, y);
+}
+
+void GS_FN(out_in_n)(int64_t n, const double *t, const double *x, const double *w,
+                     const double *p, double *y)
+{
+    double pp[GS_NPP_], ph[GS_NPH_], e[GS_NE_];
+    int64_t i;
+    GS_FN(prepare)(p, pp);
+    for (i = 0; i < n; ++i) {
+        GS_FN(phasors)(t[i], pp, ph);
+        GS_FN(excite)(t[i], ph, pp, e);
+        GS_FN(out_core_in)(x + i * GS_NX, pp, e, w + i * GS_NW, y + i * GS_NY);
+    }
+}
 
 int64_t GS_FN(abi_version)(void) { return GS_ABI_VERSION; }
 
@@ -149,6 +220,187 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
             memcpy(out + row * GS_NX, x, sizeof(double) * GS_NX);
             ++row;
         }
+    }
+    return n_steps;
+}
+
+/* ------------------------------------------------------------- RK4 with input sources */
+/* A piecewise polynomial at t: the interval k with bp[k] <= t < bp[k+1] (t = bp[n] in the
+   last one), found from the cursor *k (stage times increase, up to rounding: the cursor
+   moves both ways), then ((c3 s + c2) s + c1) s + c0 with s = t - bp[k], each operation
+   rounded on its own: the rule and the order of gearsym.inputs.PiecewisePolynomial. */
+static double GS_FN(table)(const double *bp, const double *c, int64_t n, int64_t *k, double t)
+{
+    int64_t i = *k;
+    double s, y;
+    while (i > 0 && t < bp[i]) --i;
+    while (i + 1 < n && t >= bp[i + 1]) ++i;
+    *k = i;
+    s = t - bp[i];
+    y = c[4 * i + 3] * s + c[4 * i + 2];
+    y = y * s + c[4 * i + 1];
+    y = y * s + c[4 * i + 0];
+    return y;
+}
+
+/* the state of a built-in controller (the recurrences of gearsym.inputs.controllers) */
+typedef struct {
+    int64_t type, back_calc, j, started;
+    const double *q;   /* parameters: dt, then per type (see the header) */
+    double integral, z1, z2, cmd;
+} GS_FN(ctl_t);
+
+static double GS_FN(ctl_step)(GS_FN(ctl_t) *c, double omega_g)
+{
+    const double *q = c->q;
+    if (c->type == GS_CTL_KW2) {
+        /* T = clamp(k max(w, 0)^2, T_min, T_max); q: dt k T_min T_max */
+        double w = 0.0 > omega_g ? 0.0 : omega_g, v = q[1] * w * w;
+        v = q[2] > v ? q[2] : v;
+        return q[3] < v ? q[3] : v;
+    } else {
+        /* PI (+ damper); q: dt omega_ref kp ki T_min T_max I_0 tracking_time [b0 b1 b2 a1 a2] */
+        const double e = omega_g - q[1];
+        double v, cmd, d = 0.0;
+        if (c->type == GS_CTL_PI_DAMPER) {
+            if (!c->started) { c->z1 = -q[8] * omega_g; c->z2 = q[10] * omega_g; c->started = 1; }
+            d = q[8] * omega_g + c->z1;
+            c->z1 = q[9] * omega_g - q[11] * d + c->z2;
+            c->z2 = q[10] * omega_g - q[12] * d;
+        }
+        v = q[2] * e + c->integral + d;   /* d = 0.0 without the damper, as the reference */
+        cmd = q[4] > v ? q[4] : v;
+        cmd = q[5] < cmd ? q[5] : cmd;
+        if (!c->back_calc) {
+            if (!((v > q[5] && e > 0.0) || (v < q[4] && e < 0.0)))
+                c->integral = c->integral + q[0] * (q[3] * e);
+        } else {
+            c->integral = c->integral + q[0] * (q[3] * e + (cmd - v) / q[7]);
+        }
+        return cmd;
+    }
+}
+
+/* the held command at the start of a step at t (a new sample when one is due) */
+static double GS_FN(ctl_at)(GS_FN(ctl_t) *c, double t, double t0, const double *x)
+{
+    const double j = floor((t - t0) / c->q[0] + 1e-9);
+    if (c->j < 0 || j > (double)c->j) {
+        c->j = c->j < 0 ? 0 : (int64_t)j;
+        c->cmd = GS_FN(ctl_step)(c, -x[GS_X_THETA4_DOT]);
+    }
+    return c->cmd;
+}
+
+/* one RK4 step, the inputs w of each stage: the built-in signal where use[k] is 0, else
+   ws0, wsh, ws1 (at t, t + h/2, t + h). With use[] all 0 this is GS_FN(stages) exactly. */
+static void GS_FN(stages_in)(double *x, const double *pp, const double *e0, const double *eh,
+                             const double *e1, const int *use, const double *ws0,
+                             const double *wsh, const double *ws1, double h)
+{
+    double k1[GS_NX], k2[GS_NX], k3[GS_NX], k4[GS_NX], xs[GS_NX], w[GS_NW];
+    const double hh = 0.5 * h, h6 = h / 6.0;
+    int i;
+    GS_FN(w_core)(x, pp, e0, w);
+    for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = ws0[i];
+    GS_FN(rhs_core_in)(x, pp, e0, w, k1);
+    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k1[i];
+    GS_FN(w_core)(xs, pp, eh, w);
+    for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = wsh[i];
+    GS_FN(rhs_core_in)(xs, pp, eh, w, k2);
+    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k2[i];
+    GS_FN(w_core)(xs, pp, eh, w);
+    for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = wsh[i];
+    GS_FN(rhs_core_in)(xs, pp, eh, w, k3);
+    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + h * k3[i];
+    GS_FN(w_core)(xs, pp, e1, w);
+    for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = ws1[i];
+    GS_FN(rhs_core_in)(xs, pp, e1, w, k4);
+    for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+/* the source values of every input at time t (the built-in ones left untouched) */
+static void GS_FN(sources_at)(const int64_t *src, const double *tab, int64_t *cur, double t,
+                              double cmd, double *w)
+{
+    int k;
+    for (k = 0; k < GS_NW; ++k) {
+        const int64_t kind = src[3 * k], off = src[3 * k + 1], n = src[3 * k + 2];
+        if (kind == GS_SRC_CONST) w[k] = tab[off];
+        else if (kind == GS_SRC_TABLE) w[k] = GS_FN(table)(tab + off, tab + off + n + 1, n,
+                                                           cur + k, t);
+        else if (kind == GS_SRC_CONTROLLER) w[k] = cmd;
+    }
+}
+
+GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_t every,
+                                    double *x, const double *p, const int64_t *src,
+                                    const double *tab, double *out, double *wout)
+{
+    double pp[GS_NPP_], rot[GS_NPH_], phA[GS_NPH_], phh[GS_NPH_], phB[GS_NPH_];
+    double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_], ws0[GS_NW], wsh[GS_NW], ws1[GS_NW];
+    double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap, cmd = 0.0;
+    int64_t cur[GS_NW], n, row = 1;
+    int use[GS_NW], k, has_ctl = 0;
+    GS_FN(ctl_t) ctl;
+    if (every < 1) every = 1;
+    for (k = 0; k < GS_NW; ++k) {
+        const int64_t kind = src[3 * k];
+        if (kind < GS_SRC_BUILTIN || kind > GS_SRC_CONTROLLER || src[3 * k + 1] < 0
+            || (kind == GS_SRC_TABLE && src[3 * k + 2] < 1)) return -1;
+        use[k] = kind != GS_SRC_BUILTIN;
+        has_ctl |= kind == GS_SRC_CONTROLLER;
+        cur[k] = 0;
+        ws0[k] = wsh[k] = ws1[k] = 0.0;
+    }
+    memset(&ctl, 0, sizeof ctl);
+    ctl.type = src[3 * GS_NW];
+    ctl.back_calc = src[3 * GS_NW + 2] != 0;
+    ctl.q = tab + src[3 * GS_NW + 1];
+    ctl.j = -1;
+    if (has_ctl && (ctl.type < GS_CTL_KW2 || ctl.type > GS_CTL_PI_DAMPER)) return -1;
+    if (has_ctl && ctl.type != GS_CTL_KW2) ctl.integral = ctl.q[6];
+    GS_FN(prepare)(p, pp);
+    GS_FN(rotations)(pp, 0.5 * h, rot);
+    GS_FN(phasors)(t0, pp, ph0);
+    GS_FN(excite_rhs)(t0, ph0, pp, e0);
+    if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    for (n = 0; n < n_steps; ++n) {
+        const double t = t0 + (double)n * h;
+        if (n % GS_RESYNC == 0 && n > 0) {
+            GS_FN(phasors)(t, pp, ph0);
+            GS_FN(excite_rhs)(t, ph0, pp, e0);
+        }
+        GS_FN(rotate)(ph0, rot, phh);
+        GS_FN(excite_rhs)(t + 0.5 * h, phh, pp, eh);
+        GS_FN(rotate)(phh, rot, ph1);
+        GS_FN(excite_rhs)(t + h, ph1, pp, e1);
+        if (has_ctl) cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
+        GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
+        GS_FN(sources_at)(src, tab, cur, t + 0.5 * h, cmd, wsh);
+        GS_FN(sources_at)(src, tab, cur, t + h, cmd, ws1);
+        if (wout && n % every == 0) {
+            double *wr = wout + (n / every) * GS_NW;
+            GS_FN(w_core)(x, pp, e0, wr);
+            for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws0[k];
+        }
+        GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
+        if (!GS_FN(finite)(x)) return n;
+        swap = ph0; ph0 = ph1; ph1 = swap;
+        swap = e0; e0 = e1; e1 = swap;
+        if (out && (n + 1) % every == 0) {
+            memcpy(out + row * GS_NX, x, sizeof(double) * GS_NX);
+            ++row;
+        }
+    }
+    if (wout && n_steps % every == 0) {
+        /* the last row: the inputs at t0 + n_steps h, as at the start of one more step */
+        const double t = t0 + (double)n_steps * h;
+        double *wr = wout + (n_steps / every) * GS_NW;
+        if (has_ctl) cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
+        GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
+        GS_FN(w_core)(x, pp, e0, wr);
+        for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws0[k];
     }
     return n_steps;
 }

@@ -9,27 +9,32 @@ import sympy as sp
 
 from ..lagrange import EquationsOfMotion, state_symbols
 from ..physics import Options
-from ..symbols import COORDS4, P, t
+from ..symbols import COORDS4, P, W, t
 from .equations import acceleration_on_left, ddt, eq7_reading, mesh_reading
 from .notation import COEF, K_m, S, T_m, T_t, e_i, r1, w_i
 from .repairs import apply_repairs, switch_symbols
 from .transcription import Transcription, transcription
 
 
-def _loads(tr: Transcription, opts: Options) -> dict[sp.Basic, sp.Expr]:
-    """K_m(t), T_t(t), T_m(t), e_i(t) from eqs. (1), (3), (5), (2) under the options."""
+def _loads(tr: Transcription, opts: Options, inputs: bool = False) -> dict[sp.Basic, sp.Expr]:
+    """K_m(t), T_t(t), T_m(t), e_i(t) from eqs. (1), (3), (5), (2) under the options; with
+    ``inputs`` T_t (or the wind speed of eq. 4) and T_m are the input symbols."""
     E = tr.equations
-    tt = E["3"].rhs
+    tt = W["T_t"] if inputs and opts.turbine == "constant" else E["3"].rhs
     if opts.turbine == "aero":
         # eq. (4) with r1 read as the blade radius and the same regularisation near θ̇1 = 0 as
         # lagrange (the printed eq. 4 is singular at θ̇1 = 0; omega_reg = 0 gives it back)
         d1 = S["theta1_dot"]
         t1 = E["4"].rhs.xreplace({r1: P["R_blade"]}).xreplace(
             {d1: sp.sqrt(d1**2 + P["omega_reg"] ** 2)})
+        if inputs:
+            t1 = t1.xreplace({P["v_wind"]: W["v_wind"]})
         tt = tt.xreplace({P["T_1"]: t1})
     tm = E["5"].rhs
     if opts.generator == "position":
         tm = tm.xreplace({t: S["theta4"]})
+    if inputs:
+        tm = W["T_m"]
     return {K_m(t): E["1"].rhs, T_t(t): tt, T_m(t): tm,
             e_i(t): E["2"].rhs.xreplace({w_i: 2 * sp.pi * P["f_e"]})}
 
@@ -42,12 +47,13 @@ def _u4(tr: Transcription) -> sp.Expr:
 
 
 @functools.lru_cache(maxsize=32)
-def _gear4_paper_cached(tr: Transcription, opts: Options, switches: bool) -> EquationsOfMotion:
+def _gear4_paper_cached(tr: Transcription, opts: Options, switches: bool,
+                        inputs: bool = False) -> EquationsOfMotion:
     sw = switch_symbols()
     if switches:
         tr = apply_repairs(tr, sw)
     q, qd = state_symbols(COORDS4.names)
-    loads = _loads(tr, opts)
+    loads = _loads(tr, opts, inputs)
     u_expr = _u4(tr).xreplace(loads)
     u_dot = ddt(u_expr)
     how = opts.mesh_damping
@@ -70,7 +76,7 @@ def _gear4_paper_cached(tr: Transcription, opts: Options, switches: bool) -> Equ
 
 
 def gear4_paper(tr: Transcription | None = None, opts: Options = Options(),
-                switches: bool = True) -> EquationsOfMotion:
+                switches: bool = True, inputs: bool = False) -> EquationsOfMotion:
     """The ``gear4-paper`` variant: eqs. (16)–(19) as printed, as an explicit ODE.
 
     The one unavoidable repair is made (eq. 19's left side is θ̈4). ``u`` is eq. (7) with the
@@ -78,8 +84,9 @@ def gear4_paper(tr: Transcription | None = None, opts: Options = Options(),
     ``opts.mesh_damping="gated"`` and as ``u̇`` for ``"always"``; ``K_m, T_t, T_m`` are eqs. (1),
     (3), (5). Every other printed error is kept behind a switch symbol (:data:`REPAIRS`,
     ``err_*``: 1 = as printed, 0 = repaired); with all switches 0 the right-hand side equals
-    ``lagrange.gear4(opts)``. ``switches=False`` returns the purely printed model.
+    ``lagrange.gear4(opts)``. ``switches=False`` returns the purely printed model. With
+    ``inputs`` the loads T_t (or eq. 4's wind speed) and T_m are the input symbols.
 
     The form is explicit: ``mass_matrix`` is the identity and ``forcing`` the accelerations.
     """
-    return _gear4_paper_cached(tr or transcription(), opts, switches)
+    return _gear4_paper_cached(tr or transcription(), opts, switches, inputs)

@@ -26,7 +26,16 @@ arrays written to are caller-owned and C-contiguous):
 ``rk4_ensemble(t0, h, n, every, X, P, out, status, n_threads)``  many members at once
 ``monodromy(t0, period, n, x, p)``             state after one period and the monodromy
                                                matrix of the variational equations
-``casadi_functions()``            the CasADi functions (``rhs``, ``jac_x``, ``jac_p``, ``out``)
+``casadi_functions()``            the CasADi functions (``rhs``, ``jac_x``, ``jac_p``, ``out``,
+                                  and the input forms ``rhs_in`` … ``inputs_builtin``)
+``inputs_builtin(t, x, p)``       the built-in signals of the model inputs w, shape (nw,)
+``rhs_in(t, x, w, p)``            dx/dt with the inputs w in place of their built-in signals
+``jac_in``, ``jacw_in``           ∂(dx/dt)/∂x (nx, nx) and ∂(dx/dt)/∂w (nx, nw) at fixed w
+``out_in``, ``outputs_in``        the outputs with inputs (one point; along a trajectory)
+``rk4_in(t0, h, n, every, x, p, sources, out, wout)``  RK4 with every input from its source
+                                  (built-in, constant, table, built-in controller; see
+                                  :class:`Sources`); ``wout`` receives the inputs at the
+                                  stored rows
 ================================  ==========================================================
 """
 
@@ -34,6 +43,7 @@ from __future__ import annotations
 
 import os
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -41,10 +51,29 @@ import numpy as np
 
 from ..errors import ModelError
 
-__all__ = ["Backend", "BACKENDS", "choose", "open_backend"]
+__all__ = ["Backend", "BACKENDS", "Sources", "choose", "open_backend"]
 
 #: backend names, in the order ``auto`` tries them
 BACKENDS = ("c", "casadi")
+
+
+@dataclass(frozen=True)
+class Sources:
+    """The input sources of one RK4 run, flattened as the C loop takes them.
+
+    ``src`` (int64, ``3 (nw + 1)``): per input ``k`` the triple (kind, offset into ``tab``,
+    number of intervals) with kind 0 built-in, 1 constant (value ``tab[offset]``), 2 table
+    (``n + 1`` breakpoints then ``n × 4`` local coefficients from ``tab[offset]``), 3 the
+    built-in controller; then (controller type 0 none, 1 kw2, 2 pi, 3 pi+damper, offset of its
+    parameters in ``tab``, anti-windup 0 conditional / 1 back-calculation). ``tab`` (float64)
+    holds the data. ``tables`` and ``controller`` keep the Python objects (the CasADi loop
+    evaluates those, the C loop the flat arrays).
+    """
+
+    src: np.ndarray
+    tab: np.ndarray
+    tables: tuple[Any, ...] = ()
+    controller: Any = None
 
 
 class Backend(ABC):
@@ -68,6 +97,7 @@ class Backend(ABC):
         self.nx = int(entry["nx"])
         self.np = int(entry["np"])
         self.ny = len(entry["outputs"])
+        self.nw = len(entry.get("inputs", ()))
         self._ca: dict[str, Any] | None = None
 
     def __repr__(self) -> str:
@@ -79,7 +109,8 @@ class Backend(ABC):
         if self._ca is None:
             from .casadi import load_functions
 
-            self._ca = load_functions(self.directory / f"{self.prefix}.casadi")
+            self._ca = load_functions(self.directory / f"{self.prefix}.casadi",
+                                      len(self.entry.get("casadi_functions", ())) or 4)
         return self._ca
 
     def jac_p(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -16,18 +16,18 @@ import numpy as np
 
 from .. import _manifest
 from ..errors import BuildError, ModelError
-from . import Backend
+from . import Backend, Sources
 
 __all__ = ["ABI_VERSION", "CBackend", "ptr"]
 
 #: the version of the generated C ABI this runtime speaks (``<V>_ABI_VERSION`` in the headers)
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _I64P = ctypes.POINTER(ctypes.c_int64)
 _CTYPES: dict[str, Any] = {
     "void": None, "double": ctypes.c_double, "int64_t": ctypes.c_int64,
-    "double *": _DP, "const double *": _DP, "int64_t *": _I64P,
+    "double *": _DP, "const double *": _DP, "int64_t *": _I64P, "const int64_t *": _I64P,
 }
 
 
@@ -123,6 +123,48 @@ class CBackend(Backend):
         u = np.empty(len(x))
         self.cfunc("mesh_u_n")(len(x), t0, h, ptr(x), ptr(p), ptr(u))
         return u
+
+    # ------------------------------------------------------------------ model inputs
+    def inputs_builtin(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        w = np.empty(self.nw)
+        self.cfunc("inputs_builtin")(t, ptr(x), ptr(p), ptr(w))
+        return w
+
+    def rhs_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        dx = np.empty(self.nx)
+        self.cfunc("rhs_in")(t, ptr(x), ptr(w), ptr(p), ptr(dx))
+        return dx
+
+    def jac_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        J = np.empty((self.nx, self.nx))
+        self.cfunc("jac_in")(t, ptr(x), ptr(w), ptr(p), ptr(J))
+        return J
+
+    def jacw_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        B = np.empty((self.nx, self.nw))
+        self.cfunc("jacw_in")(t, ptr(x), ptr(w), ptr(p), ptr(B))
+        return B
+
+    def out_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        y = np.empty(self.ny)
+        self.cfunc("out_in")(t, ptr(x), ptr(w), ptr(p), ptr(y))
+        return y
+
+    def outputs_in(self, t: np.ndarray, x: np.ndarray, w: np.ndarray,
+                   p: np.ndarray) -> np.ndarray:
+        y = np.empty((len(t), self.ny))
+        self.cfunc("out_in_n")(len(t), ptr(t), ptr(x), ptr(w), ptr(p), ptr(y))
+        return y
+
+    def rk4_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+               p: np.ndarray, sources: Sources, out: np.ndarray | None,
+               wout: np.ndarray | None) -> int:
+        done = int(self.cfunc("rk4_in")(t0, h, n_steps, every, ptr(x), ptr(p),
+                                        ptr(sources.src), ptr(sources.tab), ptr(out),
+                                        ptr(wout)))
+        if done < 0:
+            raise ModelError(f"{self.prefix}_rk4_in refused its source description")
+        return done
 
     # ------------------------------------------------------------------ integration
     def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,

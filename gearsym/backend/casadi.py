@@ -25,15 +25,17 @@ _CHUNK = 1000
 
 
 @functools.lru_cache(maxsize=32)
-def load_functions(path: Path) -> dict[str, Any]:
-    """The CasADi functions serialised in ``path`` (``rhs``, ``jac_x``, ``jac_p``, ``out``)."""
+def load_functions(path: Path, count: int = 4) -> dict[str, Any]:
+    """The ``count`` CasADi functions serialised in ``path`` (``rhs``, ``jac_x``, ``jac_p``,
+    ``out``, then the input forms ``rhs_in``, ``jac_x_in``, ``jac_w_in``, ``out_in``,
+    ``inputs_builtin``; the manifest's ``casadi_functions`` lists them)."""
     import casadi as ca
 
     if not path.is_file():
         raise ModelError(f"CasADi artifact missing: {path}")
     d = ca.FileDeserializer(str(path))
     out = {}
-    while len(out) < 4:
+    while len(out) < count:
         try:
             f = d.unpack()
         except RuntimeError:
@@ -71,6 +73,31 @@ class CasadiBackend(Backend):
     def mesh_u(self, t0: float, h: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
         t = t0 + h * np.arange(len(x))
         return self.outputs(t, x, p)[:, self.entry["outputs"].index("u")]
+
+    # ------------------------------------------------------------------ model inputs
+    def _call(self, name: str, *args: Any) -> np.ndarray:
+        return np.asarray(self.casadi_functions()[name](*args), dtype=float)
+
+    def inputs_builtin(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("inputs_builtin", t, x, p).ravel()
+
+    def rhs_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("rhs_in", t, x, w, p).ravel()
+
+    def jac_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("jac_x_in", t, x, w, p).reshape(self.nx, self.nx)
+
+    def jacw_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("jac_w_in", t, x, w, p).reshape(self.nx, self.nw)
+
+    def out_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("out_in", t, x, w, p).ravel()
+
+    def outputs_in(self, t: np.ndarray, x: np.ndarray, w: np.ndarray,
+                   p: np.ndarray) -> np.ndarray:
+        n = len(t)
+        f = self.casadi_functions()["out_in"].map(n)
+        return np.asarray(f(t[None, :], x.T, w.T, np.repeat(p[:, None], n, 1)), dtype=float).T
 
     # ------------------------------------------------------------------ integration
     def _loop(self, kind: str, h: float, every: int) -> Any:
