@@ -49,15 +49,20 @@ class Run:
     success : bool
         False when the run stopped early (``message`` says why).
     stats : dict
-        integrator statistics (steps, events, wall time, …).
+        integrator statistics (steps, events, wall time, …); ``stats["inputs"]`` the
+        provenance of the model inputs of a run driven by input sources.
+    w : ndarray, shape (n, nw), or None
+        the model inputs (``model.input_names``) the run saw at its samples, when it was
+        driven by input sources (the outputs are then evaluated with them).
     """
 
     def __init__(self, t: np.ndarray, x: np.ndarray, model: Model | ModelRef, params: Params,
                  method: str = "rk4", dt: float = float("nan"), success: bool = True,
                  message: str = "", stats: dict[str, Any] | None = None,
-                 u_steps: np.ndarray | None = None) -> None:
+                 u_steps: np.ndarray | None = None, w: np.ndarray | None = None) -> None:
         self.t = t
         self.x = x
+        self.w = w
         if isinstance(model, Model):
             self._model: Model | None = model
             self.model_ref = model.ref
@@ -100,13 +105,25 @@ class Run:
     # ------------------------------------------------------------------ signals
     def _outputs(self) -> dict[str, np.ndarray]:
         if self._signals is None:
-            self._signals = self.model.outputs(self.t, self.x, self.p) if len(self.t) else {}
+            m = self.model
+            if not len(self.t):
+                self._signals = {}
+            elif self.w is None:
+                self._signals = m.outputs(self.t, self.x, self.p)
+            else:  # the outputs with the inputs the run saw
+                y = m.backend.outputs_in(np.ascontiguousarray(self.t),
+                                         np.ascontiguousarray(self.x),
+                                         np.ascontiguousarray(self.w), self.p)
+                self._signals = {n: y[:, i].copy() for i, n in enumerate(m.output_names)}
         return self._signals
 
     @property
     def signal_names(self) -> tuple[str, ...]:
-        """Every signal :meth:`signal` knows: states, model outputs and ``contact``."""
-        return tuple(self.state_names) + tuple(self.model.output_names) + ("contact",)
+        """Every signal :meth:`signal` knows: states, model outputs, ``contact`` and, for a run
+        driven by input sources, its inputs."""
+        extra = () if self.w is None else tuple(n for n in self.model.input_names
+                                                if n not in self.model.output_names)
+        return tuple(self.state_names) + tuple(self.model.output_names) + ("contact",) + extra
 
     def signal(self, name: str) -> np.ndarray:
         """A state column, a model output (``u``, ``mesh_force``, …) or ``contact`` (+1/0/−1)."""
@@ -118,6 +135,8 @@ class Run:
             return contact_state(self.signal("u"), self.params["sigma"])
         if name in self.model.output_names:
             return self._outputs()[name]
+        if self.w is not None and name in self.model.input_names:
+            return self.w[:, self.model.input_names.index(name)]
         raise InputError(f"unknown signal {name!r} (known: {', '.join(self.signal_names)})")
 
     @property
@@ -191,6 +210,8 @@ class Run:
         with atomic_write(path) as tmp:
             if path.suffix == ".npz":
                 extra = {} if steps is None else {"u_steps": steps[1]}
+                if self.w is not None:
+                    extra["w"] = self.w
                 np.savez_compressed(tmp, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
             else:
                 with open(tmp, "w", newline="") as fh:
@@ -264,6 +285,7 @@ def load_run(path: str | Path) -> Run:
                 meta = json.loads(str(z["meta"]))
                 t, x = z["t"], z["x"]
                 u_steps = z["u_steps"] if "u_steps" in z.files else None
+                w = z["w"] if "w" in z.files else None
         elif path.suffix == ".csv":
             with open(path) as fh:
                 first = fh.readline()
@@ -272,7 +294,7 @@ def load_run(path: str | Path) -> Run:
                 meta = json.loads(first[len("# gearsym run "):])
                 data = np.loadtxt(fh, delimiter=",", skiprows=1, ndmin=2)
             t, x = data[:, 0], data[:, 1:]
-            u_steps = None
+            u_steps = w = None
         else:
             raise InputError(f"cannot read {path.name!r}: use a .npz or .csv file")
         ref, values = _model_from_meta(meta)
@@ -288,7 +310,7 @@ def load_run(path: str | Path) -> Run:
         raise InputError(f"cannot read run {path}: inconsistent shapes t {t.shape}, x {x.shape}")
     run = Run(t, x, ref, params, meta.get("method", "rk4"), meta.get("dt", float("nan")),
               meta.get("success", True), meta.get("message", ""), meta.get("stats", {}),
-              u_steps=u_steps)
+              u_steps=u_steps, w=w)
     run.state_names = tuple(meta["state_names"])
     return run
 

@@ -125,7 +125,9 @@ def _check_size(model: Model, n_steps: int, every: int, members: int = 1,
 
 def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 0.01,
              every: int = 10, x0: Any = None, t0: float = 0.0, method: str = "rk4",
-             rtol: float = 1e-10, atol: float = 1e-12, force: bool = False) -> Run:
+             rtol: float = 1e-10, atol: float = 1e-12, force: bool = False,
+             inputs: Mapping[str, Any] | None = None, controller: Any = None,
+             control_interval: float | None = None) -> Run:
     """Integrate ``model`` from ``t0`` to ``t_end``.
 
     Parameters
@@ -149,10 +151,27 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     force
         run even when the estimated memory exceeds what the machine has available
         (:mod:`gearsym.limits`).
+    inputs
+        sources of the model inputs (``model.input_names``: ``T_t`` or, with the aerodynamic
+        turbine, ``v_wind``; ``T_m``): name -> a
+        :class:`~gearsym.inputs.PiecewisePolynomial` (it must cover ``[t0, t_end]``), a
+        number, or ``"builtin"`` (the default). An input replaces its whole built-in signal
+        (``T_t``: T_1, T_0, f_i unused; ``T_m``: T_m0, T_j, w_j unused; ``v_wind``: the
+        parameter v_wind unused, the gust T_0 sin(2 pi f_i t) stays in T_t).
+    controller
+        drives ``T_m``: a built-in :class:`~gearsym.inputs.controllers.Controller` (or its
+        parameter mapping with ``type``), run inside the compiled loop, or a Python
+        ``callable(t, y) -> {"T_m": value}`` (``y``: the states by name), run once per control
+        interval from Python (:mod:`gearsym.driven`).
+    control_interval
+        the controller's sampling interval [s] (default: the controller's ``dt``; required for
+        a Python callable, a whole number of steps).
 
     Returns
     -------
     Run
+        with inputs: ``run.w`` and ``run.signal("T_m")`` the inputs seen at the samples,
+        ``run.stats["inputs"]`` their provenance (:func:`gearsym.driven.replay`).
 
     Raises
     ------
@@ -169,8 +188,21 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     p = model.pack(params if isinstance(params, np.ndarray) else ps)
     x = _x0(model, x0)
     _check_aero(model, p, x)
+    plan = None
+    if inputs is not None or controller is not None:
+        from .inputs.sources import resolve
+
+        plan = resolve(model.input_names, inputs, controller, control_interval, float(t0),
+                       float(t0) + n_steps * float(dt), float(dt))
+        if not plan.all_builtin and method != "rk4":
+            raise InputError(f"input sources and controllers run with method 'rk4', not "
+                             f"{method!r}")
     t_start = time.perf_counter()
-    if method in ("rk4", "rk4-events"):
+    if plan is not None and not plan.all_builtin:
+        from .driven import fixed_step_in
+
+        run = fixed_step_in(model, ps, p, x, float(t0), float(dt), n_steps, every, plan)
+    elif method in ("rk4", "rk4-events"):
         run = _fixed_step(model, ps, p, x, t0, dt, n_steps, every, method)
     else:
         run = _adaptive(model, ps, p, x, t0, dt, _sample_steps(n_steps, every), method,

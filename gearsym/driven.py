@@ -1,0 +1,149 @@
+"""Fixed-step runs driven by input sources: measured loads, wind, controllers.
+
+:func:`gearsym.simulate` hands a run whose ``inputs``/``controller`` are not all built in to
+:func:`fixed_step_in`. Open-loop sources (constants, tables) and the built-in controllers
+(``kw2``, ``pi``, ``pi+damper``) run inside one call of the compiled loop ``<v>_rk4_in``: every
+RK4 stage time's inputs come from their sources (tables with the rule and Horner order of
+:class:`~gearsym.inputs.PiecewisePolynomial`, so C and Python give the same bits), the
+controller samples the generator speed at the start of the step that reaches each control
+instant and holds its command (zero-order hold), as the Python references of
+:mod:`gearsym.inputs.controllers` do. A Python callable ``controller(t, y) -> {"T_m": …}`` runs
+in a Python loop: one compiled call per control interval, the state carried over, ``y`` the
+states by name at the control instant; its cost is one Python call plus one C call (a few
+microseconds) per control interval on top of the steps.
+
+The run records the inputs it saw at its samples (``run.w``, ``run.signal("T_m")``) and their
+provenance (``run.stats["inputs"]``: tables with their data and digest, constants, the
+controller's parameters); :func:`replay` runs a recorded run again from that record.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+from .inputs.sources import InputPlan
+from .inputs.table import PiecewisePolynomial
+from .model import Model
+from .params import Params
+from .run import Run
+
+__all__ = ["fixed_step_in", "replay"]
+
+
+def _steps_stored(n_steps: int, every: int) -> np.ndarray:
+    idx = np.arange(0, n_steps + 1, every)
+    return idx if idx[-1] == n_steps else np.append(idx, n_steps)
+
+
+def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0: float,
+                 dt: float, n_steps: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """Every state and input of a run with a Python controller (one C call per interval)."""
+    per = int(round(plan.control_interval / dt))
+    out = np.empty((n_steps + 1, model.nx))
+    wout = np.empty((n_steps + 1, model.nw))
+    out[0] = x
+    ctl = plan.controller
+    done = 0
+    while done < n_steps:
+        t = t0 + done * dt
+        cmd = ctl(t, dict(zip(model.state_names, map(float, x), strict=True)))
+        if not isinstance(cmd, dict) or "T_m" not in cmd:
+            raise InputError(f"the controller returned {cmd!r:.60}; expected a dict with 'T_m'")
+        m = min(per, n_steps - done)
+        buf = np.empty((m + 1, model.nx))
+        wb = np.empty((m + 1, model.nw))
+        k = model.backend.rk4_in(t, dt, m, 1, x, p, plan.flat(held=cmd), buf, wb)
+        out[done + 1: done + 1 + k] = buf[1: k + 1]
+        wout[done: done + k + (k == m)] = wb[: k + (k == m)]
+        if k < m:
+            return done + k, out[: done + k + 1], wout[: done + k + 1]
+        done += m
+    return n_steps, out, wout
+
+
+def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
+                  dt: float, n_steps: int, every: int, plan: InputPlan) -> Run:
+    """RK4 of ``n_steps`` steps from ``x`` with the sources of ``plan``; samples every
+    ``every``-th step and the last one (as :func:`gearsym.simulate`)."""
+    idx = _steps_stored(n_steps, every)
+    stats: dict[str, Any] = {"n_steps": n_steps, "inputs": plan.provenance()}
+    xw = x.copy()
+    if plan.python_controller:
+        done, out, wout = _python_loop(model, plan, p, xw, t0, dt, n_steps)
+        xw = out[-1].copy()
+        k = 1
+    else:
+        k = 1 if (n_steps + 1) * model.nx * 8 <= 256 * 2**20 else every
+        rows = n_steps // k + 1 + (n_steps % k > 0)
+        out = np.empty((rows, model.nx))
+        wout = np.empty((rows, model.nw))
+        done = model.backend.rk4_in(t0, dt, n_steps, k, xw, p, plan.flat(), out, wout)
+        if k > 1 and done >= n_steps and n_steps % k:
+            # the final state, after the last whole stride; its inputs as the loop sees them
+            out[-1] = xw
+            wout[-1] = _inputs_at(model, plan, t0 + n_steps * dt, xw, p, wout)
+    finished = done >= n_steps
+    if k == 1:
+        steps = idx[idx <= done]
+        x_out, w_out = out[steps], wout[steps]
+    else:
+        steps = idx[idx <= (done if finished else done - done % every)]
+        x_out, w_out = out[: len(steps)], wout[: len(steps)]
+    t = t0 + dt * steps
+    if not finished:
+        from .simulation import _divergence
+
+        raise _divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, "rk4", dt)
+    u_steps = model.backend.mesh_u(t0, dt, out, p) if k == 1 else None
+    return Run(t, x_out, model, params, "rk4", dt, stats=stats, u_steps=u_steps, w=w_out)
+
+
+def _inputs_at(model: Model, plan: InputPlan, t: float, x: np.ndarray, p: np.ndarray,
+               wout: np.ndarray) -> np.ndarray:
+    """The inputs at (t, x) outside the loop: built-in, constant, table; a controller's held
+    command is the last one the loop recorded."""
+    w = model.backend.inputs_builtin(t, x, p)
+    for k, name in enumerate(model.input_names):
+        s = plan.sources[name]
+        if isinstance(s, PiecewisePolynomial):
+            w[k] = s(t)
+        elif isinstance(s, float):
+            w[k] = s
+        elif s == "controller":
+            w[k] = wout[-2, k]
+    return w
+
+
+def replay(run: Run, **overrides: Any) -> Run:
+    """Run a recorded run again: its model, parameters, span, step, sampling, first state
+    and, from ``run.stats["inputs"]``, its input sources and built-in controller (a Python
+    controller cannot be recorded: pass ``controller=`` again). ``overrides`` are passed to
+    :func:`gearsym.simulate`."""
+    from .simulation import simulate
+
+    rec = run.stats.get("inputs") or {}
+    inputs: dict[str, Any] = {}
+    controller = None
+    control_interval = None
+    for name, r in rec.items():
+        src = r.get("source")
+        if src == "table":
+            inputs[name] = PiecewisePolynomial.from_dict(r["table"])
+        elif src == "constant":
+            inputs[name] = float(r["value"])
+        elif src == "controller":
+            c = r.get("controller", {})
+            if "type" not in c:
+                raise InputError("the run was driven by a Python controller: pass "
+                                 "controller= to replay it")
+            controller = c
+            control_interval = r.get("control_interval")
+    every = int(round((run.t[1] - run.t[0]) / run.dt)) if len(run.t) > 1 else 1
+    kw: dict[str, Any] = {"t_end": float(run.t[-1]), "dt": run.dt, "every": every,
+                          "x0": run.x[0], "t0": float(run.t[0]), "inputs": inputs or None,
+                          "controller": controller, "control_interval": control_interval}
+    kw.update(overrides)
+    return simulate(run.model, run.params, **kw)
