@@ -140,7 +140,9 @@ def rk4_tangent_step(rhs: VectorField, jac: VectorField, dt: float) -> TangentSt
         raise InputError(f"dt must be a positive finite number, got {dt!r}")
     h = float(dt)
 
-    def step(t: float, x: np.ndarray, Q: np.ndarray, interval: float) -> tuple[np.ndarray, np.ndarray]:
+    def step(
+        t: float, x: np.ndarray, Q: np.ndarray, interval: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         n = _whole(interval / h, "the renormalisation interval / dt")
         x = np.array(x, dtype=float)
         Q = np.array(Q, dtype=float)
@@ -272,8 +274,12 @@ class LyapunovResult:
         else:
             fig = ax.figure
         for i in range(self.running.shape[1]):
-            ax.plot(self.times, self.running[:, i], lw=1.0,
-                    label=f"λ{i + 1} = {self.exponents[i]:.4g} ± {self.stderr[i]:.2g}")
+            ax.plot(
+                self.times,
+                self.running[:, i],
+                lw=1.0,
+                label=f"λ{i + 1} = {self.exponents[i]:.4g} ± {self.stderr[i]:.2g}",
+            )
         ax.axhline(0.0, color="0.6", lw=0.6)
         ax.set_xlabel("t")
         ax.set_ylabel("running estimate [1/time]")

@@ -282,9 +282,7 @@ def stroboscopic_section(
     j0 = int(np.ceil((start - slack - t0) / period))
     j1 = int(np.floor((end + slack - t0) / period))
     if j1 < j0:
-        raise InputError(
-            f"no section time t0 + j*T in [{start:.6g}, {end:.6g}] (T = {period:.6g})"
-        )
+        raise InputError(f"no section time t0 + j*T in [{start:.6g}, {end:.6g}] (T = {period:.6g})")
     ts = t0 + period * np.arange(j0, j1 + 1)
     dt = _uniform_step(tt)
     steps = None if dt is None else _on_grid(period / dt)

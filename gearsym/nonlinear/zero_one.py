@@ -126,7 +126,7 @@ def _msd(phi: np.ndarray, c: np.ndarray, n_cut: int) -> np.ndarray:
     cum = np.concatenate([np.zeros((c.size, 1)), np.cumsum(a, axis=1)], axis=1)
     n = np.arange(1, n_cut + 1)
     # Σ_{j=1}^{N-n} |z(j+n)|² + |z(j)|²
-    squares = (cum[:, N] [:, None] - cum[:, n]) + cum[:, N - n]
+    squares = (cum[:, N][:, None] - cum[:, n]) + cum[:, N - n]
     nfft = 1 << int(np.ceil(np.log2(2 * N)))
     Z = np.fft.fft(z, nfft, axis=1)
     cross = np.fft.ifft(np.abs(Z) ** 2, axis=1)[:, 1 : n_cut + 1]  # Σ_j z(j+n) conj z(j)
