@@ -398,7 +398,8 @@ def lyapunov_spectrum(
     logs = np.empty((n_avg, m))
     t = float(t0)
     for k in range(n_transient + n_avg):
-        x, Q = step(t, x, Q, renorm)
+        with np.errstate(over="ignore", invalid="ignore"):  # non-finite is reported below
+            x, Q = step(t, x, Q, renorm)
         x, Q = np.asarray(x, dtype=float), np.asarray(Q, dtype=float)
         k_next = k + 1
         t_new = t0 + k_next * renorm
