@@ -35,6 +35,11 @@ _LAZY = {
     "campbell": "gearsym.linear",
     "model_floquet": "gearsym.linear",
     "mac_matrix": "gearsym.mac",
+    "lyapunov_spectrum": "gearsym.nonlinear.lyapunov",
+    "largest_lyapunov": "gearsym.nonlinear.lyapunov",
+    "zero_one_test": "gearsym.nonlinear.zero_one",
+    "stroboscopic_section": "gearsym.nonlinear.poincare",
+    "classify_response": "gearsym.nonlinear.classify",
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]
