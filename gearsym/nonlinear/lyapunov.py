@@ -43,9 +43,11 @@ evaluated at the crossing point. Integrating the variational equations with the 
 - A *continuous* piecewise-linear force — the backlash stiffness ``K_m f(u)`` with
   ``f(u) = u ∓ σ`` outside the gap and 0 inside — has ``f⁺ = f⁻``, so ``S = I``: the Jacobian
   jumps, the tangent dynamics need no correction, and the exponents are right. Fixed-step RK4
-  stepping over the kink is, however, only first-order accurate there (the state's local
-  error is ``O(h²)`` at each crossing step, and so is the tangent's), which biases the
-  exponents by ``O(h)`` times the crossing rate instead of ``O(h⁴)``.
+  stepping over the kink is, however, of low order there: in a step over the kink the
+  state's local error is ``O(h²)`` (``f`` is continuous, its derivative jumps) and the
+  tangent's ``O(h)`` (its field ``J Q`` itself jumps; the size depends on where in the step
+  the crossing falls), which biases the exponents by about ``h`` times the crossing rate
+  instead of ``O(h⁴)``.
 - *Gated* mesh damping ``C_m d/dt f(u)`` (zero in the gap) makes the acceleration jump by
   ``∓M⁻¹ g C_m u̇`` at a crossing (``g = ∂u/∂q``, ``u̇`` the total rate, including the
   transmission error's). With ``n = (g, 0)`` and ``nᵀ f⁻ + ∂h/∂t = u̇`` the rate cancels:
