@@ -237,6 +237,8 @@ def test_bad_tangent_step_and_divergence() -> None:
         )
     with pytest.raises(InputError, match="renorm is required"):
         lyapunov_spectrum(None, None, [1.0], t_end=1.0, tangent_step=lambda t, x, Q, h: (x, Q))
+    with pytest.raises(InputError, match="must return shapes"):
+        lyapunov_spectrum(lambda t, x: x[:1], lambda t, x: np.eye(2), [1.0, 1.0], dt=0.1, t_end=1.0)
     with pytest.raises(InputError, match="rhs and jac"):
         lyapunov_spectrum(None, None, [1.0], dt=0.1, t_end=1.0)
     with pytest.raises(SimulationError, match="non-finite"):  # x' = x², blows up at t = 1

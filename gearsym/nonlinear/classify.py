@@ -14,7 +14,9 @@ Decision rule (in this order; the first that applies gives the label):
    attractor's extent, max-norm) for every ``j``, with the smallest such ``k ≤ max_period``
    (and ``k ≤`` half the number of section points). The section is the direct, geometric
    evidence, so a disagreeing exponent or ``K`` does not overturn it; it is listed in
-   ``conflicts`` (a long chaotic transient, too short a run for the statistics).
+   ``conflicts`` (a long chaotic transient, too short a run for the statistics). The
+   complete-linkage count of distinct points (sections of up to 4096 points) is reported
+   as a cross-check; a count below ``k`` (orbit points closer than ``rtol``) is a note.
 3. **chaotic** or **quasi-periodic** — the section does not recur. With an exponent: chaotic
    iff ``λ_1 > λ_tol = max(lyap_atol, 3·stderr)`` (``lyap_atol`` = 1e-3 per unit time;
    ``stderr`` the result's block standard error, 0 for a bare number); the exponent comes

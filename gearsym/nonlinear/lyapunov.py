@@ -98,7 +98,8 @@ __all__ = [
 
 VectorField = Callable[[float, np.ndarray], np.ndarray]
 #: ``tangent_step(t, x, Q, interval) -> (x_new, Q_new)``: advance the state ``x`` (n,) and the
-#: tangent vectors ``Q`` (n, m) from ``t`` to ``t + interval``; must not modify its inputs.
+#: tangent vectors ``Q`` (n, m) from ``t`` to ``t + interval``. Both are C-contiguous float64
+#: arrays that the caller does not reuse: a step may advance them in place and return them.
 TangentStep = Callable[[float, np.ndarray, np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 
 #: at most this many points of the running estimate go into ``to_dict``
@@ -173,7 +174,7 @@ def _qr_positive(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Reduced QR with ``diag R ≥ 0`` (columns of Q and rows of R flipped where needed)."""
     q, r = np.linalg.qr(Q)
     s = np.where(np.diag(r) < 0.0, -1.0, 1.0)
-    return q * s, np.abs(np.diag(r))
+    return np.ascontiguousarray(q * s), np.abs(np.diag(r))
 
 
 @dataclass(frozen=True)
@@ -377,6 +378,12 @@ def lyapunov_spectrum(
             raise InputError("rhs and jac are required without a tangent_step")
         if dt is None:
             raise InputError("dt is required with the built-in RK4 tangent step")
+        f0 = np.shape(rhs(float(t0), x.copy()))
+        j0 = np.shape(jac(float(t0), x.copy()))
+        if f0 != (n,) or j0 != (n, n):
+            raise InputError(
+                f"rhs and jac must return shapes {(n,)} and {(n, n)}, got {f0} and {j0}"
+            )
         step = rk4_tangent_step(rhs, jac, dt)
         kind, h = "rk4", float(dt)
     else:

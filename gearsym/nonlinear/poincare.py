@@ -115,6 +115,9 @@ def count_distinct_points(
 ) -> int:
     """Number of distinct points: complete-linkage clusters of diameter ≤ ``rtol``.
 
+    Hierarchical clustering needs ``O(n²)`` memory and time: meant for sections of up to a
+    few thousand points.
+
     Parameters
     ----------
     points : ndarray, shape (n,) or (n, d)

@@ -195,7 +195,9 @@ def zero_one_test(
     if np.ptp(x) <= 1e-12 * scale or scale == 0.0:
         K_c = np.zeros(cs.size)
     else:
-        M = _msd(x, cs, n_cut)
+        # frequencies in chunks: the FFT work array of one chunk stays near 2**22 values
+        per = max(1, (1 << 22) // (1 << int(np.ceil(np.log2(2 * N)))))
+        M = np.concatenate([_msd(x, cs[i : i + per], n_cut) for i in range(0, cs.size, per)])
         n = np.arange(1, n_cut + 1)
         V = x.mean() ** 2 * (1.0 - np.cos(np.outer(cs, n))) / (1.0 - np.cos(cs))[:, None]
         D = M - V
