@@ -409,7 +409,7 @@ def lyapunov_spectrum(
     for k in range(n_transient + n_avg):
         with np.errstate(over="ignore", invalid="ignore"):  # non-finite is reported below
             x, Q = step(t, x, Q, renorm)
-        x, Q = np.asarray(x, dtype=float), np.asarray(Q, dtype=float)
+        x, Q = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(Q, dtype=float)
         k_next = k + 1
         t_new = t0 + k_next * renorm
         if x.shape != (n,) or Q.shape != (n, m):
