@@ -196,10 +196,11 @@ def test_non_autonomous_forced_oscillator() -> None:
 def test_result_to_dict_and_plot(tmp_path) -> None:
     A = np.diag([-1.0, -2.0])
     res = lyapunov_spectrum(
-        lambda t, x: A @ x, lambda t, x: A, [1.0, 1.0], dt=0.01, t_end=3000 * 0.1, renorm=0.1
+        lambda t, x: A @ x, lambda t, x: A, [1.0, 1.0], dt=0.05, t_end=1201 * 0.1, renorm=0.1
     )
     d = json.loads(json.dumps(res.to_dict()))
-    assert len(d["running_times"]) <= 500 and d["running_times"][-1] == pytest.approx(300.0)
+    assert len(res.times) == 1201 and len(d["running_times"]) == 401  # every third, last kept
+    assert d["running_times"][-1] == pytest.approx(120.1) and len(d["running"]) == 401
     assert d["exponents"] == res.exponents.tolist() and d["tangent_step"] == "rk4"
     ax = res.plot(path=str(tmp_path / "lyap.png"))
     assert len(ax.lines) == 3 and (tmp_path / "lyap.png").stat().st_size > 0

@@ -7,6 +7,10 @@ quasi-periodic one fills a closed curve, a chaotic one a fractal set. (For an au
 system a section at an arbitrary ``T`` tells periodic from quasi-periodic only when ``T`` is
 a multiple of the response period.)
 
+Components: pass those that stay bounded on the attractor — rates, the mesh deflection
+``u``, angle differences (shaft twists) — not the absolute angles of a rotating drivetrain,
+which grow without bound and never recur.
+
 Sampling: the record ``(t, x)`` needs strictly increasing times.
 
 - ``"exact"`` — when the grid is uniform (step ``dt``), ``T`` is a whole multiple of ``dt``
