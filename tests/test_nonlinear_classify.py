@@ -6,7 +6,12 @@
 - quasi-periodic: x'' + 2x = cos t (undamped, frequencies 1 and √2), closed-form solution,
   λ1 from Benettin's algorithm (both exponents are 0);
 - chaotic: the logistic map at r = 3.97 (λ = ⟨log|r(1 − 2x)|⟩ > 0 along the orbit) and the
-  Lorenz attractor (trajectory by SciPy's DOP853, λ1 by Benettin's algorithm).
+  Lorenz attractor (trajectory by SciPy's DOP853, λ1 by Benettin's algorithm);
+- the forced Duffing oscillator x'' + 0.3 x' − x + x³ = γ cos 1.2t from (1, 0): period 2 at
+  γ = 0.28, 4 at 0.29, 5 at 0.37, chaos at 0.50 — the sequence given for these parameters
+  by D. W. Jordan and P. Smith, *Nonlinear Ordinary Differential Equations*, 4th ed.,
+  Oxford 2007 (reproduced in Wikipedia's article on the Duffing equation); the trajectory
+  by DOP853.
 """
 
 from __future__ import annotations
@@ -148,3 +153,35 @@ def test_conflicts_and_missing_evidence() -> None:
         classify_response(x)
     with pytest.raises(InputError, match="K must"):
         classify_response(sec, zero_one=2.0)
+
+
+@pytest.mark.parametrize(
+    "gamma, label, k",
+    [(0.28, "periodic", 2), (0.29, "periodic", 4), (0.37, "periodic", 5), (0.50, "chaotic", None)],
+)
+def test_forced_duffing_period_doubling_and_chaos(gamma: float, label: str, k: int | None) -> None:
+    w = 1.2
+    period = 2 * np.pi / w
+
+    def f(t, x):
+        return np.array([x[1], gamma * np.cos(w * t) - 0.3 * x[1] + x[0] - x[0] ** 3])
+
+    def jac(t, x):
+        return np.array([[0.0, 1.0], [1.0 - 3.0 * x[0] ** 2, -0.3]])
+
+    n, n_periods, n_discard = 10, 250, 100  # 10 samples a period: the section is exact
+    t = np.arange(n_periods * n + 1) * period / n
+    sol = solve_ivp(f, (0.0, t[-1]), [1.0, 0.0], method="DOP853", t_eval=t, rtol=1e-10, atol=1e-10)
+    x = sol.y.T
+    sec = stroboscopic_section(t, x, period, discard=n_discard * period)
+    assert sec.method == "exact" and len(sec.points) == n_periods - n_discard + 1
+    lyap = largest_lyapunov(
+        f, jac, x[n_discard * n], t0=t[n_discard * n], dt=period / 50, t_end=t[-1], renorm=period
+    )
+    K = zero_one_test(sec.points[:, 0])
+    res = classify_response(sec, largest_exponent=lyap, zero_one=K)
+    assert (res.label, res.period_multiple) == (label, k)
+    if label == "chaotic":
+        assert lyap.largest > 0.05 and K.K > 0.5 and res.conflicts == []
+    else:
+        assert lyap.largest < -0.02  # a stable forced response: no zero exponent
