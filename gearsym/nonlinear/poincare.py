@@ -7,6 +7,10 @@ quasi-periodic one fills a closed curve, a chaotic one a fractal set. (For an au
 system a section at an arbitrary ``T`` tells periodic from quasi-periodic only when ``T`` is
 a multiple of the response period.)
 
+Several excitations (the drivetrain has f_m, f_e, f_i and w_j): ``T`` must be a common
+period of all of them; with incommensurate excitation frequencies no response is periodic
+and the section of a regular one is a closed curve (quasi-periodic).
+
 Components: pass those that stay bounded on the attractor — rates, the mesh deflection
 ``u``, angle differences (shaft twists) — not the absolute angles of a rotating drivetrain,
 which grow without bound and never recur.
