@@ -30,7 +30,8 @@ from scipy.optimize import linear_sum_assignment
 
 from .errors import InputError
 
-__all__ = ["mac_matrix", "plot_mac", "track_modes", "tracking_mac", "reorder"]
+__all__ = ["mac_matrix", "pair_modes", "plot_mac", "track_modes", "track_sweep", "tracking_mac",
+           "reorder"]
 
 
 def _as_shapes(phi: Any, name: str) -> np.ndarray:
@@ -139,6 +140,130 @@ def plot_mac(
     return ax
 
 
+def pair_modes(
+    phi_a: np.ndarray,
+    phi_b: np.ndarray,
+    *,
+    weight: np.ndarray | None = None,
+    extra_cost: np.ndarray | None = None,
+    zero_shapes: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pair the modes of two sets by their shapes: the one MAC pairing of gearsym.
+
+    The Hungarian algorithm (:func:`scipy.optimize.linear_sum_assignment`) on the cost
+    ``1 − MAC`` pairs each mode of the smaller set with a different mode of the other, so
+    that the summed cost is least. Mode tracking (:func:`track_sweep`, :func:`track_modes`,
+    the Campbell diagram) and mode comparison (:func:`gearsym.linear.compare_modes`) use it.
+
+    Parameters
+    ----------
+    phi_a, phi_b : array_like, shapes (n_dof, m_a) and (n_dof, m_b)
+        Mode shapes as columns.
+    weight : array_like, shape (n_dof, n_dof), optional
+        Weighting of the MAC (:func:`mac_matrix`).
+    extra_cost : array_like, shape (m_a, m_b), optional
+        Added to ``1 − MAC`` (e.g. a frequency tie-breaker).
+    zero_shapes : bool
+        Allow shapes of zero (weighted) norm, e.g. a mode without motion in the coordinates
+        compared: their MAC with every mode is 0. By default they are an error.
+
+    Returns
+    -------
+    mac : ndarray, shape (m_a, m_b)
+    partner : ndarray of int, shape (m_a,)
+        ``partner[i]`` is the column of ``phi_b`` paired with column ``i`` of ``phi_a``, ``-1``
+        for a mode left without a partner (when ``m_a > m_b``).
+    """
+    a, b = _as_shapes(phi_a, "phi_a"), _as_shapes(phi_b, "phi_b")
+    if zero_shapes:
+        keep_a, keep_b = np.abs(a).max(axis=0) > 0, np.abs(b).max(axis=0) > 0
+        mac = np.zeros((a.shape[1], b.shape[1]))
+        if keep_a.any() and keep_b.any():
+            mac[np.ix_(keep_a, keep_b)] = mac_matrix(a[:, keep_a], b[:, keep_b], weight=weight)
+    else:
+        mac = mac_matrix(a, b, weight=weight)
+    cost = 1.0 - mac if extra_cost is None else 1.0 - mac + extra_cost
+    rows, cols = linear_sum_assignment(cost)
+    partner = np.full(a.shape[1], -1)
+    partner[rows] = cols
+    return mac, partner
+
+
+def track_sweep(
+    shapes: Sequence[np.ndarray | None],
+    frequencies: Sequence[np.ndarray | None] | None = None,
+    *,
+    weight: np.ndarray | None = None,
+    freq_weight: float = 0.0,
+) -> list[np.ndarray | None]:
+    """Follow modes through a sweep whose steps may be missing or differ in their mode count.
+
+    Each track keeps the shape (and frequency) it had at the last step where it was found;
+    at every step the modes are paired with those tracks by :func:`pair_modes`. Modes left
+    over (more modes than tracks so far) open new tracks, in column order; a track without a
+    partner at a step (fewer modes: one became overdamped) waits for a later one.
+
+    Parameters
+    ----------
+    shapes : sequence of array_like or None
+        Per step, mode shapes as columns ``(n_dof, m_k)``; None or no column: no modes.
+    frequencies : sequence of array_like or None, optional
+        Per step, the ``m_k`` frequencies; only needed with ``freq_weight``.
+    weight : array_like, optional
+        Weighting of the MAC.
+    freq_weight : float
+        Tie-breaker as in :func:`track_modes`.
+
+    Returns
+    -------
+    list of (ndarray of int, shape (m,)) or None
+        Per step, ``order[i]`` is the column that continues track ``i`` there, ``-1`` where
+        track ``i`` has no mode; None for a step without modes. ``m`` is the largest mode
+        count of a step; tracks are numbered by the columns of the first step with modes.
+    """
+    if not (np.isfinite(freq_weight) and freq_weight >= 0):
+        raise InputError(f"freq_weight must be a non-negative number, got {freq_weight!r}")
+    phis = [None if s is None or np.asarray(s).size == 0 else _as_shapes(s, f"shapes[{k}]")
+            for k, s in enumerate(shapes)]
+    freqs = [None] * len(phis) if frequencies is None else \
+        [None if f is None else np.asarray(f, dtype=float).ravel() for f in frequencies]
+    if len(freqs) != len(phis):
+        raise InputError(f"{len(freqs)} frequency arrays but {len(phis)} shape arrays were given")
+    if freq_weight > 0 and any(f is None for f, s in zip(freqs, phis, strict=True)
+                               if s is not None):
+        raise InputError("freq_weight needs the frequencies of every step with modes")
+    m = max((s.shape[1] for s in phis if s is not None), default=0)
+    orders: list[np.ndarray | None] = [None] * len(phis)
+    last_shape: list[np.ndarray | None] = [None] * m
+    last_freq = np.zeros(m)
+    for k, s in enumerate(phis):
+        if s is None:
+            continue
+        known = [i for i in range(m) if last_shape[i] is not None]
+        row = np.full(m, -1)
+        if known:
+            extra = None
+            if freq_weight > 0:
+                f_prev = last_freq[known]
+                scale = max(float(np.max(np.abs(f_prev))), np.finfo(float).tiny)
+                extra = freq_weight * np.abs(f_prev[:, None] - freqs[k][None, :]) / scale
+            _, partner = pair_modes(np.column_stack([last_shape[i] for i in known]), s,
+                                    weight=weight, extra_cost=extra)
+            for r, c in enumerate(partner):
+                row[known[r]] = c
+        taken = set(row[row >= 0].tolist())
+        free = [i for i in range(m) if last_shape[i] is None]
+        for c in range(s.shape[1]):
+            if c not in taken:
+                row[free.pop(0)] = c
+        for i in np.flatnonzero(row >= 0):
+            last_shape[i] = s[:, row[i]]
+            if freqs[k] is not None:
+                last_freq[i] = freqs[k][row[i]]
+        orders[k] = row
+    return orders
+
+
 def track_modes(
     frequencies: Sequence[np.ndarray],
     shapes: Sequence[np.ndarray],
@@ -149,9 +274,9 @@ def track_modes(
     """Follow modes through a parameter sweep by their shapes.
 
     At each step the modes are assigned to the tracks of the previous step by the Hungarian
-    algorithm (:func:`scipy.optimize.linear_sum_assignment`) on the cost ``1 − MAC``, so a
-    mode keeps its track through frequency crossings, whatever order the eigensolver
-    returns it in.
+    algorithm (:func:`pair_modes`) on the cost ``1 − MAC``, so a mode keeps its track through
+    frequency crossings, whatever order the eigensolver returns it in. Every step must have
+    the same modes; :func:`track_sweep` also takes missing steps and changing mode counts.
 
     Parameters
     ----------
@@ -186,7 +311,6 @@ def track_modes(
         raise InputError(f"freq_weight must be a non-negative number, got {freq_weight!r}")
     freqs = [np.asarray(f, dtype=float).ravel() for f in frequencies]
     phis = [_as_shapes(s, f"shapes[{k}]") for k, s in enumerate(shapes)]
-    m = phis[0].shape[1]
     problems = []
     for k, (f, s) in enumerate(zip(freqs, phis, strict=True)):
         if s.shape != phis[0].shape:
@@ -197,18 +321,7 @@ def track_modes(
             problems.append(f"frequencies[{k}] is not finite")
     if problems:
         raise InputError("bad mode-tracking input: " + "; ".join(problems))
-    order = np.empty((len(phis), m), dtype=int)
-    order[0] = np.arange(m)
-    for k in range(1, len(phis)):
-        prev = order[k - 1]
-        cost = 1.0 - mac_matrix(phis[k - 1][:, prev], phis[k], weight=weight)
-        if freq_weight > 0:
-            f_prev = freqs[k - 1][prev]
-            scale = max(float(np.max(np.abs(f_prev))), np.finfo(float).tiny)
-            cost = cost + freq_weight * np.abs(f_prev[:, None] - freqs[k][None, :]) / scale
-        rows, cols = linear_sum_assignment(cost)
-        order[k, rows] = cols
-    return order
+    return np.array(track_sweep(phis, freqs, weight=weight, freq_weight=freq_weight))
 
 
 def reorder(values: Sequence[np.ndarray], order: np.ndarray) -> np.ndarray:
@@ -235,20 +348,42 @@ def reorder(values: Sequence[np.ndarray], order: np.ndarray) -> np.ndarray:
 
 
 def tracking_mac(
-    shapes: Sequence[np.ndarray], order: np.ndarray, *, weight: np.ndarray | None = None
+    shapes: Sequence[np.ndarray | None],
+    order: np.ndarray | Sequence[np.ndarray | None],
+    *,
+    weight: np.ndarray | None = None,
 ) -> np.ndarray:
     """MAC of each track between consecutive steps: a confidence measure of the tracking.
+
+    Parameters
+    ----------
+    shapes : sequence of array_like or None
+        Per step, mode shapes as columns.
+    order : ndarray, shape (n_steps, m), or list of (ndarray or None)
+        From :func:`track_modes`, or from :func:`track_sweep` (``-1`` and None entries).
+    weight : array_like, optional
+        Weighting of the MAC.
 
     Returns
     -------
     ndarray, shape (n_steps − 1, m)
         Values well below 1 mean the sweep steps are too coarse for the shapes' rate of
-        change, or that modes are (nearly) repeated.
+        change, or that modes are (nearly) repeated. NaN where a track is missing at either
+        step.
     """
-    tracked = reorder([_as_shapes(s, "shapes") for s in shapes], order)
-    return np.array(
-        [
-            np.diag(mac_matrix(tracked[k - 1], tracked[k], weight=weight))
-            for k in range(1, tracked.shape[0])
-        ]
-    ).reshape(max(tracked.shape[0] - 1, 0), tracked.shape[-1])
+    rows = list(order)
+    if len(rows) != len(shapes):
+        raise InputError("order must have one row per step of shapes")
+    m = max((len(r) for r in rows if r is not None), default=0)
+    out = np.full((max(len(rows) - 1, 0), m), np.nan)
+    for k in range(1, len(rows)):
+        prev, cur = rows[k - 1], rows[k]
+        if prev is None or cur is None or shapes[k - 1] is None or shapes[k] is None:
+            continue
+        prev, cur = np.asarray(prev), np.asarray(cur)
+        both = np.flatnonzero((prev >= 0) & (cur >= 0))
+        if both.size:
+            a = _as_shapes(shapes[k - 1], "shapes")[:, prev[both]]
+            b = _as_shapes(shapes[k], "shapes")[:, cur[both]]
+            out[k - 1, both] = np.diag(mac_matrix(a, b, weight=weight))
+    return out

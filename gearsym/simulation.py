@@ -298,11 +298,14 @@ def _divergence(model: Model, t: np.ndarray, x: np.ndarray, step: int, time_: fl
                 bad: np.ndarray, p: np.ndarray, method: str, dt: float) -> SimulationError:
     names = [model.state_names[i] for i in np.flatnonzero(~np.isfinite(bad))]
     run = Run(t, x, model.state_names, model.name, _param_dict(model, p), method, dt, False)
+    from .rk4_steps import RK4_STABLE_IMAGINARY, RK4_STABLE_RADIUS
+
     msg = (f"the state became non-finite at step {step + 1} (t = {time_:.6g} s): "
            f"{', '.join(names)}; {len(t)} samples up to t = {t[-1]:.6g} s kept"
            + ("" if not np.isfinite(dt) else
-              "; fixed-step RK4 is unstable when dt times the fastest natural angular "
-              "frequency exceeds 2.8 ('gearsym modes' lists them): try a smaller dt"))
+              "; fixed-step RK4 can be unstable once dt times the fastest natural angular "
+              f"frequency exceeds {RK4_STABLE_RADIUS:.3g} ({RK4_STABLE_IMAGINARY:.3g} for an "
+              "undamped mode; 'gearsym modes' lists them): try a smaller dt"))
     run.message = msg
     return SimulationError(msg, run)
 

@@ -188,7 +188,7 @@ def test_floquet_from_monodromy_orders_and_judges():
     assert floquet_from_monodromy(np.diag([1.0 + 1e-3, 0.3]), 1.0).verdict == "unstable"
     assert floquet_from_monodromy(np.diag([1.0 - 1e-3]), 1.0, tol=1e-2).verdict == "marginal"
     d = json.loads(json.dumps(res.to_dict()))
-    assert d["multipliers"]["imag"][1] == pytest.approx(0.5 * np.sin(theta))
+    assert d["multipliers"]["im"][1] == pytest.approx(0.5 * np.sin(theta))
 
 
 def test_stability_chart_closed_form_and_plug_in(tmp_path, capsys):

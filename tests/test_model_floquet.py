@@ -22,7 +22,7 @@ import pytest
 
 import gearsym
 from gearsym import linear
-from gearsym.floquet import floquet_from_monodromy, monodromy
+from gearsym.floquet import charts, floquet_from_monodromy, monodromy, orbit
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,7 @@ def test_periodic_orbit_is_periodic_and_in_contact(name, table1):
     model = gearsym.load_model(name)
     res = linear.model_floquet(model, table1)
     pp = linear.periodic_parameters(model, table1)
-    xT, _ = linear._monodromy(model, 0.0, res.period, res.n_steps, res.x0, pp)
+    xT, _ = orbit._monodromy(model, 0.0, res.period, res.n_steps, res.x0, pp)
     n = len(model.coordinates)
     shift = np.zeros(model.nx)
     if res.operating_point.rigid_direction is not None:
@@ -159,7 +159,7 @@ def test_cli_chart_interrupted_and_resumed(tmp_path, monkeypatch, capsys):
         return real(*args, **kwargs)
 
     out = tmp_path / "chart.npz"
-    monkeypatch.setattr(linear, "model_floquet", interrupted)
+    monkeypatch.setattr(charts, "model_floquet", interrupted)
     assert main([*chart, "--out", str(out)]) == 130
     err = capsys.readouterr().err
     assert err.strip() == (f"gearsym: interrupted: 3 of 6 points saved in {out}; "

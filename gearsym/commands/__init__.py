@@ -32,6 +32,8 @@ import sys
 from collections.abc import Mapping
 from typing import IO, TYPE_CHECKING, Any
 
+from ..jsonutil import complex_json
+
 if TYPE_CHECKING:  # pragma: no cover
     from ..params import Params
 
@@ -122,8 +124,9 @@ def to_jsonable(obj: Any) -> Any:
 
     NumPy arrays become (nested) lists and NumPy scalars Python numbers; objects with a
     ``to_dict()`` method are converted through it; mappings become objects with string keys;
-    tuples and sets become lists; paths become strings; complex numbers become
-    ``{"re": …, "im": …}``; non-finite floats become ``null`` (strict JSON has no NaN).
+    tuples and sets become lists; paths become strings; complex numbers and arrays become
+    ``{"re": …, "im": …}`` (:func:`gearsym.jsonutil.complex_json`); non-finite floats become
+    ``null`` (strict JSON has no NaN).
 
     Raises
     ------
@@ -139,11 +142,13 @@ def to_jsonable(obj: Any) -> Any:
         if isinstance(obj, np.ndarray):
             if obj.dtype.kind in "iub" or (obj.dtype.kind == "f" and np.isfinite(obj).all()):
                 return obj.tolist()
+            if obj.dtype.kind == "c":
+                return to_jsonable(complex_json(obj))
             return to_jsonable(obj.tolist())
         if isinstance(obj, np.generic):
             return to_jsonable(obj.item())
     if isinstance(obj, complex):
-        return {"re": to_jsonable(obj.real), "im": to_jsonable(obj.imag)}
+        return to_jsonable(complex_json(obj))
     to_dict = getattr(obj, "to_dict", None)
     if callable(to_dict):
         return to_jsonable(to_dict())

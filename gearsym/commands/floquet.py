@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..rk4_steps import H_LAMBDA_TARGET, MIN_STEPS_PER_PERIOD
 from . import add_model_options, emit_json
 from .linearize import add_linear_options, load, parse_sweep
 
@@ -22,7 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--chart", metavar="NAME=A:B:N,NAME=A:B:N",
                         help="stability chart over two parameters")
     parser.add_argument("--steps", type=int, default=None,
-                        help="RK4 steps per period (default: |h lambda_max| <= 0.02)")
+                        help=f"RK4 steps per period (default: h |lambda|max <= {H_LAMBDA_TARGET:g}, "
+                             f"at least {MIN_STEPS_PER_PERIOD})")
     parser.add_argument("--plot", metavar="FILE.png",
                         help="plot the multipliers (or the chart)")
     parser.add_argument("--out", metavar="FILE.npz",
@@ -35,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..errors import InputError
-    from ..linear import model_floquet, model_stability_chart
+    from ..floquet import model_floquet, model_stability_chart
 
     model, params, switches = load(args)
     if args.chart:

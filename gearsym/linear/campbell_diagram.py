@@ -1,0 +1,216 @@
+"""Campbell diagram: the modes over a swept parameter, tracked by their shapes (MAC)."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import InputError, ModelError, SimulationError
+from .layout import _with
+from .modal import modes
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..model import Model
+
+
+def _excitation_lines(model: Model, p: np.ndarray) -> dict[str, float]:
+    def get(name: str) -> float:
+        return float(p[model.param_names.index(name)]) if name in model.param_names else np.nan
+
+    return {"f_m": get("f_m"), "2 f_m": 2 * get("f_m"), "f_i": get("f_i"), "f_e": get("f_e"),
+            "w_j/2pi": get("w_j") / (2 * np.pi)}
+
+
+@dataclass(frozen=True)
+class Campbell:
+    """Natural frequencies and damping ratios over a swept parameter, tracked by MAC.
+
+    Attributes
+    ----------
+    model, parameter : str
+    values : ndarray, shape (n_steps,)
+    frequencies_hz, damping_ratios : ndarray, shape (n_steps, m)
+        Column ``i`` is track ``i`` (numbered by the modes of the first step, ascending
+        frequency); NaN where a step failed or a mode does not exist (overdamped).
+    tracking_mac : ndarray, shape (n_steps - 1, m)
+        MAC of each track between consecutive steps (confidence of the tracking).
+    excitations : dict of ndarray
+        ``f_m``, ``2 f_m``, ``f_i``, ``f_e``, ``w_j/2pi`` [Hz] at each step.
+    failures : list of dict
+        Steps without a result (``value``, ``message``).
+    """
+
+    model: str
+    parameter: str
+    values: np.ndarray
+    frequencies_hz: np.ndarray
+    damping_ratios: np.ndarray
+    tracking_mac: np.ndarray
+    excitations: dict[str, np.ndarray]
+    failures: list[dict[str, Any]]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": self.model, "parameter": self.parameter, "values": self.values.tolist(),
+                "frequencies_hz": self.frequencies_hz.tolist(),
+                "damping_ratios": self.damping_ratios.tolist(),
+                "tracking_mac": self.tracking_mac.tolist(),
+                "excitations": {k: v.tolist() for k, v in self.excitations.items()},
+                "failures": self.failures}
+
+    def crossings(self) -> list[dict[str, Any]]:
+        """Sweep values where a tracked mode crosses an excitation frequency (interpolated)."""
+        out = []
+        for name, line in self.excitations.items():
+            for i in range(self.frequencies_hz.shape[1]):
+                diff = self.frequencies_hz[:, i] - line
+                with np.errstate(invalid="ignore"):
+                    sgn = np.sign(diff)
+                for k in range(len(self.values) - 1):
+                    if np.isfinite(diff[k]) and np.isfinite(diff[k + 1]) and \
+                            sgn[k] * sgn[k + 1] < 0:
+                        w = diff[k] / (diff[k] - diff[k + 1])
+                        out.append({"mode": i, "excitation": name,
+                                    "value": float(self.values[k] + w * (self.values[k + 1]
+                                                                         - self.values[k]))})
+        return out
+
+    def table(self) -> str:
+        lines = [f"{self.model}: Campbell over {self.parameter} "
+                 f"({self.values[0]:.4g} ... {self.values[-1]:.4g}, {len(self.values)} steps)"]
+        lines.append(f"{self.parameter:>12}  " + "  ".join(
+            f"{'f' + str(i + 1) + ' [Hz]':>11} {'zeta':>7}" for i in range(
+                self.frequencies_hz.shape[1])))
+        for k, v in enumerate(self.values):
+            lines.append(f"{v:12.5g}  " + "  ".join(
+                f"{f:11.5g} {z:7.3g}" for f, z in zip(self.frequencies_hz[k],
+                                                      self.damping_ratios[k], strict=True)))
+        for c in self.crossings():
+            lines.append(f"mode {c['mode'] + 1} crosses {c['excitation']} at "
+                         f"{self.parameter} = {c['value']:.5g}")
+        for f in self.failures:
+            lines.append(f"failed at {self.parameter} = {f['value']:.5g}: {f['message']}")
+        with np.errstate(invalid="ignore"):
+            neg = self.damping_ratios < 0
+        for i in np.flatnonzero(neg.any(axis=0)):
+            at = self.values[neg[:, i]]
+            lines.append(f"mode {i + 1} is UNSTABLE (zeta < 0) at {neg[:, i].sum()} of "
+                         f"{len(self.values)} values, {self.parameter} = {at.min():.5g} ... "
+                         f"{at.max():.5g}")
+        return "\n".join(lines)
+
+    def plot(self, path: str | None = None) -> Any:
+        """Frequencies (with excitation lines) and damping ratios over the sweep. Returns Figure."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (ax_f, ax_z) = plt.subplots(2, 1, figsize=(7, 7), sharex=True,
+                                         gridspec_kw={"height_ratios": [2, 1]})
+        for i in range(self.frequencies_hz.shape[1]):
+            ax_f.plot(self.values, self.frequencies_hz[:, i], "-o", ms=2.5, lw=1.2,
+                      color=f"C{i % 10}", label=f"mode {i + 1}")
+            ax_z.plot(self.values, self.damping_ratios[:, i], "-o", ms=2.5, lw=1.2,
+                      color=f"C{i % 10}")
+        styles = ["--", ":", "-.", (0, (5, 1, 1, 1)), (0, (3, 3))]
+        colours = ["0.2", "0.2", "tab:brown", "tab:olive", "tab:purple"]
+        for (name, line), ls, col in zip(self.excitations.items(), styles, colours,
+                                         strict=False):
+            if np.all(np.isfinite(line)):
+                ax_f.plot(self.values, line, color=col, ls=ls, lw=1.0, label=name)
+        pos = self.frequencies_hz[np.isfinite(self.frequencies_hz)]
+        if pos.size and np.all(pos > 0):
+            ax_f.set_yscale("log")
+        ax_f.set_ylabel("natural frequency [Hz]")
+        ax_f.legend(fontsize=7, ncol=2)
+        ax_f.set_title(f"{self.model}: Campbell diagram over {self.parameter}")
+        ax_z.set_ylabel("damping ratio")
+        from ..units import label
+
+        ax_z.set_xlabel(label(self.parameter))
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=120, bbox_inches="tight")
+        return fig
+
+
+def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float, float, int],
+             *, switches: Mapping[str, float] | None = None,
+             progress: bool = True) -> Campbell:
+    """Campbell-style diagram: modes of the linearisation over a swept parameter.
+
+    Parameters
+    ----------
+    model
+        A loaded model.
+    params
+        Parameter mapping (each step applies ``params.replace(name=value)``, validated).
+    sweep
+        ``(name, start, stop, n)``: ``n`` equally spaced values of the parameter ``name``.
+    switches
+        ``gear4-paper`` printed-error switches.
+    progress
+        tqdm progress bar on stderr.
+
+    Returns
+    -------
+    Campbell
+        Modes are tracked through the sweep by their shapes (MAC,
+        :func:`gearsym.mac.track_sweep`), not by sorting frequencies; a mode that becomes
+        overdamped leaves its track (NaN) and one that appears opens a new track.
+    """
+    from tqdm import tqdm
+
+    from ..mac import track_sweep, tracking_mac
+
+    if not (isinstance(sweep, tuple | list) and len(sweep) == 4):
+        raise InputError("sweep must be (name, start, stop, n)")
+    name, start, stop, nsteps = sweep
+    if name not in model.physical_param_names:
+        raise InputError(f"cannot sweep {name!r}: {model.name} has no such parameter")
+    nsteps = int(nsteps)
+    if nsteps < 2:
+        raise InputError(f"a sweep needs at least 2 points, got {nsteps}")
+    values = np.linspace(float(start), float(stop), nsteps)
+    freqs: list[np.ndarray | None] = []
+    zetas: list[np.ndarray | None] = []
+    shapes: list[np.ndarray | None] = []
+    lines: dict[str, list[float]] = {}
+    failures = []
+    base = dict(params.items()) if not hasattr(params, "replace") else params
+    for v in (values[0], values[-1]):  # bad switches or values fail here, before the bar
+        model.pack(_with(base, **{name: float(v)}), switches)
+    for v in tqdm(values, disable=not progress, file=sys.stderr, desc=f"Campbell {name}"):
+        step_params = _with(base, **{name: float(v)})
+        for k, val in _excitation_lines(model, model.pack(step_params, switches)).items():
+            lines.setdefault(k, []).append(val)
+        try:
+            md = modes(model, step_params, switches=switches)
+        except (ModelError, SimulationError, np.linalg.LinAlgError) as err:
+            failures.append({"value": float(v), "message": str(err)})
+            freqs.append(None)
+            zetas.append(None)
+            shapes.append(None)
+            continue
+        freqs.append(md.frequencies_hz)
+        zetas.append(md.damping_ratios)
+        shapes.append(md.shapes)
+    orders = track_sweep(shapes)
+    m = max((len(row) for row in orders if row is not None), default=0)
+    F = np.full((nsteps, m), np.nan)
+    Z = np.full((nsteps, m), np.nan)
+    for k, row in enumerate(orders):
+        if row is None:
+            continue
+        ok = row >= 0
+        F[k, ok] = freqs[k][row[ok]]  # type: ignore[index]
+        Z[k, ok] = zetas[k][row[ok]]  # type: ignore[index]
+    tm = tracking_mac(shapes, orders)
+    return Campbell(model=model.name, parameter=name, values=values, frequencies_hz=F,
+                    damping_ratios=Z, tracking_mac=tm,
+                    excitations={k: np.asarray(v) for k, v in lines.items()},
+                    failures=failures)
