@@ -33,9 +33,9 @@ __all__ = ["RK4_STABLE_IMAGINARY", "RK4_STABLE_REAL", "RK4_STABLE_RADIUS", "H_LA
 #: |hλ| where RK4's stability region meets the imaginary axis: 2√2
 RK4_STABLE_IMAGINARY = 2.0 * math.sqrt(2.0)
 #: |hλ| where it meets the negative real axis (real root of z³ + 4z² + 12z + 24)
-RK4_STABLE_REAL = 2.785293563405289
+RK4_STABLE_REAL = 2.785293563405282
 #: radius of the largest half-disc of the left half-plane inside the region (arg z ≈ 122.7°)
-RK4_STABLE_RADIUS = 2.615587688235294
+RK4_STABLE_RADIUS = 2.6155876882352938
 #: accuracy target of the default step counts: h·|λ|max ≤ 0.02
 H_LAMBDA_TARGET = 0.02
 #: fewest steps per period of a default step count

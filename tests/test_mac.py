@@ -12,7 +12,15 @@ import pytest
 import scipy.linalg
 
 from gearsym.errors import InputError
-from gearsym.mac import mac_matrix, plot_mac, reorder, track_modes, tracking_mac
+from gearsym.mac import (
+    mac_matrix,
+    pair_modes,
+    plot_mac,
+    reorder,
+    track_modes,
+    track_sweep,
+    tracking_mac,
+)
 
 
 def random_spd(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -153,3 +161,75 @@ def test_bad_input_is_rejected(tmp_path):
     path = tmp_path / "mac.png"
     ax = plot_mac(mac_matrix(phi, phi + 0.1), ["a", "b", "c"], ["x", "y", "z"], path=str(path))
     assert path.stat().st_size > 0 and len(ax.texts) == 9
+
+
+def test_pair_modes_is_the_best_assignment():
+    """Against all permutations (brute force): the pairing maximises the summed MAC."""
+    import itertools
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        a = rng.normal(size=(4, 4)) + 1j * rng.normal(size=(4, 4))
+        b = a + 0.8 * (rng.normal(size=(4, 4)) + 1j * rng.normal(size=(4, 4)))
+        mac, partner = pair_modes(a, b)
+        ref = reference_mac(a, b)
+        np.testing.assert_allclose(mac, ref, rtol=1e-12)
+        best = max(itertools.permutations(range(4)),
+                   key=lambda p: sum(ref[i, p[i]] for i in range(4)))
+        assert sum(ref[i, partner[i]] for i in range(4)) == pytest.approx(
+            sum(ref[i, best[i]] for i in range(4)), rel=1e-12)
+
+
+def test_pair_modes_rectangular_and_zero_shapes():
+    e = np.eye(3)
+    mac, partner = pair_modes(e, e[:, [2, 0]])  # three modes, two partners
+    np.testing.assert_array_equal(partner, [1, -1, 0])
+    assert mac.shape == (3, 2)
+    a = np.column_stack([e[:, 0], np.zeros(3), e[:, 1]])
+    with pytest.raises(InputError, match="zero"):
+        pair_modes(a, e)
+    mac, partner = pair_modes(a, e, zero_shapes=True)
+    np.testing.assert_array_equal(mac[1], 0.0)
+    assert partner[0] == 0 and partner[2] == 1 and partner[1] == 2
+
+
+def test_track_sweep_with_missing_steps_and_a_changing_mode_count():
+    """Four slowly rotating shapes; the columns of each step shuffled and phase-rotated. Mode
+    2 is missing at steps 10-14 (overdamped), step 5 has no result, mode 3 only exists from
+    step 20 on. The tracks must follow the true identities throughout."""
+    rng = np.random.default_rng(11)
+    n, n_steps = 5, 30
+    S = rng.normal(size=(n, n))
+    S = 0.3 * (S - S.T)
+    Q0 = np.linalg.qr(rng.normal(size=(n, n)))[0]
+    shapes, truth = [], []
+    for k in range(n_steps):
+        Q = scipy.linalg.expm(k / n_steps * S) @ Q0
+        present = [i for i in range(4) if not (i == 2 and 10 <= k <= 14) and
+                   not (i == 3 and k < 20)]
+        if k == 5:
+            shapes.append(None)
+            truth.append(None)
+            continue
+        perm = rng.permutation(len(present))
+        cols = [present[j] for j in perm]
+        shapes.append(Q[:, cols] * np.exp(1j * rng.uniform(0, 2 * np.pi, len(cols))))
+        row = np.full(4, -1)
+        for c, mode in enumerate(cols):
+            row[mode] = c
+        truth.append(row)
+    track_of = {mode: int(truth[0][mode]) for mode in range(3)}  # track i: column i of step 0
+    track_of[3] = 3  # the late mode opens a new track
+    orders = track_sweep(shapes)
+    assert orders[5] is None
+    for k, row in enumerate(orders):
+        if row is None:
+            continue
+        for mode in range(4):
+            assert row[track_of[mode]] == truth[k][mode], (k, mode)
+    tm = tracking_mac(shapes, orders)
+    assert tm.shape == (n_steps - 1, 4)
+    assert np.all(np.isnan(tm[[4, 5]]))  # step 5 has no result
+    assert np.all(np.isnan(tm[9:15, track_of[2]]))  # mode 2 missing at 10-14
+    assert np.all(np.isnan(tm[:20, 3])) and np.all(tm[20:, 3] > 0.99)
+    assert np.nanmin(tm) > 0.99

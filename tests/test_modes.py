@@ -256,6 +256,30 @@ def test_campbell_follows_a_crossing_by_shape(table1):
     json.dumps(cb.to_dict())
 
 
+@pytest.mark.parametrize("direction", [1, -1])
+def test_campbell_when_a_mode_becomes_overdamped(table1, direction):
+    """Raising the ground damping D_g from 0.005 to 0.1 makes the slowest mode (~0.005 Hz)
+    overdamped after the second step: its track ends (NaN) while the others go on; swept
+    the other way, it appears at the end and opens a new track. Each step's frequencies
+    are those of linear.modes at that value (any order)."""
+    model = gearsym.load_model("gear4")
+    lo, hi = (0.005, 0.1)[::direction]
+    cb = linear.campbell(model, table1, ("D_g", lo, hi, 12), progress=False)
+    F = cb.frequencies_hz
+    assert F.shape == (12, 4) and not cb.failures
+    for k, v in enumerate(cb.values):
+        ref = linear.modes(model, table1.replace(D_g=float(v))).frequencies_hz
+        np.testing.assert_allclose(np.sort(F[k][np.isfinite(F[k])]), ref, rtol=1e-12)
+    counts = np.isfinite(F).sum(axis=1)
+    slow = 0 if direction == 1 else 3  # the track of the ~0.005 Hz mode
+    assert counts.tolist() == ([4, 4] + [3] * 10)[::direction]
+    assert np.all(np.isfinite(F[:, slow]) == (counts == 4))
+    assert np.all(F[np.isfinite(F[:, slow]), slow] < 0.01)
+    others = [i for i in range(4) if i != slow]
+    assert np.all(np.isfinite(F[:, others]))
+    assert np.nanmin(cb.tracking_mac[:, others]) > 0.9
+
+
 def test_campbell_excitation_lines_follow_a_swept_mesh_frequency(table1, tmp_path):
     cb = linear.campbell(gearsym.load_model("gear4"), table1, ("f_m", 0.1, 1.0, 4),
                          progress=False)

@@ -64,3 +64,37 @@ def test_public_api_names_are_not_shadowed_by_submodules():
         if name != "__version__":
             obj = getattr(gearsym, name)
             assert not isinstance(obj, type(gearsym)), f"gearsym.{name} is a module"
+
+
+# the public names of gearsym.linear and gearsym.floquet when each was one module
+LINEAR_NAMES = ["OperatingPointError", "OperatingPoint", "Linearization", "Modes",
+                "ModeComparison", "Campbell", "FRF", "ModelFloquet", "averaged_parameters",
+                "periodic_parameters", "operating_point", "linearize", "modes",
+                "modes_from_linearization", "compare_modes", "campbell", "frf",
+                "frf_from_linearization", "model_floquet", "model_stability_chart",
+                "output_jacobian_function", "INPUTS", "DEFAULT_OUTPUTS",
+                "EXCITATION_AMPLITUDES", "TWISTS"]
+FLOQUET_NAMES = ["FloquetResult", "StabilityChart", "monodromy", "floquet",
+                 "floquet_from_monodromy", "stability_chart", "load_chart"]
+
+
+def test_subpackages_keep_their_names_and_no_submodule_shadows_one():
+    # a submodule named like a name its package exports would replace it once imported
+    import importlib
+    import pkgutil
+    import types
+
+    for package, names in (("gearsym.linear", LINEAR_NAMES),
+                           ("gearsym.floquet", FLOQUET_NAMES)):
+        pkg = importlib.import_module(package)
+        for m in pkgutil.iter_modules(pkg.__path__):
+            assert m.name not in {*names, *pkg.__all__}, f"{package}.{m.name}"
+            importlib.import_module(f"{package}.{m.name}")
+        for name in [*names, *pkg.__all__]:
+            obj = getattr(pkg, name)
+            assert not isinstance(obj, types.ModuleType), f"{package}.{name} is a module"
+    from gearsym.floquet import floquet
+    from gearsym.linear import model_floquet
+
+    assert callable(floquet) and model_floquet is importlib.import_module(
+        "gearsym.floquet").model_floquet
