@@ -33,7 +33,7 @@ _LAZY = {
     "modes": "gearsym.linear",
     "frf": "gearsym.linear",
     "campbell": "gearsym.linear",
-    "model_floquet": "gearsym.linear",
+    "model_floquet": "gearsym.floquet",
     "mac_matrix": "gearsym.mac",
 }
 

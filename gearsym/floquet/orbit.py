@@ -290,6 +290,8 @@ def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *,
 
     Raises
     ------
+    InputError
+        ``f_m`` not positive, or ``n_steps`` beyond RK4's stability limit.
     OperatingPointError
         No operating point in contact.
     SimulationError

@@ -45,7 +45,7 @@ class OperatingPointError(ModelError):
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """Operating point of the averaged system (see the module docstring).
+    """Operating point of the averaged system (see :mod:`gearsym.linear`).
 
     Attributes
     ----------
