@@ -1,5 +1,8 @@
-"""What linear analysis needs of a model's layout: states ``(q, q̇)``, parameter and output
-indices, and a parameter set with some values changed."""
+"""Model-layout helpers of the linear analysis.
+
+States ``(q, q̇)`` checked, parameter and output indices with clear errors, and a parameter set
+with some values changed (validated when it is a :class:`gearsym.params.Params`).
+"""
 
 from __future__ import annotations
 
