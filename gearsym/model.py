@@ -64,6 +64,9 @@ class ModelRef:
         return load_model(self.variant, backend=backend or self.backend,
                           options=self.options, switches=self.switches)
 
+    def __str__(self) -> str:
+        return self.label()
+
     def label(self) -> str:
         """``gear4-paper [err_kr=0]`` — the variant and what differs from its defaults."""
         from . import _manifest

@@ -225,7 +225,7 @@ def test_gear4_paper_modes_and_the_repaired_model(table1):
     assert md.kinetic_fractions is None and md.mass_matrix is None
     assert "no E_kin" in md.energy_note
     # with every printed error repaired gear4-paper is gear4
-    repaired = linear.modes(paper, table1, switches={s: 0.0 for s in paper.switch_names})
+    repaired = linear.modes(paper.with_switches(**{s: 0.0 for s in paper.switch_names}), table1)
     ref = linear.modes(gearsym.load_model("gear4"), table1)
     assert_same_eigenvalues(repaired.eigenvalues, ref.eigenvalues, rtol=1e-9)
     cmp = linear.compare_modes(ref, md)

@@ -23,8 +23,8 @@ def run(args: argparse.Namespace) -> int:
     from ..linear import campbell
 
     sweep = parse_sweep(args.sweep)
-    model, params, switches = load(args)
-    cb = campbell(model, params, sweep, switches=switches, progress=not args.no_progress)
+    model, params = load(args)
+    cb = campbell(model, params, sweep, progress=not args.no_progress)
     if args.plot:
         cb.plot(args.plot)
         print(f"plotted {args.plot}", file=sys.stderr)

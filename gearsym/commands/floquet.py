@@ -39,13 +39,13 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..floquet import model_floquet, model_stability_chart
 
-    model, params, switches = load(args)
+    model, params = load(args)
     if args.chart:
         parts = args.chart.split(",")
         if len(parts) != 2:
             raise InputError(f"bad --chart {args.chart!r}: expected NAME=A:B:N,NAME=A:B:N")
         xa, ya = (parse_sweep(s, "--chart") for s in parts)
-        chart = model_stability_chart(model, params, xa, ya, switches=switches,
+        chart = model_stability_chart(model, params, xa, ya,
                                       n_steps=args.steps, progress=not args.no_progress,
                                       checkpoint=args.out)
         if args.out:
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.out:
         raise InputError("--out saves a stability chart: use it with --chart")
-    res = model_floquet(model, params, switches=switches, n_steps=args.steps)
+    res = model_floquet(model, params, n_steps=args.steps)
     if args.plot:
         res.plot(args.plot)
         print(f"plotted {args.plot}", file=sys.stderr)

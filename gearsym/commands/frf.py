@@ -32,8 +32,8 @@ def run(args: argparse.Namespace) -> int:
         v = getattr(args, name)
         if v is not None and not (np.isfinite(v) and v > 0):
             raise InputError(f"--{name} must be a positive finite frequency [Hz], got {v:g}")
-    model, params, switches = load(args)
-    lin = linearize(model, params, switches=switches)
+    model, params = load(args)
+    lin = linearize(model, params)
     f = None
     if args.fmin is not None or args.fmax is not None:
         auto = frf_from_linearization(lin, n=2).f_hz

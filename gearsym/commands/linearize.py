@@ -24,14 +24,12 @@ def add_linear_options(parser: argparse.ArgumentParser, suffix: str = "") -> Non
                    help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
 
 
-def load(args: argparse.Namespace) -> tuple[Any, Any, dict[str, float]]:
-    """(model, params, switches) from the common options."""
-    from ..model import load_model
-    from . import parse_switches
+def load(args: argparse.Namespace) -> tuple[Any, Any]:
+    """(model with its switches, params) from the common options."""
+    from . import resolve_model
 
     params = resolve_params(args)
-    model = load_model(args.model, backend=args.backend)
-    return model, params, parse_switches(args.switch)
+    return resolve_model(args), params
 
 
 def parse_sweep(text: str, option: str = "--sweep") -> tuple[str, float, float, int]:
@@ -71,8 +69,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..linear import linearize
 
-    model, params, switches = load(args)
-    lin = linearize(model, params, switches=switches)
+    model, params = load(args)
+    lin = linearize(model, params)
     if args.json:
         emit_json(lin)
         return 0

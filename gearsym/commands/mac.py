@@ -30,17 +30,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..linear import compare_modes, modes
 
-    model_a, params_a, sw_a = load(args)
+    model_a, params_a = load(args)
     b = argparse.Namespace(**vars(args))
     b.model = args.model_b or args.model
     b.params = args.params_b or args.params
     b.set = args.set if args.set_b is None else args.set_b
     b.switch = args.switch_b or (args.switch if b.model == args.model else [])
-    model_b, params_b, sw_b = load(b)
-    ma = modes(model_a, params_a, switches=sw_a)
-    mb = modes(model_b, params_b, switches=sw_b)
-    cmp = compare_modes(ma, mb, label_a=f"{model_a.name} / {params_a.name}",
-                        label_b=f"{model_b.name} / {params_b.name}")
+    model_b, params_b = load(b)
+    ma = modes(model_a, params_a)
+    mb = modes(model_b, params_b)
+    cmp = compare_modes(ma, mb, label_a=f"{model_a.ref} / {params_a.name}",
+                        label_b=f"{model_b.ref} / {params_b.name}")
     if args.plot:
         cmp.plot(args.plot)
         print(f"plotted {args.plot}", file=sys.stderr)

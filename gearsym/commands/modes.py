@@ -19,8 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..linear import modes
 
-    model, params, switches = load(args)
-    md = modes(model, params, switches=switches)
+    model, params = load(args)
+    md = modes(model, params)
     if args.plot:
         md.plot(args.plot)
         print(f"plotted {args.plot}", file=sys.stderr)

@@ -21,8 +21,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError, ModelError, SimulationError
+from ..fileio import save_figure
 from ..linear.layout import _with
-from .chart_file import _read_chart, _resume_chart, _write_chart
+from .chart_file import _read_chart, _resume_chart, _write_chart, reasons_of
 from .generic import _METHODS, floquet_from_monodromy, monodromy
 from .orbit import model_floquet
 
@@ -63,6 +64,19 @@ class StabilityChart:
     #: which points are done and which failed (NaN alone cannot tell them apart)
     done_mask: np.ndarray | None = field(default=None, repr=False, compare=False)
     failed_mask: np.ndarray | None = field(default=None, repr=False, compare=False)
+    #: why each failed point failed (an object array of messages, "" elsewhere)
+    failure_reasons: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def failed_points(self) -> list[dict[str, Any]]:
+        """``[{x_label: x, y_label: y, "reason": message}, …]`` for every failed point."""
+        if self.failed_mask is None:
+            return []
+        out = []
+        for i, j in zip(*np.nonzero(self.failed_mask), strict=True):
+            why = "" if self.failure_reasons is None else str(self.failure_reasons[i, j])
+            out.append({self.x_label: float(self.x_values[i]),
+                        self.y_label: float(self.y_values[j]), "reason": why or "unknown"})
+        return out
 
     @property
     def stable(self) -> np.ndarray:
@@ -81,6 +95,7 @@ class StabilityChart:
             "y_label": self.y_label,
             "n_failed": int(self.n_failed),
             "n_pending": int(self.n_pending),
+            "failed_points": self.failed_points(),
         }
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -89,7 +104,8 @@ class StabilityChart:
         done = self.done_mask if self.done_mask is not None else np.ones_like(computed)
         failed = self.failed_mask if self.failed_mask is not None else done & ~computed
         _write_chart(Path(path), "", self.x_values, self.y_values, self.spectral_radius,
-                     done, failed, self.tol, self.x_label, self.y_label)
+                     done, failed, self.tol, self.x_label, self.y_label,
+                     self.failure_reasons)
 
     def plot(self, path: str | None = None, ax: Any = None) -> Any:
         """Colour map of ``log10 ρ`` (blue stable, red unstable) with the ``|μ| = 1`` contour.
@@ -133,7 +149,7 @@ class StabilityChart:
         ax.set_title("Floquet stability chart (|μ| = 1 in black"
                      + (f"; grey: {failed} point(s) without a result)" if failed else ")"))
         if path is not None:
-            fig.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(fig, path, dpi=120, bbox_inches="tight")
         return ax
 
 
@@ -214,6 +230,7 @@ def stability_chart(
     rho = np.full((xs.size, ys.size), np.nan)
     done = np.zeros(rho.shape, dtype=bool)
     failed = np.zeros(rho.shape, dtype=bool)
+    reasons = np.full(rho.shape, "", dtype=object)
     path = None if checkpoint is None else Path(checkpoint)
     key = ""
     if path is not None:
@@ -223,7 +240,7 @@ def stability_chart(
             settings["integration"] = [method, n_steps, float(rtol)]
         key = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
         if path.exists():
-            rho, done, failed = _resume_chart(path, key, rho.shape)
+            rho, done, failed, reasons = _resume_chart(path, key, rho.shape)
             if done.all():
                 print(f"{path} holds this chart, complete: nothing to compute", file=sys.stderr)
             elif done.any():
@@ -232,7 +249,7 @@ def stability_chart(
 
     def save() -> None:
         if path is not None:
-            _write_chart(path, key, xs, ys, rho, done, failed, tol, x_label, y_label)
+            _write_chart(path, key, xs, ys, rho, done, failed, tol, x_label, y_label, reasons)
 
     save()  # an unwritable checkpoint fails now, not after the first points
     last = time.monotonic()
@@ -248,12 +265,14 @@ def stability_chart(
                     period = float(period_of(x, y))
                     try:
                         M = np.asarray(monodromy_fn(build_A(x, y), period), dtype=float)
-                    except SimulationError:
-                        M = None
-                    ok = M is not None and bool(np.all(np.isfinite(M)))
+                        why = "" if np.all(np.isfinite(M)) else "non-finite monodromy matrix"
+                    except SimulationError as err:
+                        M, why = None, " ".join(str(err).split())
+                    ok = not why
                     if ok:
                         rho[i, j] = floquet_from_monodromy(M, period, tol=tol).spectral_radius
                     failed[i, j] = not ok
+                    reasons[i, j] = why
                     done[i, j] = True
                     bar.update(1)
                     if path is not None and time.monotonic() - last > checkpoint_every:
@@ -282,6 +301,7 @@ def stability_chart(
         n_failed=int(failed.sum()),
         done_mask=done,
         failed_mask=failed,
+        failure_reasons=reasons,
     )
 
 
@@ -308,12 +328,12 @@ def load_chart(path: str | os.PathLike[str]) -> StabilityChart:
         n_pending=int((~data["done"]).sum()),
         done_mask=data["done"].astype(bool),
         failed_mask=data["failed"].astype(bool),
+        failure_reasons=reasons_of(data, data["failed"].shape),
     )
 
 
 def model_stability_chart(model: Model, params: Mapping[str, float],
                           x: tuple[str, float, float, int], y: tuple[str, float, float, int], *,
-                          switches: Mapping[str, float] | None = None,
                           n_steps: int | None = None, tol: float = 1e-6,
                           progress: bool = True,
                           checkpoint: str | os.PathLike[str] | None = None) -> StabilityChart:
@@ -326,7 +346,7 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
 
     Parameters
     ----------
-    model, params, switches
+    model, params
         As :func:`model_floquet`.
     x, y
         ``(name, start, stop, n)`` of each axis.
@@ -337,7 +357,7 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
     checkpoint
         ``.npz`` file the chart is saved to while it runs; an interrupted chart resumes from
         it (see :func:`stability_chart`). The model, its options and backend,
-        the parameters and switches are part of the checkpoint's identity.
+        the parameters and the model's switches are part of the checkpoint's identity.
 
     Returns
     -------
@@ -370,17 +390,18 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
 
     def mono(system: Mapping[str, float], period: float) -> np.ndarray:
         try:
-            res = model_floquet(model, system, switches=switches, n_steps=n_steps, tol=tol)
+            res = model_floquet(model, system, n_steps=n_steps, tol=tol)
         except (ModelError, InputError) as err:
             raise SimulationError(str(err)) from err
         if not res.in_contact:
-            raise SimulationError("the periodic orbit leaves contact")
+            raise SimulationError(f"the periodic orbit leaves contact (margin "
+                                  f"{res.contact_margin:.3g} m): no linearisation about it")
         return res.reduced.monodromy
 
     identity = json.dumps({"model": model.name, "options": model.options,
-                           "backend": model.backend,
+                           "backend": model.backend.name,
                            "params": {k: float(v) for k, v in base.items()},
-                           "switches": dict(switches or {}), "n_steps": n_steps},
+                           "switches": model.switches, "n_steps": n_steps},
                           sort_keys=True, default=str)
     return stability_chart(build, period_of, xs, ys, progress=progress, tol=tol,
                            monodromy_fn=mono, x_label=xn, y_label=yn, checkpoint=checkpoint,

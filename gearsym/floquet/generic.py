@@ -15,6 +15,7 @@ import numpy as np
 import scipy.integrate
 
 from ..errors import InputError, SimulationError
+from ..fileio import save_figure
 from ..jsonutil import complex_json
 from ..rk4_steps import check_steps, default_steps
 
@@ -208,7 +209,7 @@ class FloquetResult:
         ax.set_ylabel("Im μ")
         ax.set_title(f"Floquet multipliers: {self.verdict}, ρ = {self.spectral_radius:.6g}")
         if path is not None:
-            fig.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(fig, path, dpi=120, bbox_inches="tight")
         return ax
 
 

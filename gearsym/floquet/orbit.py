@@ -9,7 +9,6 @@ Newton on ``x(T; x0) − x0`` uses ``M − I`` as its Jacobian.
 
 from __future__ import annotations
 
-import ctypes
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -18,89 +17,41 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import InputError, SimulationError
+from ..fileio import save_figure
 from ..jsonutil import complex_json
 from ..linear.averaging import periodic_parameters
 from ..linear.layout import _n_coordinates, _param_index
 from ..linear.operating import _SIDES, OperatingPoint, operating_point
+from ..model import ModelRef
+from ..params import Params
 from ..rk4_steps import check_steps, default_steps
 from .generic import FloquetResult, _max_eig_modulus, floquet_from_monodromy
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..model import Model
 
-_DP = ctypes.POINTER(ctypes.c_double)
-
-
-def _monodromy_c(model: Model, t0: float, period: float, n_steps: int, x: np.ndarray,
-                 p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    f = model.cfunc("rk4_monodromy")
-    xx = np.array(x, dtype=float)
-    pp = np.ascontiguousarray(p, dtype=float)
-    M = np.empty((model.nx, model.nx))
-    done = f(t0, period, n_steps, xx.ctypes.data_as(_DP), pp.ctypes.data_as(_DP),
-             M.ctypes.data_as(_DP))
+def _monodromy(model: Model, t0: float, period: float, n_steps: int, x: np.ndarray,
+               p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """State after one period and the monodromy matrix (the backend's variational RK4)."""
+    xT, M, done = model.backend.monodromy(t0, period, n_steps,
+                                          np.ascontiguousarray(x, dtype=float), p)
     if done < n_steps:
         raise SimulationError(f"{model.name}: the variational equations became non-finite "
                               f"after {done} of {n_steps} RK4 steps")
-    return xx, M
-
-
-def _monodromy_py(model: Model, t0: float, period: float, n_steps: int, x: np.ndarray,
-                  p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The same RK4 on state + variational equations, through model.rhs/jac (any backend)."""
-    nx = model.nx
-    h = period / n_steps
-
-    def f(t: float, z: np.ndarray) -> np.ndarray:
-        xs, phi = z[:nx], z[nx:].reshape(nx, nx)
-        return np.concatenate([model.rhs(t, xs, p), (model.jac(t, xs, p) @ phi).ravel()])
-
-    z = np.concatenate([np.asarray(x, dtype=float), np.eye(nx).ravel()])
-    for k in range(n_steps):
-        t = t0 + k * h
-        k1 = f(t, z)
-        k2 = f(t + h / 2, z + h / 2 * k1)
-        k3 = f(t + h / 2, z + h / 2 * k2)
-        k4 = f(t + h, z + h * k3)
-        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        if not np.all(np.isfinite(z)):
-            raise SimulationError(f"{model.name}: the variational equations became non-finite "
-                                  f"after {k} of {n_steps} RK4 steps")
-    return z[:nx].copy(), z[nx:].reshape(nx, nx).copy()
-
-
-def _monodromy(model: Model, t0: float, period: float, n_steps: int, x: np.ndarray,
-               p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    if model.backend == "c":
-        return _monodromy_c(model, t0, period, n_steps, x, p)
-    return _monodromy_py(model, t0, period, n_steps, x, p)
+    return xT, M
 
 
 def _orbit_u(model: Model, t0: float, period: float, n_steps: int, x0: np.ndarray,
              p: np.ndarray) -> np.ndarray:
     """Mesh deflection along one period from x0 (RK4, same steps as the monodromy)."""
     h = period / n_steps
-    if model.backend == "c":
-        f = model.cfunc("rk4")
-        xx = np.array(x0, dtype=float)
-        pp = np.ascontiguousarray(p, dtype=float)
-        out = np.empty((n_steps + 1, model.nx))
-        f(t0, h, n_steps, 1, xx.ctypes.data_as(_DP), pp.ctypes.data_as(_DP),
-          out.ctypes.data_as(_DP))
-    else:
-        out = np.empty((n_steps + 1, model.nx))
-        out[0] = x0
-        z = np.array(x0, dtype=float)
-        for k in range(n_steps):
-            t = t0 + k * h
-            k1 = model.rhs(t, z, p)
-            k2 = model.rhs(t + h / 2, z + h / 2 * k1, p)
-            k3 = model.rhs(t + h / 2, z + h / 2 * k2, p)
-            k4 = model.rhs(t + h, z + h * k3, p)
-            z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            out[k + 1] = z
-    t = t0 + h * np.arange(n_steps + 1)
-    return model.outputs(t, out, p)["u"]
+    x = np.array(x0, dtype=float)
+    out = np.empty((n_steps + 1, model.nx))
+    done = model.backend.rk4(t0, h, n_steps, 1, x, p, out)
+    if done < n_steps:
+        raise SimulationError(f"{model.name}: the periodic orbit became non-finite after "
+                              f"{done} of {n_steps} RK4 steps")
+    return model.backend.mesh_u(t0, h, out, p)
 
 
 @dataclass(frozen=True)
@@ -109,7 +60,8 @@ class ModelFloquet:
 
     Attributes
     ----------
-    model : str
+    model : ModelRef
+        the model (variant, options, switches, backend) it was computed for.
     period : float
         ``T = 1/(2 f_m)`` [s], the period of ``K_m(t)``.
     result : FloquetResult
@@ -121,7 +73,8 @@ class ModelFloquet:
     rigid_multiplier : float or None
         ``vᵀ M v / vᵀ v`` for the rigid-body direction ``v = (d, 0)`` (1 up to rounding).
     verdict : str
-        ``stable``, ``unstable`` or ``marginal`` (of ``reduced``).
+        ``stable``, ``unstable`` or ``marginal`` (of ``reduced``), or ``invalid`` when the
+        orbit leaves contact (the linearisation then does not describe the motion).
     x0 : ndarray
         Start state (``t = t0``) of the periodic orbit (periodic up to ``Ω T d`` in positions
         for a steady rotation).
@@ -141,7 +94,7 @@ class ModelFloquet:
         Of the averaged system (the Newton start).
     """
 
-    model: str
+    model: ModelRef
     period: float
     result: FloquetResult
     reduced: FloquetResult
@@ -155,6 +108,8 @@ class ModelFloquet:
     residual: float
     n_steps: int
     operating_point: OperatingPoint
+    #: the full parameter set it was computed with
+    params: Params | None = None
 
     @property
     def multipliers(self) -> np.ndarray:
@@ -167,7 +122,7 @@ class ModelFloquet:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "model": self.model,
+            "model": self.model.to_dict(), "params": None if self.params is None else self.params.to_dict(),
             "period": self.period,
             "verdict": self.verdict,
             "spectral_radius": self.spectral_radius,
@@ -205,7 +160,7 @@ class ModelFloquet:
         ax = self.reduced.plot(path=None)
         ax.set_title(f"{self.model}: Floquet multipliers ({self.verdict})")
         if path is not None:
-            ax.figure.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(ax.figure, path, dpi=120, bbox_inches="tight")
         return ax
 
 
@@ -248,8 +203,7 @@ def _newton_orbit(model: Model, p: np.ndarray, x0: np.ndarray, omega: float,
     return x0, omega, max_iter, False
 
 
-def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *,
-                  switches: Mapping[str, float] | None = None, n_steps: int | None = None,
+def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *, n_steps: int | None = None,
                   tol: float = 1e-6, newton_tol: float = 1e-10, max_iter: int = 8,
                   t0: float = 0.0) -> ModelFloquet:
     """Floquet multipliers of the time-periodic linearisation about the periodic orbit.
@@ -269,7 +223,7 @@ def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *,
 
     Parameters
     ----------
-    model, params, switches
+    model, params
         As :func:`gearsym.linear.linearize`.
     n_steps
         RK4 steps per period (default: ``|h λ_max| ≤ 0.02``, at least 200,
@@ -298,13 +252,13 @@ def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *,
         The integration diverged or Newton failed to converge.
     """
     n = _n_coordinates(model)
-    pp = periodic_parameters(model, params, switches=switches)
+    pp = periodic_parameters(model, params)
     f_m = float(pp[_param_index(model, "f_m")])
     if not (np.isfinite(f_m) and f_m > 0):
         raise InputError(f"the mesh frequency f_m must be positive for a Floquet analysis, "
                          f"got {f_m!r}")
     period = 1.0 / (2.0 * f_m)
-    op = operating_point(model, params, switches=switches)
+    op = operating_point(model, params)
     lam = _lambda_max(model, op.x, pp, period, t0)
     steps = default_steps(period, lam) if n_steps is None else check_steps(n_steps, period, lam)
     d = op.rigid_direction
@@ -359,8 +313,10 @@ def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *,
     s = _SIDES[op.side]
     u = _orbit_u(model, t0, period, steps, x0, pp)
     margin = float(np.min(s * u) - op.sigma)
-    return ModelFloquet(model=model.name, period=period, result=full, reduced=reduced,
-                        rigid_multiplier=rigid_mult, verdict=reduced.verdict, x0=x0,
+    # an orbit that leaves contact is not described by this linearisation: no verdict
+    verdict = reduced.verdict if margin > 0 else "invalid"
+    return ModelFloquet(model=model.ref, params=model.as_params(params), period=period, result=full, reduced=reduced,
+                        rigid_multiplier=rigid_mult, verdict=verdict, x0=x0,
                         mean_speed=float(omega) if v is not None else 0.0,
                         in_contact=margin > 0, contact_margin=margin, newton_iterations=iters,
                         residual=residual, n_steps=steps, operating_point=op)

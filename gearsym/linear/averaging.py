@@ -21,8 +21,7 @@ if TYPE_CHECKING:  # pragma: no cover
 EXCITATION_AMPLITUDES = ("T_0", "e_0", "T_j")
 
 
-def averaged_parameters(model: Model, params: Mapping[str, float] | np.ndarray, *,
-                        switches: Mapping[str, float] | None = None) -> np.ndarray:
+def averaged_parameters(model: Model, params: Mapping[str, float] | np.ndarray) -> np.ndarray:
     """Parameter vector of the averaged, autonomous system.
 
     ``T_0 = e_0 = T_j = 0`` (gust, transmission error and back-EMF at their means) and the
@@ -33,15 +32,14 @@ def averaged_parameters(model: Model, params: Mapping[str, float] | np.ndarray, 
     model
         A loaded model.
     params
-        Parameter mapping (or a packed vector).
-    switches
-        ``gear4-paper`` printed-error switches (see :meth:`gearsym.model.Model.pack`).
+        Parameter set (anything :meth:`gearsym.model.Model.pack` takes; the printed-error
+        switches of ``gear4-paper`` come from the model).
 
     Returns
     -------
     ndarray, shape (model.np,)
     """
-    p = model.pack(params, switches).copy()
+    p = model.pack(params).copy()
     ik0, ikm = _param_index(model, "K_0"), _param_index(model, "K_m0")
     p[ikm] += 0.5 * p[ik0]
     p[ik0] = 0.0
@@ -51,14 +49,13 @@ def averaged_parameters(model: Model, params: Mapping[str, float] | np.ndarray, 
     return p
 
 
-def periodic_parameters(model: Model, params: Mapping[str, float] | np.ndarray, *,
-                        switches: Mapping[str, float] | None = None) -> np.ndarray:
+def periodic_parameters(model: Model, params: Mapping[str, float] | np.ndarray) -> np.ndarray:
     """Parameter vector of the periodic system of the Floquet analysis.
 
     As :func:`averaged_parameters` but with the mesh stiffness fluctuation kept
     (``K_m0``, ``K_0`` as given): only ``T_0 = e_0 = T_j = 0``.
     """
-    p = model.pack(params, switches).copy()
+    p = model.pack(params).copy()
     for name in EXCITATION_AMPLITUDES:
         if name in model.param_names:
             p[model.param_names.index(name)] = 0.0

@@ -10,6 +10,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError, ModelError, SimulationError
+from ..fileio import save_figure
+from ..model import ModelRef
+from ..params import Params
 from .layout import _with
 from .modal import modes
 
@@ -44,7 +47,7 @@ class Campbell:
         Steps without a result (``value``, ``message``).
     """
 
-    model: str
+    model: ModelRef
     parameter: str
     values: np.ndarray
     frequencies_hz: np.ndarray
@@ -52,9 +55,11 @@ class Campbell:
     tracking_mac: np.ndarray
     excitations: dict[str, np.ndarray]
     failures: list[dict[str, Any]]
+    #: the full parameter set it was computed with
+    params: Params | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"model": self.model, "parameter": self.parameter, "values": self.values.tolist(),
+        return {"model": self.model.to_dict(), "params": None if self.params is None else self.params.to_dict(), "parameter": self.parameter, "values": self.values.tolist(),
                 "frequencies_hz": self.frequencies_hz.tolist(),
                 "damping_ratios": self.damping_ratios.tolist(),
                 "tracking_mac": self.tracking_mac.tolist(),
@@ -134,12 +139,12 @@ class Campbell:
         ax_z.set_xlabel(label(self.parameter))
         fig.tight_layout()
         if path is not None:
-            fig.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(fig, path, dpi=120, bbox_inches="tight")
         return fig
 
 
 def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float, float, int],
-             *, switches: Mapping[str, float] | None = None,
+             *,
              progress: bool = True) -> Campbell:
     """Campbell-style diagram: modes of the linearisation over a swept parameter.
 
@@ -151,8 +156,6 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
         Parameter mapping (each step applies ``params.replace(name=value)``, validated).
     sweep
         ``(name, start, stop, n)``: ``n`` equally spaced values of the parameter ``name``.
-    switches
-        ``gear4-paper`` printed-error switches.
     progress
         tqdm progress bar on stderr.
 
@@ -183,13 +186,13 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
     failures = []
     base = dict(params.items()) if not hasattr(params, "replace") else params
     for v in (values[0], values[-1]):  # bad switches or values fail here, before the bar
-        model.pack(_with(base, **{name: float(v)}), switches)
+        model.pack(_with(base, **{name: float(v)}))
     for v in tqdm(values, disable=not progress, file=sys.stderr, desc=f"Campbell {name}"):
         step_params = _with(base, **{name: float(v)})
-        for k, val in _excitation_lines(model, model.pack(step_params, switches)).items():
+        for k, val in _excitation_lines(model, model.pack(step_params)).items():
             lines.setdefault(k, []).append(val)
         try:
-            md = modes(model, step_params, switches=switches)
+            md = modes(model, step_params)
         except (ModelError, SimulationError, np.linalg.LinAlgError) as err:
             failures.append({"value": float(v), "message": str(err)})
             freqs.append(None)
@@ -210,7 +213,7 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
         F[k, ok] = freqs[k][row[ok]]  # type: ignore[index]
         Z[k, ok] = zetas[k][row[ok]]  # type: ignore[index]
     tm = tracking_mac(shapes, orders)
-    return Campbell(model=model.name, parameter=name, values=values, frequencies_hz=F,
+    return Campbell(model=model.ref, params=model.as_params(base), parameter=name, values=values, frequencies_hz=F,
                     damping_ratios=Z, tracking_mac=tm,
                     excitations={k: np.asarray(v) for k, v in lines.items()},
                     failures=failures)

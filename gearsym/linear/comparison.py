@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..fileio import save_figure
 from .modal import Modes
 
 
@@ -69,7 +70,7 @@ class ModeComparison:
         ax.set_ylabel(self.label_a)
         ax.set_xlabel(self.label_b)
         if path is not None:
-            ax.figure.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(ax.figure, path, dpi=120, bbox_inches="tight")
         return ax
 
 

@@ -9,7 +9,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
+from ..fileio import save_figure
 from ..jsonutil import complex_json
+from ..model import ModelRef
+from ..params import Params
 from .statespace import DEFAULT_OUTPUTS, INPUTS, Linearization, linearize
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -29,14 +32,17 @@ class FRF:
     response : ndarray of complex, shape (n_outputs, n_inputs, n_f)
         ``H(j 2π f) = C (j 2π f I − A)⁻¹ B + D`` (output unit per N·m of input torque).
     input_names, output_names : tuple of str
-    model : str
+    model : ModelRef
+        the model (variant, options, switches, backend) it was computed for.
     """
 
     f_hz: np.ndarray
     response: np.ndarray
     input_names: tuple[str, ...]
     output_names: tuple[str, ...]
-    model: str
+    model: ModelRef
+    #: the full parameter set it was computed with
+    params: Params | None = None
 
     def get(self, output: str, input: str) -> np.ndarray:
         """The FRF from ``input`` to ``output``."""
@@ -47,7 +53,7 @@ class FRF:
                         "phase_deg": np.degrees(np.angle(self.get(o, i))).tolist(),
                         **complex_json(self.get(o, i))}
                     for i in self.input_names} for o in self.output_names}
-        return {"model": self.model, "f_hz": self.f_hz.tolist(),
+        return {"model": self.model.to_dict(), "params": None if self.params is None else self.params.to_dict(), "f_hz": self.f_hz.tolist(),
                 "input_names": list(self.input_names), "output_names": list(self.output_names),
                 "response": resp}
 
@@ -89,7 +95,7 @@ class FRF:
         fig.suptitle(f"{self.model}: frequency responses")
         fig.tight_layout()
         if path is not None:
-            fig.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(fig, path, dpi=120, bbox_inches="tight")
         return fig
 
 
@@ -117,18 +123,17 @@ def frf_from_linearization(lin: Linearization, f_hz: Sequence[float] | np.ndarra
             continue
         H[:, :, k] = lin.C @ X + lin.D
     return FRF(f_hz=f, response=H, input_names=lin.input_names, output_names=lin.output_names,
-               model=lin.model)
+               model=lin.model, params=lin.params)
 
 
 def frf(model: Model, params: Mapping[str, float] | np.ndarray,
-        f_hz: Sequence[float] | np.ndarray | None = None, *,
-        switches: Mapping[str, float] | None = None, n: int = 600,
+        f_hz: Sequence[float] | np.ndarray | None = None, *, n: int = 600,
         inputs: Sequence[str] = tuple(INPUTS), outputs: Sequence[str] = DEFAULT_OUTPUTS) -> FRF:
     """Frequency responses from ``T_t`` and ``T_m`` to ``θ̇1``, ``θ̇4``, ``u`` and the mesh force.
 
     Parameters
     ----------
-    model, params, switches
+    model, params
         As :func:`linearize`.
     f_hz
         Frequencies [Hz]; default ``n`` log-spaced points from a tenth of the lowest to ten
@@ -142,5 +147,5 @@ def frf(model: Model, params: Mapping[str, float] | np.ndarray,
     -------
     FRF
     """
-    lin = linearize(model, params, switches=switches, inputs=inputs, outputs=outputs)
+    lin = linearize(model, params, inputs=inputs, outputs=outputs)
     return frf_from_linearization(lin, f_hz, n=n)

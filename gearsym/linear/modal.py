@@ -17,7 +17,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import scipy.linalg
 
+from ..fileio import save_figure
 from ..jsonutil import complex_json
+from ..model import ModelRef
+from ..params import Params
 from .operating import OperatingPoint
 from .statespace import Linearization, linearize
 
@@ -56,7 +59,8 @@ class Modes:
 
     Attributes
     ----------
-    model : str
+    model : ModelRef
+        the model (variant, options, switches, backend) it was computed for.
     coordinates : tuple of str
     eigenvalues : ndarray of complex, shape (nx,)
         All eigenvalues of ``A``, by modulus.
@@ -95,7 +99,7 @@ class Modes:
     operating_point : OperatingPoint
     """
 
-    model: str
+    model: ModelRef
     coordinates: tuple[str, ...]
     eigenvalues: np.ndarray
     frequencies_hz: np.ndarray
@@ -114,6 +118,8 @@ class Modes:
     damping_matrix: np.ndarray
     energy_note: str
     operating_point: OperatingPoint
+    #: the full parameter set it was computed with
+    params: Params | None = None
 
     @property
     def n_modes(self) -> int:
@@ -176,7 +182,7 @@ class Modes:
             return out
 
         return {
-            "model": self.model,
+            "model": self.model.to_dict(), "params": None if self.params is None else self.params.to_dict(),
             "coordinates": list(self.coordinates),
             "eigenvalues": complex_json(self.eigenvalues),
             "frequencies_hz": self.frequencies_hz.tolist(),
@@ -235,7 +241,7 @@ class Modes:
         fig.suptitle(f"{self.model}: mode shapes", fontsize=10)
         fig.tight_layout()
         if path is not None:
-            fig.savefig(path, dpi=120, bbox_inches="tight")
+            save_figure(fig, path, dpi=120, bbox_inches="tight")
         return fig
 
 
@@ -325,7 +331,7 @@ def modes_from_linearization(lin: Linearization, *, rigid_tol: float = 1e-9) -> 
     f_und = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     U = np.column_stack([_normalise(U[:, i]) for i in range(U.shape[1])]).real
     return Modes(
-        model=lin.model,
+        model=lin.model, params=lin.params,
         coordinates=lin.coordinates,
         eigenvalues=lam,
         frequencies_hz=np.abs(lam_o) / (2 * np.pi),
@@ -347,8 +353,7 @@ def modes_from_linearization(lin: Linearization, *, rigid_tol: float = 1e-9) -> 
     )
 
 
-def modes(model: Model, params: Mapping[str, float] | np.ndarray, *,
-          switches: Mapping[str, float] | None = None, rigid_tol: float = 1e-9) -> Modes:
+def modes(model: Model, params: Mapping[str, float] | np.ndarray, *, rigid_tol: float = 1e-9) -> Modes:
     """Natural frequencies, damping ratios, mode shapes and energy fractions.
 
     Parameters
@@ -357,8 +362,6 @@ def modes(model: Model, params: Mapping[str, float] | np.ndarray, *,
         A loaded model.
     params
         Parameter mapping or packed vector (excitations averaged).
-    switches
-        ``gear4-paper`` printed-error switches.
     rigid_tol
         Eigenvalues with ``|λ| ≤ rigid_tol·max|λ|`` are the rigid-body mode.
 
@@ -366,5 +369,5 @@ def modes(model: Model, params: Mapping[str, float] | np.ndarray, *,
     -------
     Modes
     """
-    return modes_from_linearization(linearize(model, params, switches=switches),
+    return modes_from_linearization(linearize(model, params),
                                     rigid_tol=rigid_tol)

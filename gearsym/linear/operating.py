@@ -25,6 +25,8 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import InputError, ModelError
+from ..model import ModelRef
+from ..params import Params
 from .averaging import averaged_parameters
 from .layout import _n_coordinates, _output_index, _param_index
 from .outputs import _out_jac
@@ -49,8 +51,8 @@ class OperatingPoint:
 
     Attributes
     ----------
-    model : str
-        Model name.
+    model : ModelRef
+        the model (variant, options, switches, backend) it was computed for.
     kind : str
         ``"static equilibrium"`` or ``"steady rotation"``.
     side : str
@@ -84,7 +86,7 @@ class OperatingPoint:
         Always True (a failure raises :class:`OperatingPointError`).
     """
 
-    model: str
+    model: ModelRef
     kind: str
     side: str
     x: np.ndarray
@@ -102,6 +104,8 @@ class OperatingPoint:
     iterations: int
     message: str
     success: bool = True
+    #: the full parameter set it was computed with
+    params: Params | None = None
 
     @property
     def is_rotating(self) -> bool:
@@ -111,7 +115,7 @@ class OperatingPoint:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary."""
         return {
-            "model": self.model,
+            "model": self.model.to_dict(), "params": None if self.params is None else self.params.to_dict(),
             "kind": self.kind,
             "side": self.side,
             "state": dict(zip(self.state_names, self.x.tolist(), strict=True)),
@@ -270,7 +274,6 @@ def _solve_side(model: Model, p: np.ndarray, side: str, g: np.ndarray, u0: float
 
 
 def operating_point(model: Model, params: Mapping[str, float] | np.ndarray, *,
-                    switches: Mapping[str, float] | None = None,
                     side: str = "auto") -> OperatingPoint:
     """Static equilibrium or steady rotation of the averaged system, mesh in contact.
 
@@ -281,8 +284,6 @@ def operating_point(model: Model, params: Mapping[str, float] | np.ndarray, *,
     params
         Parameter mapping or packed vector; the excitations are averaged
         (:func:`averaged_parameters`).
-    switches
-        ``gear4-paper`` printed-error switches.
     side
         ``"auto"`` (try both contact sides, keep the consistent one; the drive side if both
         are), ``"drive"`` or ``"back"``.
@@ -300,7 +301,7 @@ def operating_point(model: Model, params: Mapping[str, float] | np.ndarray, *,
     if side not in ("auto", *_SIDES):
         raise InputError(f"side must be 'auto', 'drive' or 'back', not {side!r}")
     n = _n_coordinates(model)
-    p = averaged_parameters(model, params, switches=switches)
+    p = averaged_parameters(model, params)
     sigma = float(p[_param_index(model, "sigma")])
     iu = _output_index(model, "u")
     y0, jx, _ = _out_jac(model, 0.0, np.zeros(model.nx), p)
@@ -332,7 +333,7 @@ def operating_point(model: Model, params: Mapping[str, float] | np.ndarray, *,
             raise OperatingPointError(f"{model.name}: the rigid-body direction changes the mesh "
                                       f"deflection (u_dot = {u_dot:.3g}); not a steady rotation")
     return OperatingPoint(
-        model=model.name,
+        model=model.ref, params=model.as_params(params),
         kind="steady rotation" if d is not None else "static equilibrium",
         side=chosen,
         x=x,

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
+from ..model import ModelRef
+from ..params import Params
 from .layout import _n_coordinates
 from .operating import OperatingPoint, operating_point
 from .outputs import _out_jac
@@ -51,7 +53,8 @@ class Linearization:
         Averaged parameter vector.
     state_names, input_names, output_names, coordinates : tuple of str
     operating_point : OperatingPoint
-    model : str
+    model : ModelRef
+        the model (variant, options, switches, backend) it was computed for.
     """
 
     A: np.ndarray
@@ -65,8 +68,10 @@ class Linearization:
     output_names: tuple[str, ...]
     coordinates: tuple[str, ...]
     operating_point: OperatingPoint
-    model: str
+    model: ModelRef
     mass_matrix: np.ndarray | None = field(default=None, repr=False)
+    #: the full parameter set it was computed with
+    params: Params | None = None
 
     @property
     def n_coordinates(self) -> int:
@@ -81,7 +86,7 @@ class Linearization:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary."""
         return {
-            "model": self.model,
+            "model": self.model.to_dict(), "params": None if self.params is None else self.params.to_dict(),
             "state_names": list(self.state_names),
             "input_names": list(self.input_names),
             "output_names": list(self.output_names),
@@ -141,7 +146,6 @@ def _mass_matrix(model: Model, x: np.ndarray, p: np.ndarray) -> np.ndarray | Non
 
 
 def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
-              switches: Mapping[str, float] | None = None,
               inputs: Sequence[str] = tuple(INPUTS),
               outputs: Sequence[str] = DEFAULT_OUTPUTS,
               op: OperatingPoint | None = None) -> Linearization:
@@ -153,8 +157,6 @@ def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
         A loaded model.
     params
         Parameter mapping or packed vector.
-    switches
-        ``gear4-paper`` printed-error switches.
     inputs
         ``"T_t"`` (turbine torque), ``"T_m"`` (generator torque) or parameter names.
     outputs
@@ -169,7 +171,7 @@ def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
     """
     n = _n_coordinates(model)
     if op is None:
-        op = operating_point(model, params, switches=switches)
+        op = operating_point(model, params)
     x, p = op.x, op.p
     A = model.jac(0.0, x, p)
     cols, sels = zip(*(_input_column(model, x, p, name) for name in inputs), strict=True) \
@@ -192,5 +194,6 @@ def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
     return Linearization(A=A, B=B, C=C, D=D, x_op=x.copy(), p=p.copy(),
                          state_names=tuple(model.state_names), input_names=tuple(inputs),
                          output_names=tuple(outputs), coordinates=tuple(model.coordinates)[:n],
-                         operating_point=op, model=model.name,
+                         operating_point=op, model=model.ref,
+                         params=model.as_params(params),
                          mass_matrix=_mass_matrix(model, x, p))
