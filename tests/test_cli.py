@@ -122,7 +122,7 @@ def test_bad_input_is_one_line_on_stderr_and_exit_2(args, fragments):
     (["simulate", "--x0", ""], ["bad --x0"]),
     (["frf", "--fmax", "inf"], ["--fmax must be a positive finite frequency"]),
     (["campbell", "--model", "gear4-paper", "--switch", "err_foo=0", "--sweep", "beta=0:1:3"],
-     ["unknown switch(es) err_foo"]),  # and no progress bar before the error
+     ["unknown switch 'err_foo'"]),  # and no progress bar before the error
 ])
 def test_bad_input_of_the_analysis_verbs_is_one_line(args, fragments, tmp_path):
     proc = subprocess.run([sys.executable, "-m", "gearsym", *args], capture_output=True,
