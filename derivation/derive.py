@@ -3,7 +3,9 @@
 ``build_artifacts()`` returns every generated file as bytes (file name → content): per model
 ``<prefix>.h``, ``<prefix>.c``, ``<prefix>.casadi``; ``AUDIT.md`` and ``audit.json``; and
 ``manifest.json`` (names, orders, options, hashes of the derivation sources and of every
-artifact, and the versions of the generators). ``write`` puts them in a directory and removes
+artifact, the versions of the generators, the C ABI of every variant (``c_abi``), the model
+option schema (``options``) and the units of every state, parameter and output
+(``signals``)). ``write`` puts them in a directory and removes
 stale generated files; ``check`` compares without writing and lists what differs.
 
 Determinism: no timestamps, sorted keys, canonical CSE order, and the command line runs this
@@ -21,7 +23,8 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from .physics import Options
+from .physics import OPTION_SCHEMA, Options, option_schema
+from .symbols import COORDS6
 
 SOURCE_DIR = Path(__file__).resolve().parent
 MANAGED_SUFFIXES = (".c", ".h", ".casadi", ".json", ".md")
@@ -72,10 +75,11 @@ def _model_job(args: tuple[str, dict[str, str]]) -> tuple[str, dict, dict[str, b
     versions = _versions()
     stamp = _stamp(_combined(source_hashes()), versions)
     outputs = list(lo.outputs)
-    units = {n: symbols.unit_string(symbols.DIMENSION[n]) for n in symbols.ALL_PARAMS}
-    desc = dict(symbols.DESCRIPTION)
+    # engineering units ("N m/rad"), printed once, and the descriptions without them
+    units = {n: u["unit"] for n, u in symbols.signal_table(spec.state_names, spec.param_names,
+                                                           outputs).items()}
+    desc = {n: symbols.plain_description(n) for n in symbols.ALL_PARAMS}
     for s in spec.switches:
-        units[s.name] = "1"
         desc[s.name] = f"switch: 1 = as printed, 0 = repaired ({s.description})"
     header, source = cgen.generate(lo, stamp, units, desc, outputs)
     files = {
@@ -86,8 +90,7 @@ def _model_job(args: tuple[str, dict[str, str]]) -> tuple[str, dict, dict[str, b
     entry = {
         "variant": spec.variant,
         "description": spec.description,
-        "options": {k: getattr(opts, k) for k in ("mesh_damping", "backlash", "generator",
-                                                  "turbine")},
+        "options": {k: getattr(opts, k) for k in OPTION_SCHEMA},
         "prefix": spec.prefix,
         "coordinates": list(spec.state_names[: len(spec.states) // 2]),
         "states": spec.state_names,
@@ -123,8 +126,7 @@ def jobs() -> list[tuple[str, dict[str, str]]]:
     out = []
     for variant, optsets in SHIPPED_OPTIONS.items():
         for o in optsets:
-            out.append((variant, {k: getattr(o, k) for k in ("mesh_damping", "backlash",
-                                                              "generator", "turbine")}))
+            out.append((variant, {k: getattr(o, k) for k in OPTION_SCHEMA}))
     return out
 
 
@@ -169,6 +171,12 @@ def build_artifacts(parallel: int | None = None,
         "default_models": {"gear6": "gear6", "gear4": "gear4", "gear4-paper": "gear4-paper"},
         "audit": {k: hashlib.sha256(v).hexdigest() for k, v in sorted(audit_files.items())},
         "c_abi": cgen.abi.manifest_table(),
+        "options": option_schema(),
+        "signals": symbols.signal_table(
+            list(COORDS6.state_names),
+            list(symbols.ALL_PARAMS) + sorted({s["name"] for e in variants.values()
+                                               for s in e["switches"]}),
+            list(symbols.OUTPUT_UNIT)),
     }
     files["manifest.json"] = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode()
     return dict(sorted(files.items()))

@@ -35,22 +35,33 @@ BACKLASH = ("exact", "smooth")
 GENERATOR = ("time", "position")
 TURBINE = ("constant", "aero")
 
+#: every model option: its values (the default first) and what it chooses (the manifest's
+#: "options" schema; :class:`Options` has one field per key, in this order)
+OPTION_SCHEMA: dict[str, tuple[tuple[str, ...], str]] = {
+    "mesh_damping": (MESH_DAMPING, "mesh damping force: gated = C_m d/dt f(u) = C_m h(u) u_dot, "
+                     "zero inside the backlash (the paper's C_m f'(u)); always = C_m u_dot"),
+    "backlash": (BACKLASH, "backlash dead zone f(u) of eq. (6): exact = piecewise; smooth = "
+                 "smoothed with width epsilon (for gradient-based optimisation)"),
+    "generator": (GENERATOR, "generator back-EMF torque ripple: time = T_j sin(w_j t) as "
+                  "printed in eq. (5); position = T_j sin(w_j theta4), as the text describes it"),
+    "turbine": (TURBINE, "turbine torque: constant = T_1 + T_0 sin(2 pi f_i t) (eq. 3); aero = "
+                "T_1 replaced by eq. (4), rho_air pi R_blade^2 v_wind^3 C_p / (2 "
+                "sqrt(theta1_dot^2 + omega_reg^2))"),
+}
+
+
+def option_schema() -> dict[str, dict]:
+    """The options as the manifest describes them: ``{key: {values, default, description}}``."""
+    return {k: {"values": list(vals), "default": vals[0], "description": desc}
+            for k, (vals, desc) in OPTION_SCHEMA.items()}
+
 
 @dataclass(frozen=True)
 class Options:
     """Model options of the derivation (the defaults are the paper's reading).
 
-    mesh_damping
-        ``gated``: the mesh damping force is ``C_m d/dt f(u) = C_m h(u) u̇`` (zero inside the
-        backlash), the reading of the paper's ``C_m f'(u)``; ``always``: ``C_m u̇``.
-    backlash
-        ``exact`` piecewise dead zone of eq. (6); ``smooth`` with width ``epsilon``.
-    generator
-        ``time``: back-EMF ripple ``T_j sin(w_j t)`` as printed in eq. (5); ``position``:
-        ``T_j sin(w_j θ4)``, as the text around eq. (5) describes it.
-    turbine
-        ``constant``: ``T_t = T_1 + T_0 sin(2π f_i t)`` (eq. 3); ``aero``: ``T_1`` replaced by
-        eq. (4), ``ρ π R² v³ C_p / (2 θ̇1)``, regularised as ``… / (2 sqrt(θ̇1² + omega_reg²))``.
+    One field per key of :data:`OPTION_SCHEMA` (what each value chooses is there), whose
+    default is the first value there.
     """
 
     mesh_damping: str = "gated"
@@ -59,8 +70,7 @@ class Options:
     turbine: str = "constant"
 
     def __post_init__(self) -> None:
-        for name, allowed in (("mesh_damping", MESH_DAMPING), ("backlash", BACKLASH),
-                              ("generator", GENERATOR), ("turbine", TURBINE)):
+        for name, (allowed, _) in OPTION_SCHEMA.items():
             v = getattr(self, name)
             if v not in allowed:
                 raise ValueError(f"option {name}={v!r} is not one of {', '.join(allowed)}")

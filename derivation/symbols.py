@@ -10,6 +10,7 @@ therefore N·m (per rad) and a frequency ``f_*`` is in Hz (1/s).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import sympy as sp
@@ -151,6 +152,80 @@ def unit_string(dim: object) -> str:
             e = dd[k]
             parts.append(sym[k] if e == 1 else f"{sym[k]}^{e}")
     return " ".join(parts)
+
+
+# ---------------------------------------------------------------------------------------------
+# Engineering (display) units: a parameter's is the "[...]" of its description; a coordinate's
+# and an output's are declared here. Each is checked against the dimension (tests).
+# ---------------------------------------------------------------------------------------------
+#: engineering unit of each coordinate (a rate has "<unit>/s")
+COORD_UNIT = {"theta1": "rad", "theta2": "rad", "theta3": "rad", "theta4": "rad",
+              "x2": "m", "x3": "m"}
+
+#: engineering unit of each named output of the derivation (in the variants' output order)
+OUTPUT_UNIT = {
+    "u": "m", "u_dot": "m/s", "mesh_force": "N", "K_m": "N/m", "T_t": "N m", "T_m": "N m",
+    "lambda2": "N", "lambda3": "N", "E_kin": "J", "E_pot": "J", "P_ext": "W", "P_diss": "W",
+    "P_explicit": "W",
+}
+
+_BRACKET = re.compile(r"\s*\[([^\]]+)\]")
+
+
+def display_unit(name: str) -> str:
+    """Engineering unit of parameter ``name`` ("N m/rad"; "" when dimensionless, "[-]")."""
+    units = _BRACKET.findall(DESCRIPTION[name])
+    if len(units) != 1:
+        raise ValueError(f"the description of {name} must state one [unit], not {units}")
+    return "" if units[0] == "-" else units[0]
+
+
+def plain_description(name: str) -> str:
+    """The description of parameter ``name`` without its unit."""
+    return _BRACKET.sub("", DESCRIPTION[name], count=1)
+
+
+def unit_dimension(unit: str) -> object:
+    """The ``sympy.physics.units`` dimension of an engineering unit ("N m/rad", "kg/m^3").
+
+    Angles count as dimensionless (rad = 1). ``""`` is dimensionless.
+    """
+    from sympy.physics.units import Dimension, hertz, joule, kilogram, meter, newton, second, watt
+    from sympy.physics.units.systems.si import SI
+
+    known = {"kg": kilogram, "m": meter, "s": second, "N": newton, "J": joule, "W": watt,
+             "Hz": hertz, "rad": ONE}
+    num, _, den = unit.partition("/")
+    q = ONE
+    for part, sign in ((num, 1), (den, -1)):
+        for tok in part.split():
+            base, _, exp = tok.partition("^")
+            if base not in known:
+                raise ValueError(f"unknown unit {base!r} in {unit!r}")
+            q = q * known[base] ** (sign * int(exp or 1))
+    return Dimension(SI.get_dimensional_expr(q))
+
+
+def _signal(unit: str) -> dict[str, str]:
+    return {"unit": unit, "si": unit_string(unit_dimension(unit))}
+
+
+def signal_table(states: list[str], params: list[str], outputs: list[str]) -> dict:
+    """Engineering and SI unit of every state, parameter and output named (for the manifest).
+
+    ``{"theta1_dot": {"unit": "rad/s", "si": "s^-1"}, "K_l": {"unit": "N m/rad", "si":
+    "kg m^2 s^-2"}, ...}``; a dimensionless signal has unit ``""`` and si ``"1"``. A parameter
+    not in the table (a printed-error switch of gear4-paper) is dimensionless.
+    """
+    out = {}
+    for n in states:
+        base = n.removesuffix("_dot")
+        out[n] = _signal(COORD_UNIT[base] + ("/s" if n != base else ""))
+    for n in params:
+        out[n] = _signal(display_unit(n) if n in DESCRIPTION else "")
+    for n in outputs:
+        out[n] = _signal(OUTPUT_UNIT[n])
+    return dict(sorted(out.items()))
 
 
 def parameter_table() -> list[dict]:

@@ -193,10 +193,15 @@ def test_header_declares_the_manifest_abi(entry):
     assert [int(i) for _, i in xenum] == list(range(entry["nx"]))
     assert [n for n, _ in xenum] == [s.upper() for s in entry["states"]]
     comment = h[: h.index("*/")]
+    signals = _manifest.manifest()["signals"]
     for i, n in enumerate(entry["states"]):
-        assert f" *   {i:2d}  {n}\n" in comment, n
+        assert f" *   {i:2d}  {n} [{signals[n]['unit'] or '-'}]\n" in comment, n
+    for i, n in enumerate(entry["outputs"]):
+        assert f" *   {i:2d}  {n} [{signals[n]['unit'] or '-'}]\n" in comment, n
     for i, n in enumerate(entry["params"]):
-        assert re.search(rf"^ \*   {i:2d}  {re.escape(n)} \[[^]]*\] \S", comment, re.M), n
+        unit = re.escape(signals[n]["unit"] or "-")
+        # the engineering unit, once ("[N m/rad]", not also the SI "[kg m^2 s^-2]")
+        assert re.search(rf"^ \*   {i:2d}  {re.escape(n)} \[{unit}\] [^[]+$", comment, re.M), n
     for f in ("rhs", "jac"):  # the binding ABI
         assert (f"void {v}_{f}(double t, const double *x, const double *p, double *"
                 in h), f

@@ -26,11 +26,23 @@ from __future__ import annotations
 from ..spec import Lowered
 from . import abi, ensemble, functions, template
 from .header import BLOCK, header
-from .printer import c_string
+from .printer import c_string, named_excitations, named_prepared
 
 __all__ = ["BLOCK", "RESYNC", "abi", "generate"]
 
 RESYNC = 256  # phasors are recomputed with sin/cos every RESYNC steps (bounds rounding drift)
+
+
+def _index_names(lo: Lowered) -> str:
+    """Enums naming the prepared values that are a parameter and the excitations that are a
+    named output, as they are (the bodies print ``PP(<V>_PP_T_0)``, ``E(<V>_E_K_m)``)."""
+    V = lo.spec.prefix.upper()
+    out = ["/* prepared values pp[] that are a parameter, excitations e[] that are an output */\n"]
+    for kind, named in (("PP", named_prepared(lo)), ("E", named_excitations(lo))):
+        if named:
+            out.append("enum {\n" + "".join(f"    {V}_{kind}_{n} = {i},\n"
+                                            for i, n in sorted(named.items())) + "};\n")
+    return "".join(out) + "\n" if len(out) > 1 else ""
 
 
 def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
@@ -60,6 +72,7 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         f"#define {V}_NE_ {max(len(lo.excitation), 1)}\n"
         f"#define {V}_NPH_ {max(2 * len(lo.phasors), 1)}\n#define {V}_RESYNC {RESYNC}\n\n",
         names + "\n",
+        _index_names(lo),
         functions.scalar_functions(v, len(spec.states), b),
         ensemble.step_block(v, b),
         ensemble.excite_block(v, b),
@@ -70,5 +83,9 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
 
 def generate(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[str, str],
              output_names: list[str]) -> tuple[str, str]:
-    """Return (header text, source text) for a lowered model."""
+    """Return (header text, source text) for a lowered model.
+
+    ``units``: engineering unit of every state, parameter and output ("" if dimensionless);
+    ``descriptions``: of every parameter, without its unit; ``output_names`` in ABI order.
+    """
     return header(lo, stamp, units, descriptions, output_names), source(lo, stamp, output_names)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..spec import Lowered
-from .printer import cse_block, macro_function, printer, state_body
+from .printer import c_comment, cse_block, enum_name, macro_function, mapping, printer, state_body
 
 #: restrict-qualified input array (the generated bodies never alias their arguments)
 CX = "const double *restrict"
@@ -46,32 +46,39 @@ def _phasor_arg(pr, a: sp.Expr, b: sp.Expr) -> str:
 
 def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
     """Print every level of ``lo`` (the only place that runs CSE on the model)."""
-    nx = len(lo.spec.states)
+    states = lo.spec.state_names
+    nx = len(states)
+    V = lo.spec.prefix.upper()
     rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs)]
     jac_t = [(f"OUT({i * nx + j})", e) for i, row in enumerate(lo.jac)
              for j, e in enumerate(row) if e != 0]
-    out_t = [(f"OUT({i})", lo.outputs[n]) for i, n in enumerate(output_names)]
-    rhs = state_body(lo, rhs_t, "w")
-    jac = state_body(lo, jac_t, "w")
+    out_t = [(f"OUT({V}_Y_{enum_name(n)})", lo.outputs[n]) for n in output_names]
+    rhs = state_body(lo, rhs_t, "w", [f"d({n})/dt" for n in states])
+    jac = state_body(lo, jac_t, "w", [f"d(d({states[i]})/dt)/d({states[j]})"
+                                      for i, row in enumerate(lo.jac)
+                                      for j, e in enumerate(row) if e != 0])
     out = state_body(lo, out_t, "w")
     # the mesh deflection and its rate (the event-located RK4 interpolates u with both)
-    u = state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])], "w")
+    u = state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])], "w",
+                   ["u", "u_dot"])
 
-    prepare = cse_block([(f"PP({i})", e) for i, (_, e) in enumerate(lo.prepared)], printer(lo),
-                        "q")
-    excite = cse_block([(f"E({i})", e) for i, (_, e) in enumerate(lo.excitation)], printer(lo),
-                       "z")
+    names = mapping(lo)  # the targets print as the symbols do (PP(GEAR4_PP_T_0), E(7), …)
+    prepare = cse_block([(names[s], e) for s, e in lo.prepared], printer(lo), "q")
+    excite = cse_block([(names[s], e) for s, e in lo.excitation], printer(lo), "z")
     # the excitations the right-hand side needs (the integrators compute only those)
     used = set().union(*[e.free_symbols for e in lo.rhs], lo.outputs["u"].free_symbols,
                        lo.outputs["u_dot"].free_symbols,
                        *[e.free_symbols for _, e in lo.intermediates])
-    excite_rhs = cse_block([(f"E({i})", e) for i, (s, e) in enumerate(lo.excitation)
-                            if s in used], printer(lo), "z")
+    excite_rhs = cse_block([(names[s], e) for s, e in lo.excitation if s in used],
+                           printer(lo), "z")
     pr = printer(lo)
+    params = dict(lo.prepared)  # a phasor's argument in the parameters, for its comment
     phasors, rotations = [], []
     for k, (a, b) in enumerate(lo.phasors):
         arg = _phasor_arg(pr, a, b)
-        phasors.append(f"    PH({2 * k}) = sin({arg});")
+        plain = sp.sstr(sp.sympify(a).xreplace(params) * sp.Symbol("t")
+                        + sp.sympify(b).xreplace(params))
+        phasors.append(f"    PH({2 * k}) = sin({arg});  /* sin({c_comment(plain)}) */")
         phasors.append(f"    PH({2 * k + 1}) = cos({arg});")
         rotations.append(f"    ROT({2 * k}) = sin({pr.doprint(a)}*half_h);")
         rotations.append(f"    ROT({2 * k + 1}) = cos({pr.doprint(a)}*half_h);")
@@ -91,8 +98,8 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
             phasors_rhs.append(f"    PH({2 * k + 1}) = cos({arg});")
         if ss in ph_used or cc in ph_used:
             pp_used |= a.free_symbols | sp.sympify(b).free_symbols
-    prepare_rhs = cse_block([(f"PP({i})", e) for i, (s_, e) in enumerate(lo.prepared)
-                             if s_ in pp_used], printer(lo), "q")
+    prepare_rhs = cse_block([(names[s_], e) for s_, e in lo.prepared if s_ in pp_used],
+                            printer(lo), "q")
     return Bodies(rhs, jac, out, u, prepare, excite, phasors, rotations, prepare_rhs,
                   phasors_rhs, excite_rhs,
                   [i for i, (s, _) in enumerate(lo.excitation) if s in used])
@@ -101,7 +108,7 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
 def scalar_functions(v: str, nx: int, b: Bodies) -> str:
     """The C functions of variant ``v`` on one state vector (public and static)."""
     scal = {"X(i)": "x[i]", "PP(i)": "pp[i]", "E(i)": "e[i]", "OUT(i)": "out[i]"}
-    pmac = {"P(i)": "p[i]", "PP(i)": "pp[i]"}
+    pmac = {"PP(i)": "pp[i]"}
     phmac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}
     emac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]", "E(i)": "e[i]"}
     exc_pre = ["    (void)t; (void)ph; (void)pp; (void)e;"]

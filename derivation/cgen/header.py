@@ -2,24 +2,25 @@
 
 from __future__ import annotations
 
-import re
-
 from ..spec import Lowered
 from . import abi, template
-from .printer import c_comment
+from .printer import c_comment, enum_name
 
 #: ensemble members per SIMD block (measured: 16 beats 4, 8, 32 with AVX-512)
 BLOCK = 16
 
 
-def state_enum(name: str) -> str:
-    """The enum suffix of a state name (``theta1_dot`` → ``THETA1_DOT``)."""
-    return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
+def _unit(units: dict[str, str], name: str) -> str:
+    return c_comment(units[name]) or "-"
 
 
 def header(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[str, str],
            output_names: list[str]) -> str:
-    """The text of ``<v>.h``."""
+    """The text of ``<v>.h``.
+
+    ``units``: the engineering unit of every state, parameter and output ("" dimensionless);
+    ``descriptions``: of every parameter, without its unit.
+    """
     spec = lo.spec
     v = spec.prefix
     V = v.upper()
@@ -31,14 +32,14 @@ def header(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[st
          " * Units: SI (kg, m, s, N); angles in rad; frequencies f_* in Hz.\n",
          " * Sign convention (eq. 7): u = r2 cos(beta) th2 + r3 cos(beta) th3 + sin(beta) x2"
          " - sin(beta) x3 - e(t);\n *   th3 and th4 run negative when th1 runs positive.\n *\n",
-         " * States x[] (index: name):\n"]
-    h += [f" *   {i:2d}  {n}\n" for i, n in enumerate(spec.state_names)]
+         " * States x[] (index: name [unit]):\n"]
+    h += [f" *   {i:2d}  {n} [{_unit(units, n)}]\n" for i, n in enumerate(spec.state_names)]
     h.append(" * Parameters p[] (index: name [unit] description):\n")
-    h += [f" *   {i:2d}  {n} [{units.get(n, '1')}] {c_comment(descriptions.get(n, ''))}\n"
+    h += [f" *   {i:2d}  {n} [{_unit(units, n)}] {c_comment(descriptions.get(n, ''))}\n"
           for i, n in enumerate(spec.param_names)]
-    h.append(" * Outputs y[] of _out (index: name):\n")
-    h += [f" *   {i:2d}  {n}\n" for i, n in enumerate(output_names)]
-    h.append(" */\n")
+    h.append(" * Outputs y[] of _out (index: name [unit]):\n")
+    h += [f" *   {i:2d}  {n} [{_unit(units, n)}]\n" for i, n in enumerate(output_names)]
+    h.append(" */\n\n")
     h.append(template.render("runtime.h", v))
     guard = f"GEARSYM_{V}_H"
     h.append(f"#ifndef {guard}\n#define {guard}\n\n#include <stdint.h>\n\n"
@@ -50,11 +51,11 @@ def header(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[st
              f"#define {V}_NE {len(lo.excitation)}  /* excitation signals */\n"
              f"#define {V}_NPH {2 * len(lo.phasors)}  /* phasor values (sin, cos pairs) */\n"
              f"#define {V}_BLOCK {BLOCK}  /* ensemble members per SIMD block */\n\n")
-    h.append("enum {\n" + "".join(f"    {V}_X_{state_enum(n)} = {i},\n"
+    h.append("enum {\n" + "".join(f"    {V}_X_{enum_name(n)} = {i},\n"
                                   for i, n in enumerate(spec.state_names)) + "};\n")
     h.append("enum {\n" + "".join(f"    {V}_P_{n} = {i},\n"
                                   for i, n in enumerate(spec.param_names)) + "};\n")
-    h.append("enum {\n" + "".join(f"    {V}_Y_{n.upper()} = {i},\n"
+    h.append("enum {\n" + "".join(f"    {V}_Y_{enum_name(n)} = {i},\n"
                                   for i, n in enumerate(output_names)) + "};\n\n")
     h += [f"extern const char *const {v}_{what}_names[{V}_{n}];\n"
           for what, n in (("state", "NX"), ("param", "NP"), ("output", "NY"))]

@@ -8,6 +8,8 @@ ensemble members alike.
 
 from __future__ import annotations
 
+import re
+
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
@@ -65,8 +67,11 @@ class Printer(C99CodePrinter):
 
 
 def cse_block(assign: list[tuple[str, sp.Expr]], printer: Printer, tmp: str,
-              indent: str = "    ") -> list[str]:
-    """CSE over all right-hand sides; returns C statements ``target = expr;``."""
+              indent: str = "    ", comments: list[str] | None = None) -> list[str]:
+    """CSE over all right-hand sides; returns C statements ``target = expr;``.
+
+    ``comments`` (one per target, "" for none) are appended to the assignments.
+    """
     exprs = [e for _, e in assign]
     if not exprs:
         return []
@@ -75,22 +80,52 @@ def cse_block(assign: list[tuple[str, sp.Expr]], printer: Printer, tmp: str,
     for s, e in reps:
         printer._map[s] = str(s)
         lines.append(f"{indent}const double {s} = {printer.doprint(e)};")
-    for (target, _), e in zip(assign, red, strict=True):
-        lines.append(f"{indent}{target} = {printer.doprint(e)};")
+    notes = comments if comments is not None else [""] * len(assign)
+    for (target, _), e, note in zip(assign, red, notes, strict=True):
+        tail = f"  /* {c_comment(note)} */" if note else ""
+        lines.append(f"{indent}{target} = {printer.doprint(e)};{tail}")
     return lines
 
 
+def enum_name(name: str) -> str:
+    """A name as an enum suffix (``theta1_dot`` → ``THETA1_DOT``)."""
+    return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
+
+
+def named_prepared(lo: Lowered) -> dict[int, str]:
+    """Index → name of the prepared values that are a parameter as it is (``PP_T_0``)."""
+    return {i: str(e) for i, (_, e) in enumerate(lo.prepared)
+            if isinstance(e, sp.Symbol) and e in set(lo.spec.params)}
+
+
+def named_excitations(lo: Lowered) -> dict[int, str]:
+    """Index → name of the excitations that are a named output as they are (``E_K_m``)."""
+    index = {s: i for i, (s, _) in enumerate(lo.excitation)}
+    out: dict[int, str] = {}
+    for name, e in lo.outputs.items():
+        if e in index and index[e] not in out:
+            out[index[e]] = name
+    return out
+
+
 def mapping(lo: Lowered) -> dict[sp.Symbol, str]:
-    """C text of every symbol of ``lo``: states, parameters, prepared values, excitations …"""
+    """C text of every symbol of ``lo``: states, parameters, prepared values, excitations …
+
+    States, parameters and the prepared values and excitations that have a name are printed
+    with the index constants of the header (``X(GEAR4_X_THETA2)``, ``p[GEAR4_P_f_e]``) and of
+    the source (``PP(GEAR4_PP_T_0)``, ``E(GEAR4_E_K_m)``).
+    """
+    V = lo.spec.prefix.upper()
     m: dict[sp.Symbol, str] = {}
-    for i, s in enumerate(lo.spec.states):
-        m[s] = f"X({i})"
-    for i, s in enumerate(lo.spec.params):
-        m[s] = f"P({i})"
+    for s in lo.spec.states:
+        m[s] = f"X({V}_X_{enum_name(str(s))})"
+    for s in lo.spec.params:
+        m[s] = f"p[{V}_P_{s}]"
+    pp_names, e_names = named_prepared(lo), named_excitations(lo)
     for i, (s, _) in enumerate(lo.prepared):
-        m[s] = f"PP({i})"
+        m[s] = f"PP({V}_PP_{pp_names[i]})" if i in pp_names else f"PP({i})"
     for i, (s, _) in enumerate(lo.excitation):
-        m[s] = f"E({i})"
+        m[s] = f"E({V}_E_{e_names[i]})" if i in e_names else f"E({i})"
     for k, (ss, cc) in enumerate(lo.phasor_symbols):
         m[ss] = f"PH({2 * k})"
         m[cc] = f"PH({2 * k + 1})"
@@ -105,15 +140,16 @@ def printer(lo: Lowered) -> Printer:
     return Printer(mapping(lo))
 
 
-def state_body(lo: Lowered, targets: list[tuple[str, sp.Expr]], tmp: str) -> list[str]:
+def state_body(lo: Lowered, targets: list[tuple[str, sp.Expr]], tmp: str,
+               comments: list[str] | None = None) -> list[str]:
     """Statements computing ``targets`` at the state level (the backlash arguments first)."""
     pr = printer(lo)
     lines = []
     used = set().union(*[e.free_symbols for _, e in targets]) if targets else set()
     for s, e in lo.intermediates:
         if s in used or any(s in e2.free_symbols for _, e2 in targets):
-            lines.append(f"    const double {s} = {pr.doprint(e)};")
-    return lines + cse_block(targets, pr, tmp)
+            lines.append(f"    const double {s} = {pr.doprint(e)};  /* backlash argument */")
+    return lines + cse_block(targets, pr, tmp, comments=comments)
 
 
 def macro_function(sig: str, body: list[str], macros: dict[str, str], block: str = "") -> str:
