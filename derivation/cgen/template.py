@@ -1,7 +1,7 @@
 """The hand-written C of every variant, kept as template files next to this module.
 
-``runtime.c`` (the integrator runtime) and ``runtime.h`` (the entry-point documentation of
-the header) are plain C in which ``GS_FN(name)`` stands for the variant's function
+``prelude.c`` (the includes and attributes every source starts with), ``runtime.c`` (the
+integrator runtime) and ``runtime.h`` (the entry-point documentation of the header) are C in which ``GS_FN(name)`` stands for the variant's function
 ``<v>_name`` and ``GS_NAME`` for its constant ``<V>_NAME``; :func:`render` substitutes both,
 so the generated C names everything plainly. A leading comment that starts with
 ``/* Template:`` is a note about the template and is not copied.
@@ -19,7 +19,7 @@ _CONST = re.compile(r"\bGS_(\w+)")
 
 @functools.cache
 def read(name: str) -> str:
-    """The text of template ``name`` (``runtime.c``, ``runtime.h``) without its note."""
+    """The text of template ``name`` (``runtime.c`` …) without its note."""
     text = resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
     if text.startswith("/* Template:"):
         text = text[text.index("*/\n") + 3:]
