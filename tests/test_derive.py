@@ -238,6 +238,24 @@ def test_manifest_c_abi_is_what_every_header_declares(entry):
     assert "#include <stdint.h>" in code and not re.search(r"\b(long|int|short)\b", code)
 
 
+def test_c_templates_are_variant_neutral_and_fully_substituted():
+    """The hand-written C (derivation/cgen/*.c, *.h, without the note on top) names no
+    variant; in the generated files no template name (GS_FN(...), GS_*) is left."""
+    from gearsym.derivation.cgen import template
+
+    templates = sorted((REPO / "derivation" / "cgen").glob("*.[ch]"))
+    assert {p.name for p in templates} >= {"runtime.c", "runtime.h", "prelude.c"}
+    for p in templates:
+        text = template.read(p.name)
+        assert "GS_" in text or p.name == "prelude.c", p.name
+        assert not re.search(r"gear[46]", text, re.I), p.name
+    for entry in _entries():
+        for suffix in (".c", ".h"):
+            text = (GENERATED / f"{entry['prefix']}{suffix}").read_text()
+            assert not re.search(r"\bGS_", text), entry["prefix"] + suffix
+            assert "Template:" not in text
+
+
 @pytest.mark.parametrize("extra", [[], ["-fopenmp"]], ids=["plain", "openmp"])
 def test_generated_c_has_no_mutable_globals(tmp_path, extra):
     """Thread safety: no object in a writable section (.data, .bss) of any compiled model."""
