@@ -11,9 +11,9 @@ analysis.
 Modules, by concept: :mod:`.printer` (the strict C99 printer and its CSE blocks),
 :mod:`.functions` (the per-variant bodies on one state vector), :mod:`.ensemble` (the fused
 SIMD ensemble kernel), :mod:`.header` (``v.h``), :mod:`.abi` (the exported signatures, for the
-header and the manifest), :mod:`.template` (the hand-written C, files in this package: the start of every source
-``prelude.c``, the integrator runtime ``runtime.c``, the entry-point documentation
-``runtime.h``).
+header and the manifest), :mod:`.template` (the hand-written C, files in this package: the
+start of every source ``prelude.c``, the integrator runtime ``runtime.c``, the entry-point
+documentation ``runtime.h``).
 
 The state-level code of the right-hand side is emitted once as text with access macros
 (``X(i)``, ``PP(i)``, ``E(i)``, ``OUT(i)``) and compiled twice: for one state vector, and

@@ -8,7 +8,8 @@
  * What the generated part of <v>.c provides before this text:
  *   constants   GS_NX GS_NP GS_NY GS_NPP GS_NE GS_NPH GS_BLOCK GS_Y_U GS_P_sigma
  *               GS_ABI_VERSION (the header); GS_NPP_ GS_NE_ GS_NPH_ (the same, at least 1,
- *               for array sizes) and GS_RESYNC (the source); GEARSYM_WIDE (an attribute)
+ *               for array sizes) and GS_RESYNC (the source); GEARSYM_WIDE (an attribute,
+ *               prelude.c)
  *   public      GS_FN(prepare) GS_FN(phasors) GS_FN(excite) GS_FN(rhs_prepared)
  *               GS_FN(jac_prepared) GS_FN(out_prepared)
  *   static      GS_FN(prepare_rhs), GS_FN(phasors_rhs), GS_FN(excite_rhs): only what the

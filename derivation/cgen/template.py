@@ -1,10 +1,11 @@
 """The hand-written C of every variant, kept as template files next to this module.
 
 ``prelude.c`` (the includes and attributes every source starts with), ``runtime.c`` (the
-integrator runtime) and ``runtime.h`` (the entry-point documentation of the header) are C in which ``GS_FN(name)`` stands for the variant's function
-``<v>_name`` and ``GS_NAME`` for its constant ``<V>_NAME``; :func:`render` substitutes both,
-so the generated C names everything plainly. A leading comment that starts with
-``/* Template:`` is a note about the template and is not copied.
+integrator runtime) and ``runtime.h`` (the entry-point documentation of the header) are C in
+which ``GS_FN(name)`` stands for the variant's function ``<v>_name`` and ``GS_NAME`` for its
+constant ``<V>_NAME``; :func:`render` substitutes both, so the generated C names everything
+plainly. A leading comment that starts with ``/* Template:`` is a note about the template and
+is not copied.
 """
 
 from __future__ import annotations
