@@ -32,6 +32,7 @@ from . import limits
 from .errors import InputError, ModelError, SimulationError
 from .model import Model, load_model
 from .params import Params
+from .rk4_steps import RK4_STABLE_IMAGINARY, RK4_STABLE_RADIUS
 from .run import EnsembleRun, Run
 
 __all__ = ["METHODS", "simulate", "simulate_ensemble", "solve_reference"]
@@ -100,8 +101,9 @@ def _divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step
     msg = (f"the state became non-finite at step {step + 1} (t = {time_:.6g} s): "
            f"{', '.join(names)}; {len(t)} samples up to t = {t[-1]:.6g} s kept"
            + ("" if not np.isfinite(dt) else
-              "; fixed-step RK4 is unstable when dt times the fastest natural angular "
-              "frequency exceeds 2.8 ('gearsym modes' lists them): try a smaller dt"))
+              "; fixed-step RK4 can be unstable once dt times the fastest natural angular "
+              f"frequency exceeds {RK4_STABLE_RADIUS:.3g} ({RK4_STABLE_IMAGINARY:.3g} for an "
+              "undamped mode; 'gearsym modes' lists them): try a smaller dt"))
     return SimulationError(msg, Run(t, x, model, params, method, dt, False, msg))
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..spec import Lowered
-from .printer import cse_block, macro_function, printer, state_body
+from .printer import c_comment, cse_block, enum_name, macro_function, mapping, printer, state_body
 
 #: restrict-qualified input array (the generated bodies never alias their arguments)
 CX = "const double *restrict"
@@ -50,43 +50,54 @@ def _phasor_arg(pr, a: sp.Expr, b: sp.Expr) -> str:
     return pr.doprint(a) + "*t" + ("" if b == 0 else " + " + pr.doprint(b))
 
 
-def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
+def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one per level)
     """Print every level of ``lo`` (the only place that runs CSE on the model)."""
-    nx, nw = len(lo.spec.states), len(lo.inputs)
+    states = lo.spec.state_names
+    V = lo.spec.prefix.upper()
+    inputs = lo.spec.input_names
 
-    def dense(rows: list[list[sp.Expr]], ncol: int) -> list[tuple[str, sp.Expr]]:
-        return [(f"OUT({i * ncol + j})", e) for i, row in enumerate(rows)
-                for j, e in enumerate(row) if e != 0]
+    def dense(rows: list[list[sp.Expr]], cols: list[str]) -> list[str]:
+        """A row-major matrix of derivatives of dx/dt by ``cols``, zeros left out."""
+        targets = [(f"OUT({i * len(cols) + j})", e) for i, row in enumerate(rows)
+                   for j, e in enumerate(row) if e != 0]
+        notes = [f"d(d({states[i]})/dt)/d({cols[j]})" for i, row in enumerate(rows)
+                 for j, e in enumerate(row) if e != 0]
+        return state_body(lo, targets, "w", notes)
 
     rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs_in)]
-    out_t = [(f"OUT({i})", lo.outputs[n]) for i, n in enumerate(output_names)]
-    rhs = state_body(lo, rhs_t, "w")
-    win = state_body(lo, [(f"OUT({i})", e) for i, e in enumerate(lo.builtin)], "wb")
-    jac = state_body(lo, dense(lo.jac, nx), "w")
+    out_t = [(f"OUT({V}_Y_{enum_name(n)})", lo.outputs[n]) for n in output_names]
+    rhs = state_body(lo, rhs_t, "w", [f"d({n})/dt" for n in states])
+    win = state_body(lo, [(f"OUT({V}_W_{enum_name(n)})", e)
+                          for n, e in zip(inputs, lo.builtin, strict=True)], "wb",
+                     [f"{n}, built in" for n in inputs])
+    jac = dense(lo.jac, states)
     out = state_body(lo, out_t, "w")
-    jac_in = state_body(lo, dense(lo.jac_in, nx), "w")
-    jacw_in = state_body(lo, dense(lo.jacw_in, nw), "w")
-    out_in = state_body(lo, [(f"OUT({i})", lo.outputs_in[n])
-                             for i, n in enumerate(output_names)], "w")
+    jac_in = dense(lo.jac_in, states)
+    jacw_in = dense(lo.jacw_in, list(inputs))
+    out_in = state_body(lo, [(f"OUT({V}_Y_{enum_name(n)})", lo.outputs_in[n])
+                             for n in output_names], "w")
     # the mesh deflection and its rate (the event-located RK4 interpolates u with both)
-    u = state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])], "w")
+    u = state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])], "w",
+                   ["u", "u_dot"])
 
-    prepare = cse_block([(f"PP({i})", e) for i, (_, e) in enumerate(lo.prepared)], printer(lo),
-                        "q")
-    excite = cse_block([(f"E({i})", e) for i, (_, e) in enumerate(lo.excitation)], printer(lo),
-                       "z")
+    names = mapping(lo)  # the targets print as the symbols do (PP(GEAR4_PP_T_0), E(7), …)
+    prepare = cse_block([(names[s], e) for s, e in lo.prepared], printer(lo), "q")
+    excite = cse_block([(names[s], e) for s, e in lo.excitation], printer(lo), "z")
     # the excitations the right-hand side needs (the integrators compute only those)
     used = set().union(*[e.free_symbols for e in lo.rhs_in + lo.builtin],
                        lo.outputs["u"].free_symbols,
                        lo.outputs["u_dot"].free_symbols,
                        *[e.free_symbols for _, e in lo.intermediates])
-    excite_rhs = cse_block([(f"E({i})", e) for i, (s, e) in enumerate(lo.excitation)
-                            if s in used], printer(lo), "z")
+    excite_rhs = cse_block([(names[s], e) for s, e in lo.excitation if s in used],
+                           printer(lo), "z")
     pr = printer(lo)
+    params = dict(lo.prepared)  # a phasor's argument in the parameters, for its comment
     phasors, rotations = [], []
     for k, (a, b) in enumerate(lo.phasors):
         arg = _phasor_arg(pr, a, b)
-        phasors.append(f"    PH({2 * k}) = sin({arg});")
+        plain = sp.sstr(sp.sympify(a).xreplace(params) * sp.Symbol("t")
+                        + sp.sympify(b).xreplace(params))
+        phasors.append(f"    PH({2 * k}) = sin({arg});  /* sin({c_comment(plain)}) */")
         phasors.append(f"    PH({2 * k + 1}) = cos({arg});")
         rotations.append(f"    ROT({2 * k}) = sin({pr.doprint(a)}*half_h);")
         rotations.append(f"    ROT({2 * k + 1}) = cos({pr.doprint(a)}*half_h);")
@@ -106,8 +117,8 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
             phasors_rhs.append(f"    PH({2 * k + 1}) = cos({arg});")
         if ss in ph_used or cc in ph_used:
             pp_used |= a.free_symbols | sp.sympify(b).free_symbols
-    prepare_rhs = cse_block([(f"PP({i})", e) for i, (s_, e) in enumerate(lo.prepared)
-                             if s_ in pp_used], printer(lo), "q")
+    prepare_rhs = cse_block([(names[s_], e) for s_, e in lo.prepared if s_ in pp_used],
+                            printer(lo), "q")
     return Bodies(rhs, win, jac, out, jac_in, jacw_in, out_in, u, prepare, excite, phasors,
                   rotations, prepare_rhs,
                   phasors_rhs, excite_rhs,
@@ -119,7 +130,7 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
     scal = {"X(i)": "x[i]", "PP(i)": "pp[i]", "E(i)": "e[i]", "OUT(i)": "out[i]"}
     scal_w = scal | {"W(i)": "w[i]"}
     pre_w = ["    (void)x; (void)pp; (void)e; (void)w;"]
-    pmac = {"P(i)": "p[i]", "PP(i)": "pp[i]"}
+    pmac = {"PP(i)": "pp[i]"}
     phmac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}
     emac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]", "E(i)": "e[i]"}
     exc_pre = ["    (void)t; (void)ph; (void)pp; (void)e;"]
@@ -138,6 +149,7 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
                        "double *restrict out)", pre + b.win, scal),
         macro_function(f"static inline void {v}_rhs_core_in({CX} x, {CX} pp, {CX} e, "
                        f"{CX} w, double *restrict out)", pre_w + b.rhs, scal_w),
+        "/* the built-in right-hand side: the built-in inputs fed to the one with inputs */\n"
         f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
         f"    {v}_rhs_core_in(x, pp, e, w, out);\n}}\n",

@@ -9,7 +9,7 @@
  *   constants   GS_NX GS_NP GS_NY GS_NPP GS_NE GS_NPH GS_BLOCK GS_Y_U GS_P_sigma
  *               GS_ABI_VERSION (the header); GS_NPP_ GS_NE_ GS_NPH_ (the same, at least 1,
  *               for array sizes) and GS_RESYNC (the source); GEARSYM_WIDE, GEARSYM_NOSLP
- *               (attributes)
+ *               (attributes, prelude.c)
  *   public      GS_FN(prepare) GS_FN(phasors) GS_FN(excite) GS_FN(rhs_prepared)
  *               GS_FN(jac_prepared) GS_FN(out_prepared); GS_NW GS_NSRC GS_X_THETA4_DOT and
  *               the GS_SRC_* and GS_CTL_* enums (the header)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..rk4_steps import H_LAMBDA_TARGET, MIN_STEPS_PER_PERIOD
 from . import add_model_options, emit_json
 from .linearize import add_linear_options, load, parse_sweep
 
@@ -22,7 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--chart", metavar="NAME=A:B:N,NAME=A:B:N",
                         help="stability chart over two parameters")
     parser.add_argument("--steps", type=int, default=None,
-                        help="RK4 steps per period (default: |h lambda_max| <= 0.02)")
+                        help=f"RK4 steps per period (default: h |lambda|max <= {H_LAMBDA_TARGET:g}, "
+                             f"at least {MIN_STEPS_PER_PERIOD})")
     parser.add_argument("--plot", metavar="FILE.png",
                         help="plot the multipliers (or the chart)")
     parser.add_argument("--out", metavar="FILE.npz",
@@ -35,15 +37,15 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..errors import InputError
-    from ..linear import model_floquet, model_stability_chart
+    from ..floquet import model_floquet, model_stability_chart
 
-    model, params, switches = load(args)
+    model, params = load(args)
     if args.chart:
         parts = args.chart.split(",")
         if len(parts) != 2:
             raise InputError(f"bad --chart {args.chart!r}: expected NAME=A:B:N,NAME=A:B:N")
         xa, ya = (parse_sweep(s, "--chart") for s in parts)
-        chart = model_stability_chart(model, params, xa, ya, switches=switches,
+        chart = model_stability_chart(model, params, xa, ya,
                                       n_steps=args.steps, progress=not args.no_progress,
                                       checkpoint=args.out)
         if args.out:
@@ -66,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.out:
         raise InputError("--out saves a stability chart: use it with --chart")
-    res = model_floquet(model, params, switches=switches, n_steps=args.steps)
+    res = model_floquet(model, params, n_steps=args.steps)
     if args.plot:
         res.plot(args.plot)
         print(f"plotted {args.plot}", file=sys.stderr)

@@ -1,0 +1,28 @@
+/* Template: the start of every generated <v>.c, after its #include "<v>.h" (see
+ * template.py). This comment is not copied.
+ */
+#include <float.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+/* 512-bit vectors pay off in the ensemble blocks only (measured; the scalar RK4
+   loop is faster without them), so they are asked for per function */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__AVX512F__)
+#define GEARSYM_WIDE __attribute__((target("prefer-vector-width=512")))
+#else
+#define GEARSYM_WIDE
+#endif
+
+
+/* gcc 12's SLP vectoriser fuses a*b + c and d*e - f of neighbouring lanes into vfmaddsub
+   even under -ffp-contract=off (seen in the loop with input sources): a loop that must give
+   the bits of another path is compiled without it */
+#if defined(__GNUC__) && !defined(__clang__)
+#define GEARSYM_NOSLP __attribute__((optimize("no-tree-slp-vectorize")))
+#else
+#define GEARSYM_NOSLP
+#endif
