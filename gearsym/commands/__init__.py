@@ -37,7 +37,8 @@ from ..jsonutil import complex_json
 if TYPE_CHECKING:  # pragma: no cover
     from ..params import Params
 
-__all__ = ["add_model_options", "check_output_paths", "emit_json", "parse_switches",
+__all__ = ["add_model_options", "check_output_paths", "emit_json", "parse_options",
+           "parse_switches",
            "resolve_model", "resolve_params", "to_jsonable"]
 
 #: what each verb's ``--out`` may be: file suffixes, or "dir" for a directory
@@ -114,7 +115,7 @@ def check_output_paths(verb: str, args: argparse.Namespace) -> None:
 
 def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gear4") -> None:
     """Add ``--model``, ``--params``, repeated ``--set NAME=VALUE``, ``--switch NAME=0|1``,
-    ``--backend`` and ``--json``.
+    ``--option KEY=VALUE``, ``--backend`` and ``--json``.
 
     Parameters
     ----------
@@ -134,6 +135,9 @@ def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gea
                             "arithmetic such as pi/12")
     group.add_argument("--switch", action="append", default=[], metavar="NAME=0|1",
                        help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
+    group.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                       help="model option, e.g. turbine=aero, backlash=smooth (repeatable; "
+                            "a non-shipped set is derived once into the cache)")
     group.add_argument("--backend", choices=["c", "casadi"], default=None,
                        help="model backend (default: C, CasADi if no compiler)")
     group.add_argument("--json", action="store_true",
@@ -156,15 +160,34 @@ def parse_switches(items: list[str] | None, option: str = "--switch") -> dict[st
     return out
 
 
+def parse_options(items: list[str] | None) -> dict[str, str] | None:
+    """``KEY=VALUE`` items of ``--option`` → ``{key: value}`` (None when there are none); the
+    keys and values are checked against the manifest's option table by ``load_model``."""
+    from ..errors import InputError
+
+    out: dict[str, str] = {}
+    for s in items or []:
+        k, sep, v = s.partition("=")
+        k, v = k.strip(), v.strip()
+        if not sep or not k or not v:
+            raise InputError(f"bad --option {s!r}: use KEY=VALUE, e.g. turbine=aero")
+        if k in out:
+            raise InputError(f"--option {k} given twice")
+        out[k] = v
+    return out or None
+
+
 def resolve_model(args: argparse.Namespace, suffix: str = "") -> Any:
-    """The model named by ``--model`` (or ``--model-b`` …) with its ``--switch`` values and
-    ``--backend``."""
+    """The model named by ``--model`` (or ``--model-b`` …) with its ``--switch`` values,
+    ``--option`` values and ``--backend``."""
     from ..model import load_model
 
     attr = suffix.replace("-", "_")
     name = getattr(args, f"model{attr}", None) or getattr(args, "model", "gear4")
     switches = parse_switches(getattr(args, f"switch{attr}", None), f"--switch{suffix}")
-    return load_model(name, backend=getattr(args, "backend", None), switches=switches)
+    options = parse_options(getattr(args, "option", None))
+    return load_model(name, backend=getattr(args, "backend", None), switches=switches,
+                      options=options)
 
 
 def resolve_params(args: argparse.Namespace) -> Params:

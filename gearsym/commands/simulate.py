@@ -6,10 +6,12 @@ import argparse
 import sys
 
 from . import add_model_options, emit_json, resolve_model, resolve_params
+from .sources import add_source_arguments, resolve_sources
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_options(parser)
+    add_source_arguments(parser)
     g = parser.add_argument_group("integration")
     g.add_argument("--t-end", type=float, default=200.0, help="end time [s] (default 200)")
     g.add_argument("--dt", type=float, default=0.01, help="RK4 step [s] (default 0.01)")
@@ -62,9 +64,11 @@ def run(args: argparse.Namespace) -> int:
 
     params = resolve_params(args)
     model = resolve_model(args)
+    inputs, controller = resolve_sources(args, model, 0.0, args.t_end, args.dt)
     try:
         r = simulate(model, params, t_end=args.t_end, dt=args.dt, every=args.every,
-                     x0=parse_x0(args.x0), method=args.method, force=args.force)
+                     x0=parse_x0(args.x0), method=args.method, force=args.force,
+                     inputs=inputs, controller=controller)
     except SimulationError as err:
         if err.result is not None and args.out:
             err.result.save(args.out)
@@ -88,6 +92,14 @@ def run(args: argparse.Namespace) -> int:
     print(f"{model.ref.label()} ({model.backend.name}), {args.method}, {how} in "
           f"{r.stats['wall_time_s'] * 1e3:.1f} ms")
     print(f"t = {r.t[0]:g} … {r.t[-1]:g} s, {len(r.t)} samples")
+    for name, rec in (r.stats.get("inputs") or {}).items():
+        what = {"table": lambda d: f"table {d['table']['name']} ({d['kind']}, sha256 "
+                                   f"{d['sha256'][:12]})",
+                "constant": lambda d: f"constant {d['value']:g}",
+                "controller": lambda d: f"controller {d['controller'].get('type', 'python')} "
+                                        f"every {d['control_interval']:g} s",
+                "builtin": lambda d: "built in"}[rec["source"]](rec)
+        print(f"  input {name}: {what}")
     for n, v in zip(r.state_names, r.x[-1], strict=True):
         print(f"  {n:12s} {v: .6g}")
     first = (" (the first contact from the initial gap)"
