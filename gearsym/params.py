@@ -56,7 +56,9 @@ __all__ = ["Params", "list_param_sets", "load_params", "parse_set", "validate"]
 
 _DATA_PACKAGE = "gearsym.data"
 _META_KEYS = ("description", "base")
-_TABLES = ("meta", "parameters", "provenance")
+#: tables of a parameter file; [controller] belongs to the controllers
+#: (gearsym.inputs.controllers.read_controller) and is not read as parameters
+_TABLES = ("meta", "parameters", "provenance", "controller")
 _NOT_GIVEN = "not given"
 _OVERRIDE = "override"
 
