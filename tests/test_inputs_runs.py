@@ -192,3 +192,17 @@ def test_a_driven_run_records_saves_and_replays(gear4, table1, tmp_path):
     np.testing.assert_array_equal(back.signal("T_m"), run.signal("T_m"))
     again = replay(back)
     assert np.array_equal(again.x, run.x)
+
+
+def test_the_casadi_loop_keeps_the_same_rules(load_c, table1):
+    m = load_c("gear6")
+    ca_model = gearsym.load_model("gear6", backend="casadi")
+    ts = np.linspace(0.0, 0.3, 7)
+    tab = from_samples(ts, 50.0 + 20.0 * ts, "cubic", name="T_t")
+    spec = {**PI, "omega_ref": 30.0, "T_min": -50.0}
+    kw = dict(t_end=0.3, dt=1e-3, every=5, inputs={"T_t": tab}, x0=_rolling(m, table1, 28.0))
+    a = gearsym.simulate(m, table1, controller=make_controller(spec), **kw)
+    b = gearsym.simulate(ca_model, table1, controller=make_controller(spec), **kw)
+    scale = np.abs(a.x).max(axis=0) + 1e-12
+    assert (np.abs(a.x - b.x) / scale).max() < 1e-10
+    np.testing.assert_allclose(a.w, b.w, rtol=1e-10)

@@ -178,6 +178,86 @@ class CasadiBackend(Backend):
             p: np.ndarray, out: np.ndarray | None) -> int:
         return self._integrate("x", t0, h, n_steps, max(1, every), x, p, out)
 
+    def _step_in(self, h: float, use: tuple[bool, ...]) -> Any:
+        """CasADi ``(t, x, p, w0, wh, w1) -> x`` of one RK4 step whose stage inputs are the
+        given ones where ``use`` is set and the built-in signals elsewhere."""
+        key = ("in", h, use)
+        fn = self._loops.get(key)
+        if fn is not None:
+            return fn
+        import casadi as ca
+
+        fs = self.casadi_functions()
+        nw = self.nw
+        ts, xs, ps = ca.MX.sym("t"), ca.MX.sym("x", self.nx), ca.MX.sym("p", self.np)
+        ws = [ca.MX.sym(f"w{k}", nw) for k in range(3)]
+
+        def f(t: Any, x: Any, wg: Any) -> Any:
+            wb = fs["inputs_builtin"](t, x, ps)
+            w = ca.vertcat(*[wg[k] if use[k] else wb[k] for k in range(nw)])
+            return fs["rhs_in"](t, x, w, ps)
+
+        k1 = f(ts, xs, ws[0])
+        k2 = f(ts + h / 2, xs + h / 2 * k1, ws[1])
+        k3 = f(ts + h / 2, xs + h / 2 * k2, ws[1])
+        k4 = f(ts + h, xs + h * k3, ws[2])
+        fn = ca.Function("step_in", [ts, xs, ps, *ws],
+                         [xs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+        self._loops[key] = fn
+        return fn
+
+    def rk4_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+               p: np.ndarray, sources: Any, out: np.ndarray | None,
+               wout: np.ndarray | None) -> int:
+        """The C loop ``rk4_in`` with the same rules, in Python: the tables evaluated by
+        :class:`~gearsym.inputs.PiecewisePolynomial` at every stage time, the built-in
+        controller by its Python reference (a fresh copy) at the start of each step."""
+        from ..inputs.controllers import make_controller
+
+        every = max(1, every)
+        src = np.asarray(sources.src)
+        kinds = [int(src[3 * k]) for k in range(self.nw)]
+        use = tuple(kd != 0 for kd in kinds)
+        tables = iter(sources.tables)
+        value: list[Any] = []
+        for k, kd in enumerate(kinds):
+            value.append(next(tables) if kd == 2 else
+                         float(sources.tab[src[3 * k + 1]]) if kd == 1 else None)
+        ctl = None if sources.controller is None else make_controller(sources.controller.params)
+        i4 = self.entry["states"].index("theta4_dot")
+        step = self._step_in(h, use)
+        cmd = 0.0
+
+        def at(t: float) -> np.ndarray:
+            return np.array([value[k](t) if kinds[k] == 2 else value[k] if kinds[k] == 1
+                             else cmd if kinds[k] == 3 else 0.0 for k in range(self.nw)])
+
+        def record(row: int, t: float, w: np.ndarray) -> None:
+            if wout is not None:
+                wb = self.inputs_builtin(t, x, p)
+                wout[row] = np.where(use, w, wb)
+
+        if out is not None:
+            out[0] = x
+        for n in range(n_steps):
+            t = t0 + n * h
+            if ctl is not None:
+                cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
+            w0, wh, w1 = at(t), at(t + 0.5 * h), at(t + h)
+            if n % every == 0:
+                record(n // every, t, w0)
+            x[:] = np.asarray(step(t, x, p, w0, wh, w1), dtype=float).ravel()
+            if not np.all(np.isfinite(x)):
+                return n
+            if out is not None and (n + 1) % every == 0:
+                out[(n + 1) // every] = x
+        if n_steps % every == 0:
+            t = t0 + n_steps * h
+            if ctl is not None:
+                cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
+            record(n_steps // every, t, at(t))
+        return n_steps
+
     def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
                    p: np.ndarray, out: np.ndarray | None) -> tuple[int, int]:
         raise ModelError("rk4-events needs the C backend (no working C compiler): use "
