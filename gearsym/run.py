@@ -332,12 +332,16 @@ class EnsembleRun:
         steps completed per member (``< stats["n_steps"]``: the member diverged).
     model : Model
         the model of every member.
+    w : ndarray, shape (members, n, nw), or None
+        the model inputs each member saw at the samples (an ensemble driven by input
+        sources; ``stats["inputs"]`` holds their provenance per member).
     """
 
     def __init__(self, t: np.ndarray, x: np.ndarray, p: np.ndarray, status: np.ndarray,
                  model: Model, dt: float, stats: dict[str, Any] | None = None,
-                 params: Sequence[Params] | None = None) -> None:
+                 params: Sequence[Params] | None = None, w: np.ndarray | None = None) -> None:
         self.t, self.x, self.p, self.status = t, x, p, status
+        self.w = w
         self.model = model
         self.dt = float(dt)
         self.stats: dict[str, Any] = dict(stats or {})
@@ -361,7 +365,11 @@ class EnsembleRun:
         """Member ``i`` as a :class:`Run` (with the ensemble's model)."""
         n = self.stats.get("n_steps")
         ok = bool(self.status[i] >= n) if n is not None else True
-        return Run(self.t, self.x[i], self.model, self.params(i), "rk4", self.dt, ok)
+        stats = {}
+        if "inputs" in self.stats:
+            stats["inputs"] = self.stats["inputs"][i]
+        return Run(self.t, self.x[i], self.model, self.params(i), "rk4", self.dt, ok,
+                   stats=stats, w=None if self.w is None else self.w[i])
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (arrays as lists): status, sample times and final states."""

@@ -336,7 +336,10 @@ def solve_reference(model: Model | str, params: Any, t_end: float, dt_out: float
 
 def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 0.01,
                       every: int = 10, x0: Any = None, t0: float = 0.0,
-                      n_threads: int = 0, force: bool = False) -> EnsembleRun:
+                      n_threads: int = 0, force: bool = False,
+                      inputs: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None = None,
+                      controller: Any = None,
+                      control_interval: float | None = None) -> EnsembleRun:
     """Integrate many parameter sets and/or initial states in one call (RK4, all cores).
 
     ``params`` is a sequence of parameter sets (or mappings, names), an array (members × np),
@@ -345,6 +348,12 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     backend, members are integrated in SIMD blocks on ``n_threads`` OpenMP threads (0 = all
     cores); each equals the same run through :func:`simulate` bit for bit. Members that
     diverge have ``status < n_steps``.
+
+    ``inputs`` (one mapping for every member, or one per member), ``controller`` (one
+    built-in controller or its mapping, copied for each member, or one per member) and
+    ``control_interval`` are those of :func:`simulate`; such an ensemble runs its members one
+    after the other through the compiled loop with input sources (each equals the same
+    :func:`simulate` run bit for bit; no SIMD blocks) and records ``w`` per member.
     """
     model = _resolve_model(model)
     plist: list[Params] | None
@@ -384,6 +393,9 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     X = np.ascontiguousarray(X)
     n_steps, every = _time_grid(t0, t_end, dt, every)
     _check_size(model, n_steps, every, members=nm, force=force)
+    if inputs is not None or controller is not None:
+        return _ensemble_in(model, plist, P, X, t0, dt, n_steps, every, inputs, controller,
+                            control_interval)
     rows = n_steps // every + 1
     out = np.full((nm, rows, model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)
@@ -398,3 +410,60 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     return EnsembleRun(t, out, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": wall, "n_threads": n_threads},
                        params=plist)
+
+
+def _per_member(value: Any, nm: int, what: str) -> list[Any]:
+    if value is None or isinstance(value, Mapping) or callable(value):
+        return [value] * nm
+    if isinstance(value, Sequence) and not isinstance(value, str):
+        if len(value) != nm:
+            raise InputError(f"{what}: {len(value)} given for {nm} members")
+        return list(value)
+    raise InputError(f"{what} must be one mapping or one per member, not "
+                     f"{type(value).__name__}")
+
+
+def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
+                 t0: float, dt: float, n_steps: int, every: int, inputs: Any, controller: Any,
+                 control_interval: float | None) -> EnsembleRun:
+    """An ensemble driven by input sources: its members one by one (see simulate_ensemble)."""
+    from .driven import fixed_step_in
+    from .inputs.controllers import Controller, make_controller
+    from .inputs.sources import resolve
+
+    nm = len(P)
+    ins = _per_member(inputs, nm, "inputs")
+    ctls = _per_member(controller, nm, "controller")
+    t_end = float(t0) + n_steps * float(dt)
+    t_start = time.perf_counter()
+    xs, ws, status, recs = [], [], np.zeros(nm, dtype=np.int64), []
+    for m in range(nm):
+        c = ctls[m]
+        if isinstance(c, Controller):  # its own state per member
+            c = make_controller(c.params)
+        plan = resolve(model.input_names, ins[m], c, control_interval, float(t0), t_end,
+                       float(dt))
+        ps = plist[m] if plist is not None else model.as_params(P[m])
+        try:
+            run = fixed_step_in(model, ps, P[m], X[m], float(t0), float(dt), n_steps, every,
+                                plan)
+            status[m] = n_steps
+        except SimulationError as err:
+            run = err.result
+            if run is None:
+                raise
+            status[m] = int(round((run.t[-1] - t0) / dt))
+        xs.append(run.x)
+        ws.append(run.w if run.w is not None else np.full((len(run.t), model.nw), np.nan))
+        recs.append(plan.provenance())
+        X[m] = run.x[-1]
+    steps = _sample_steps(n_steps, every)
+    n = len(steps)
+    x = np.full((nm, n, model.nx), np.nan)
+    w = np.full((nm, n, model.nw), np.nan)
+    for m in range(nm):
+        x[m, : len(xs[m])] = xs[m]
+        w[m, : len(ws[m])] = ws[m]
+    return EnsembleRun(t0 + dt * steps, x, P, status, model, dt,
+                       {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
+                        "n_threads": 1, "inputs": recs}, params=plist, w=w)

@@ -206,3 +206,14 @@ def test_the_casadi_loop_keeps_the_same_rules(load_c, table1):
     scale = np.abs(a.x).max(axis=0) + 1e-12
     assert (np.abs(a.x - b.x) / scale).max() < 1e-10
     np.testing.assert_allclose(a.w, b.w, rtol=1e-10)
+
+
+def test_an_ensemble_with_inputs_per_member_equals_its_single_runs(gear4, table1):
+    tabs = [from_samples([0.0, 0.2], [v, v + 1.0], "linear", name="T_m") for v in (3.0, 6.0)]
+    ens = gearsym.simulate_ensemble(gear4, [table1, table1], t_end=0.2, dt=1e-3, every=10,
+                                    inputs=[{"T_m": tb} for tb in tabs])
+    for i, tb in enumerate(tabs):
+        one = gearsym.simulate(gear4, table1, t_end=0.2, dt=1e-3, every=10, inputs={"T_m": tb})
+        assert np.array_equal(ens.x[i], one.x)
+        np.testing.assert_array_equal(ens.member(i).signal("T_m"), one.signal("T_m"))
+    assert not np.array_equal(ens.x[0], ens.x[1])
