@@ -231,7 +231,8 @@ def test_manifest_c_abi_is_what_every_header_declares(entry):
         types = [] if args.strip() == "void" else [_c_type(a) for a in args.split(",")]
         declared[name[len(v) + 1:]] = [ret, types]
     assert declared == abi["functions"]
-    allowed = {"void", "double", "int64_t", "double *", "const double *", "int64_t *"}
+    allowed = {"void", "double", "int64_t", "double *", "const double *", "int64_t *",
+               "const int64_t *"}
     assert {t for r, a in declared.values() for t in [r, *a]} <= allowed
     assert re.search(rf"^#define {V}_ABI_VERSION {abi['version']}\b", h, re.M)
     code = re.sub(r"/\*.*?\*/", "", h, flags=re.S)

@@ -39,3 +39,21 @@ def _out_jac(model: Model, t: float, x: np.ndarray, p: np.ndarray
     y, jx, jp = output_jacobian_function(model)(t, x, p)
     return (np.asarray(y, dtype=float).ravel(), np.asarray(jx, dtype=float),
             np.asarray(jp, dtype=float))
+
+
+_OUT_JAC_W: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
+
+
+def _out_jac_w(model: Model, t: float, x: np.ndarray, w: np.ndarray,
+               p: np.ndarray) -> np.ndarray:
+    """∂y/∂w of the outputs with inputs (CasADi ``out_in``, algorithmic differentiation)."""
+    f = _OUT_JAC_W.get(model)
+    if f is None:
+        import casadi as ca
+
+        out = model.casadi_functions()["out_in"]
+        ts, xs = ca.SX.sym("t"), ca.SX.sym("x", model.nx)
+        ws, ps = ca.SX.sym("w", model.nw), ca.SX.sym("p", model.np)
+        f = ca.Function("out_jac_w", [ts, xs, ws, ps], [ca.jacobian(out(ts, xs, ws, ps), ws)])
+        _OUT_JAC_W[model] = f
+    return np.asarray(f(t, x, w, p), dtype=float)

@@ -1,9 +1,11 @@
 """The state-space model ``(A, B, C, D)`` about the operating point.
 
 For these models ``ẋ = (q̇, M⁻¹ F(q, q̇))``, so ``A = [[0, I], [−M⁻¹K, −M⁻¹C]]`` is the generated
-Jacobian at the operating point. The input columns ``B`` are the CasADi parameter
-sensitivities ``jac_p`` of the torques, the output rows ``C``, ``D`` state selections or the
-exact Jacobians of the model's outputs (:mod:`gearsym.linear.outputs`). The mass matrix comes
+Jacobian at the operating point. The input columns ``B`` of the model inputs (``T_t`` or
+``v_wind``, ``T_m``) are the generated ``∂ẋ/∂w`` (``jacw_in``) at the inputs' mean built-in
+values (T_1, T_m0, the parameter v_wind), those of a parameter name the CasADi parameter
+sensitivities ``jac_p``; the output rows ``C``, ``D`` are state selections or the exact
+Jacobians of the model's outputs (:mod:`gearsym.linear.outputs`). The mass matrix comes
 from the model's ``E_kin = ½ q̇ᵀ M q̇`` output (exact: a quadratic form evaluated at unit rate
 vectors); a variant without it (``gear4-paper``) gets none.
 """
@@ -21,7 +23,7 @@ from ..model import ModelRef
 from ..params import Params
 from .layout import _n_coordinates
 from .operating import OperatingPoint, operating_point
-from .outputs import _out_jac
+from .outputs import _out_jac, _out_jac_w
 
 if TYPE_CHECKING:  # pragma: no cover
     import scipy.signal
@@ -100,9 +102,19 @@ class Linearization:
         }
 
 
+#: the mean of each input's built-in signal: the parameter it is about the operating point
+_MEAN = {"T_t": "T_1", "T_m": "T_m0", "v_wind": "v_wind"}
+
+
+def _w_op(model: Model, p: np.ndarray) -> np.ndarray:
+    """The model inputs at the operating point: their averaged built-in signals."""
+    return np.array([p[model.param_names.index(_MEAN[n])] for n in model.input_names])
+
+
 def _input_column(model: Model, x: np.ndarray, p: np.ndarray, name: str
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """(∂ẋ/∂input, parameter-gradient row selector) for an input name or a parameter name."""
+    """(∂ẋ/∂input, parameter-gradient row selector) for a parameter name or an input of the
+    state-space model that is not a model input (T_t of the aerodynamic turbine)."""
     pname = INPUTS.get(name, name)
     if pname not in model.param_names:
         raise InputError(f"unknown input {name!r}: use {', '.join(INPUTS)} or a parameter name")
@@ -158,7 +170,8 @@ def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
     params
         Parameter mapping or packed vector.
     inputs
-        ``"T_t"`` (turbine torque), ``"T_m"`` (generator torque) or parameter names.
+        the model inputs (``"T_t"`` turbine torque, ``"T_m"`` generator torque, ``"v_wind"``
+        with the aerodynamic turbine: columns of ``jacw_in``) or parameter names.
     outputs
         State names (exact selection rows) or model output names (``u``, ``mesh_force`` …;
         exact rows from CasADi's Jacobian of ``out``).
@@ -174,8 +187,19 @@ def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
         op = operating_point(model, params)
     x, p = op.x, op.p
     A = model.jac(0.0, x, p)
-    cols, sels = zip(*(_input_column(model, x, p, name) for name in inputs), strict=True) \
-        if inputs else ((), ())
+    w = _w_op(model, p)
+    model_inputs = [name in model.input_names for name in inputs]
+    Bw = model.jacw_in(0.0, x, w, p) if any(model_inputs) else None
+    Dw = _out_jac_w(model, 0.0, x, w, p) if any(model_inputs) else None
+    cols, sels = [], []
+    for name, is_w in zip(inputs, model_inputs, strict=True):
+        if is_w:
+            cols.append(Bw[:, model.input_names.index(name)])
+            sels.append(np.zeros(model.np))
+        else:
+            c, sl = _input_column(model, x, p, name)
+            cols.append(c)
+            sels.append(sl)
     B = np.column_stack(cols) if cols else np.zeros((model.nx, 0))
     S = np.column_stack(sels) if sels else np.zeros((model.np, 0))
     _, jx, jp = _out_jac(model, 0.0, x, p)
@@ -188,6 +212,9 @@ def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
             k = model.output_names.index(name)
             C[i] = jx[k]
             D[i] = jp[k] @ S
+            for j, (name_in, is_w) in enumerate(zip(inputs, model_inputs, strict=True)):
+                if is_w:
+                    D[i, j] = Dw[k, model.input_names.index(name_in)]
         else:
             raise InputError(f"unknown output {name!r}: a state ({', '.join(model.state_names)}) "
                              f"or a model output ({', '.join(model.output_names)})")
