@@ -138,7 +138,7 @@ def test_a_library_of_another_abi_version_is_refused(tmp_path):
     d = _copy_generated(tmp_path, lambda s: s.replace("#define GEAR4_ABI_VERSION 3",
                                                       "#define GEAR4_ABI_VERSION 99"))
     entry = _manifest.manifest()["variants"]["gear4"]
-    with pytest.raises(ModelError, match="C ABI version 99, expected 2") as err:
+    with pytest.raises(ModelError, match="C ABI version 99, expected 3") as err:
         open_backend("c", entry, d)
     assert "\n" not in str(err.value)
 

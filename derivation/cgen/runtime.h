@@ -28,6 +28,19 @@
  *   GS_FN(out_prepared)(x, pp, e, y)
  *       as GS_FN(rhs), GS_FN(jac), GS_FN(out), from the prepared values
  *
+ * Model inputs w[NW] (GS_W_*: T_t or v_wind, then T_m), each replacing its whole built-in
+ * signal (T_t: T_1 + T_0 sin(2 pi f_i t); v_wind: the parameter v_wind, the gust staying in
+ * T_t; T_m: T_m0 + T_j sin(w_j t), or sin(w_j th4) with generator=position):
+ *   GS_FN(inputs_builtin)(t, x, p, w)
+ *       w <- the built-in signals at (t, x); GS_FN(rhs) is GS_FN(rhs_in) fed with them,
+ *       bit for bit
+ *   GS_FN(rhs_in)(t, x, w, p, dxdt), GS_FN(out_in)(t, x, w, p, y)
+ *       as GS_FN(rhs), GS_FN(out), with the inputs w
+ *   GS_FN(jac_in)(t, x, w, p, J), GS_FN(jacw_in)(t, x, w, p, B)
+ *       J = d(dx/dt)/dx at fixed w (NX x NX), B = d(dx/dt)/dw (NX x NW), row-major, exact
+ *   GS_FN(out_in_n)(n, t, x, w, p, y)
+ *       the outputs at n points with their inputs (w: n x NW)
+ *
  * Integrators (classic fixed-step RK4):
  *   GS_FN(rk4_step)(t, h, x, p)
  *       one step in place (sin/cos evaluated directly)
@@ -36,6 +49,24 @@
  *       (1 + n_steps/every rows of NX; out may be NULL); returns the number of steps
  *       completed: less than n_steps when the state became non-finite (x then holds that
  *       state).
+ *   GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout)
+ *       as GS_FN(rk4), every stage's inputs from their sources. src[NSRC] (int64) holds per
+ *       input k the triple src[3k..3k+2] = (kind, offset into tab, n intervals): kind
+ *       GS_SRC_BUILTIN (the built-in signal), GS_SRC_CONST (the value tab[offset]),
+ *       GS_SRC_TABLE (a piecewise polynomial: n + 1 increasing breakpoints from tab[offset],
+ *       then n x 4 local coefficients c0..c3 per interval, y = ((c3 s + c2) s + c1) s + c0,
+ *       s = t - t_k, t_k <= t < t_k+1, t_n in the last interval; no extrapolation: the
+ *       caller checks the span), GS_SRC_CONTROLLER (the built-in controller's command);
+ *       then src[3 NW..3 NW+2] = (controller type GS_CTL_*, offset of its parameters in tab,
+ *       anti-windup 0 conditional / 1 back-calculation). Controller parameters: KW2: dt k
+ *       T_min T_max; PI: dt omega_ref kp ki T_min T_max I_0 tracking_time; PI_DAMPER: those
+ *       of PI, then the band-pass b0 b1 b2 a1 a2. The controller samples the generator speed
+ *       -x[GS_X_THETA4_DOT] at the start of the first step at or after each instant
+ *       t0 + j dt (j = floor((t - t0)/dt + 1e-9)) and holds its command (zero-order hold);
+ *       the recurrences are those of gearsym.inputs.controllers. wout (may be NULL) receives
+ *       the inputs at the stored rows (1 + n_steps/every rows of NW: those applied from the
+ *       row's time on). With every source built in this is GS_FN(rk4) bit for bit. Returns
+ *       as GS_FN(rk4), or -1 when src is malformed.
  *   GS_FN(rk4_events)(t0, h, n_steps, every, x, p, out, n_events)
  *       as GS_FN(rk4), but a step in which the mesh deflection crosses +-sigma
  *       is split at the crossing (located by bisection-safeguarded secant on the step's cubic
