@@ -198,7 +198,8 @@ class Run:
         return d
 
     def save(self, path: str | Path) -> Path:
-        """Save to ``.npz`` (everything) or ``.csv`` (t and the states, named columns)."""
+        """Save to ``.npz`` (everything) or ``.csv`` (t and the states, named columns; the
+        inputs a driven run saw, ``w``, are kept in ``.npz`` only)."""
         path = Path(path)
         if path.suffix not in (".npz", ".csv"):
             raise InputError(f"cannot save to {path.name!r}: use a .npz or .csv file name")

@@ -217,3 +217,21 @@ def test_an_ensemble_with_inputs_per_member_equals_its_single_runs(gear4, table1
         assert np.array_equal(ens.x[i], one.x)
         np.testing.assert_array_equal(ens.member(i).signal("T_m"), one.signal("T_m"))
     assert not np.array_equal(ens.x[0], ens.x[1])
+
+
+def test_wind_speed_input_of_the_aerodynamic_turbine(table1):
+    m = gearsym.load_model("gear4", options={"turbine": "aero"}, backend="c")
+    assert m.input_names == ("v_wind", "T_m")
+    ps = table1.replace(v_wind=8.0) if hasattr(table1, "replace") else table1
+    x0 = np.zeros(m.nx)
+    x0[m.nx // 2] = 1.0
+    kw = dict(t_end=0.5, dt=1e-3, every=10, x0=x0)
+    base = gearsym.simulate(m, ps, **kw)
+    # the parameter's value as a constant source: the built-in run, bit for bit
+    same = gearsym.simulate(m, ps, inputs={"v_wind": float(ps["v_wind"])}, **kw)
+    assert np.array_equal(same.x, base.x)
+    # a gust changes the run, and the run records it
+    gust = from_samples([0.0, 0.2, 0.5], [8.0, 14.0, 14.0], "linear", name="v_wind")
+    run = gearsym.simulate(m, ps, inputs={"v_wind": gust}, **kw)
+    np.testing.assert_array_equal(run.signal("v_wind"), gust(run.t))
+    assert np.abs(run.x - base.x).max() > 1e-6
