@@ -1,4 +1,7 @@
-"""SI units of the states, outputs and parameters, for axis labels and tables.
+"""Units of the states, outputs, inputs and parameters, for axis labels and tables.
+
+One source: the manifest's ``signals`` table, written by the derivation from the declared
+dimensions (engineering form such as ``N m/rad`` as ``unit``, the SI base form as ``si``).
 
 Example
 -------
@@ -9,41 +12,28 @@ Example
 
 from __future__ import annotations
 
-import re
+import functools
 
 __all__ = ["unit", "label"]
 
-_OUTPUTS = {
-    "u": "m", "u_dot": "m/s", "mesh_force": "N", "K_m": "N/m", "T_t": "N m", "T_m": "N m",
-    "lambda2": "N", "lambda3": "N", "E_kin": "J", "E_pot": "J", "P_ext": "W", "P_diss": "W",
-    "P_explicit": "W", "contact": "",
-}
-#: parameters whose manifest unit is "1" but that are angles
-_ANGLES = {"beta"}
+#: signals the runtime itself defines (not model outputs)
+_RUNTIME = {"contact": ""}
+
+
+@functools.lru_cache(maxsize=1)
+def _table() -> dict[str, str]:
+    from . import _manifest
+
+    return {name: str(entry.get("unit", "")) for name, entry in
+            _manifest.manifest().get("signals", {}).items()}
 
 
 def unit(name: str) -> str:
-    """The SI unit of a state, model output or parameter (``""`` if dimensionless/unknown)."""
-    m = re.fullmatch(r"(theta|x)(\d+)(_dot)?", name)
-    if m:
-        base = "rad" if m.group(1) == "theta" else "m"
-        return base + ("/s" if m.group(3) else "")
-    if name in _OUTPUTS:
-        return _OUTPUTS[name]
-    if name in _ANGLES:
-        return "rad"
-    from . import _manifest
-
-    for entry in _manifest.parameter_table():
-        if entry["name"] == name:
-            # the description states the engineering unit ("[N m/rad]"); the manifest's
-            # "unit" is its SI base form ("kg m^2 s^-2"), which cannot tell N m from N m/rad
-            m = re.search(r"\[([^\]]+)\]", str(entry.get("description", "")))
-            if m and m.group(1) != "-":
-                return m.group(1)
-            u = str(entry.get("unit", ""))
-            return "" if u == "1" else u
-    return ""
+    """The engineering unit of a state, output, input or parameter (``""`` if dimensionless
+    or unknown)."""
+    if name in _RUNTIME:
+        return _RUNTIME[name]
+    return _table().get(name, "")
 
 
 def label(name: str) -> str:

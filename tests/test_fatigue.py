@@ -19,7 +19,7 @@ import pytest
 
 from gearsym.errors import InputError
 from gearsym.fatigue import damage_equivalent_load, rainflow_cycles
-from gearsym.simulation import Run
+from gearsym.run import Run
 
 ASTM = [-2.0, 1.0, -3.0, 5.0, -1.0, 3.0, -4.0, 4.0, -2.0]
 ASTM_COUNTS = [(3.0, 0.5), (4.0, 1.5), (6.0, 0.5), (8.0, 1.0), (9.0, 0.5)]
@@ -85,9 +85,10 @@ def test_cli_fatigue(tmp_path: Path) -> None:
     t = np.arange(1001) * 0.01
     x = np.zeros((len(t), 8))
     x[:, 4] = 3.0 * np.cos(2 * np.pi * t)
-    names = ("theta1", "theta2", "theta3", "theta4",
-             "theta1_dot", "theta2_dot", "theta3_dot", "theta4_dot")
-    path = Run(t, x, names, "gear4", {"sigma": 1e-4}).save(tmp_path / "run.npz")
+    import gearsym as gs
+
+    model = gs.load_model("gear4")
+    path = Run(t, x, model, gs.load_params("table1")).save(tmp_path / "run.npz")
     r = gearsym("fatigue", str(path), "--signal", "theta1_dot", "--m", "4", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)

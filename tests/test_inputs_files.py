@@ -100,11 +100,14 @@ def test_csv_errors(tmp_path: Path, text: str, message: str) -> None:
 def test_csv_of_a_saved_run(tmp_path: Path) -> None:
     """A run saved as CSV (a '# gearsym run' comment line, then t and the states) is a
     valid input file: a measured speed can drive another run."""
-    from gearsym.simulation import Run
+    import gearsym as gs
+    from gearsym.run import Run
 
+    model = gs.load_model("gear4")
     t = np.linspace(0.0, 1.0, 11)
-    x = np.column_stack([t, -2.0 * t])
-    path = Run(t, x, ("theta1", "theta1_dot"), "gear4", {}).save(tmp_path / "run.csv")
+    x = np.zeros((len(t), model.nx))
+    x[:, 0], x[:, 4] = t, -2.0 * t
+    path = Run(t, x, model, gs.load_params("table1")).save(tmp_path / "run.csv")
     table = load_input(f"T_t={path}:theta1_dot")
     np.testing.assert_array_equal(table(t), -2.0 * t)
 

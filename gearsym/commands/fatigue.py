@@ -24,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..errors import InputError
     from ..fatigue import damage_equivalent_load
-    from ..simulation import load_run
+    from ..run import load_run
     from ..units import unit
     from . import emit_json
 
