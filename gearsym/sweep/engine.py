@@ -1,0 +1,368 @@
+"""Run a sweep: points in chunks, one :func:`gearsym.simulate_ensemble` call per chunk, on
+Dask (a ``distributed.LocalCluster`` by default, or an existing cluster by address) or
+serially, with a checkpoint per finished chunk.
+
+>>> from gearsym.sweep import grid_design, run_sweep
+>>> res = run_sweep(grid_design(["beta=0.2:0.6:5", "T_1=10:60:6"]), model="gear4",
+...                 params="table1", t_end=20.0, dt=1e-3, every=10, discard=10.0,
+...                 out="plane.nc")                                    # doctest: +SKIP
+>>> res.dataset["regime"]                                              # doctest: +SKIP
+
+Every point's metrics depend on that point alone (an ensemble member equals the same run alone
+bit for bit), so the result does not depend on the chunking, the scheduler or the order in
+which chunks finish: a Dask run equals a serial one and a resumed run an uninterrupted one, bit
+for bit. The client process writes the checkpoint (workers need no shared file system); the
+workers must have the same gearsym installed.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..params import Params
+from .checkpoint import Checkpoint
+from .design import SweepDesign, check_design
+from .metrics import MetricSpec, check_spec, ensemble_metrics, scalar_metric_names
+
+__all__ = ["SweepOutcome", "compute_chunk", "run_sweep"]
+
+DEFAULT_CHUNK = 32
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    dataset : xarray.Dataset
+        The result (see :func:`gearsym.sweep.result.build_dataset`).
+    path : Path or None
+        Where it was saved.
+    n_points, n_failed : int
+        Points of the sweep, and those that failed (diverged or metrics not computable).
+    n_computed, n_resumed : int
+        Points computed by this call, and points taken from a checkpoint.
+    wall_time_s : float
+        Wall time of the call.
+    """
+
+    dataset: Any
+    path: Path | None
+    n_points: int
+    n_failed: int
+    n_computed: int
+    n_resumed: int
+    wall_time_s: float
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no arrays)."""
+        return {"points": self.n_points, "failed": self.n_failed,
+                "computed": self.n_computed, "resumed": self.n_resumed,
+                "wall_time_s": self.wall_time_s,
+                "output": None if self.path is None else str(self.path), **self.extra}
+
+
+# ---------------------------------------------------------------------------------------------
+# the work of one chunk (runs in a Dask worker)
+# ---------------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=8)
+def _model(name: str, options: tuple[tuple[str, str], ...]) -> Any:
+    from ..model import load_model
+
+    return load_model(name, options=dict(options) or None)
+
+
+def compute_chunk(task: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """Simulate one chunk (one ensemble call, one thread) and return its metrics.
+
+    ``task`` holds ``model``, ``options`` (pairs), ``P`` (points × parameters, ABI order),
+    ``x0``, ``t_end``, ``dt``, ``every``, ``t0`` and ``spec`` (a :class:`MetricSpec`).
+    """
+    from ..simulation import simulate_ensemble
+
+    model = _model(task["model"], task["options"])
+    ens = simulate_ensemble(model, task["P"], t_end=task["t_end"], dt=task["dt"],
+                            every=task["every"], x0=task["x0"], t0=task["t0"], n_threads=1)
+    return ensemble_metrics(ens, task["spec"])
+
+
+# ---------------------------------------------------------------------------------------------
+# checks before anything runs
+# ---------------------------------------------------------------------------------------------
+def _check_time(t_end: float, dt: float, every: int, t0: float) -> int:
+    """Number of steps; the same rules as :func:`gearsym.simulate` (InputError)."""
+    for name, v in (("t_end", t_end), ("dt", dt), ("t0", t0)):
+        if not (isinstance(v, int | float) and math.isfinite(v)):
+            raise InputError(f"{name} must be a finite number, got {v!r}")
+    if dt <= 0:
+        raise InputError(f"dt must be positive, got {dt!r}")
+    if t_end <= t0:
+        raise InputError(f"t_end ({t_end}) must be after t0 ({t0})")
+    if isinstance(every, bool) or int(every) != every or every < 1:
+        raise InputError(f"every must be a positive integer, got {every!r}")
+    n = round((t_end - t0) / dt)
+    if n < 1 or abs(n * dt - (t_end - t0)) > 1e-9 * (t_end - t0):
+        raise InputError(f"t_end - t0 = {t_end - t0:g} s is not a whole number of steps of "
+                         f"dt = {dt:g} s")
+    return int(n)
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if n < 1024 or unit == "TiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024
+    return f"{n:.3g} TiB"  # pragma: no cover
+
+
+def estimate(n_points: int, n_peaks: int, n_axes: int, chunk: int, rows: int, nx: int,
+             ny: int, local_workers: int) -> dict[str, int]:
+    """Bytes the sweep needs: ``disk`` (checkpoint parts and the result, written once each)
+    and ``memory`` (the result in the client, twice, plus one chunk's trajectories, outputs
+    and metrics per local worker)."""
+    per_point = 8 * (len(scalar_metric_names()) + 2 * n_peaks + 2 + n_axes) + 320
+    result = n_points * per_point
+    per_chunk = chunk * rows * (nx + ny + 2) * 8 * 2
+    return {"disk": 2 * result + 2**20, "memory": 2 * result + local_workers * per_chunk,
+            "result": result, "chunk": per_chunk}
+
+
+def _check_room(out: Path | None, need: Mapping[str, int], chunk: int) -> None:
+    problems = []
+    if out is not None:
+        free = shutil.disk_usage(out.parent).free
+        if need["disk"] > free:
+            problems.append(f"the sweep needs about {_bytes(need['disk'])} on disk and "
+                            f"{out.parent} has {_bytes(free)} free")
+    try:
+        mem = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        mem = None
+    if mem is not None and need["memory"] > mem:
+        problems.append(f"the sweep needs about {_bytes(need['memory'])} of memory "
+                        f"({_bytes(need['chunk'])} per chunk of {chunk} points and worker) and "
+                        f"this machine has {_bytes(mem)}; a smaller --chunk or a larger "
+                        "--every needs less")
+    if problems:
+        raise InputError("; ".join(problems) + " (--force runs it anyway)")
+
+
+# ---------------------------------------------------------------------------------------------
+# execution
+# ---------------------------------------------------------------------------------------------
+def _chunks(todo: np.ndarray, chunk: int) -> list[np.ndarray]:
+    return [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
+
+
+def _serial(tasks: Sequence[dict[str, Any]]) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
+    for i, task in enumerate(tasks):
+        yield i, compute_chunk(task)
+
+
+def _dask(tasks: Sequence[dict[str, Any]], client: Any) -> Iterator[tuple[int, Any]]:
+    from distributed import as_completed
+
+    futures = [client.submit(compute_chunk, task, pure=False) for task in tasks]
+    which = {f.key: i for i, f in enumerate(futures)}
+    try:
+        for fut in as_completed(futures):
+            yield which[fut.key], fut.result()
+    finally:
+        client.cancel(futures)
+
+
+def _client(scheduler: str | None, workers: int | None, processes: bool) -> Any:
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise InputError(f"cannot connect to the Dask scheduler at {scheduler}: "
+                             f"{' '.join(str(err).split()) or type(err).__name__}") from None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster)
+
+
+def _close(client: Any, own_cluster: bool) -> None:
+    cluster = client.cluster if own_cluster else None
+    try:
+        client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(design: SweepDesign, *, model: str = "gear4",
+              options: Mapping[str, str] | None = None, params: Params | str = "table1",
+              switches: Mapping[str, float] | None = None, t_end: float = 20.0,
+              dt: float = 1e-3, every: int = 10, t0: float = 0.0, x0: Any = None,
+              discard: float = 0.0, peak_signal: str = "theta4_dot", n_peaks: int = 3,
+              out: str | os.PathLike[str] | None = None, chunk: int | None = None,
+              serial: bool = False, scheduler: str | None = None, workers: int | None = None,
+              processes: bool = True, resume: bool = False, force: bool = False,
+              progress: bool = True,
+              on_chunk: Callable[[int], None] | None = None) -> SweepOutcome:
+    """Run the sweep ``design`` and return (and with ``out``, save) its result.
+
+    Parameters
+    ----------
+    design
+        From :func:`~gearsym.sweep.grid_design` or :func:`~gearsym.sweep.sample_design`.
+    model, options, params, switches
+        Model name and options (:func:`gearsym.load_model`), the base parameter set (a name,
+        a file or a :class:`~gearsym.params.Params`) and gear4-paper's switches.
+    t_end, dt, every, t0, x0
+        Integration of every point (RK4, as :func:`gearsym.simulate_ensemble`).
+    discard, peak_signal, n_peaks
+        The metrics (:class:`~gearsym.sweep.metrics.MetricSpec`).
+    out
+        ``FILE.nc`` (netCDF through h5netcdf) or ``DIR.zarr``; the checkpoint is
+        ``OUT.parts/`` while the sweep runs. None: nothing is written.
+    chunk
+        Points per ensemble call (default 32).
+    serial
+        No Dask: the chunks one after the other in this process.
+    scheduler, workers, processes
+        An existing Dask scheduler's address, or a LocalCluster of ``workers`` (default: one
+        per core) one-thread workers, processes (default) or threads.
+    resume
+        Continue the checkpoint of this sweep; refuses one of another sweep.
+    force
+        Overwrite ``out``, discard a checkpoint (without ``resume``), skip the disk and memory
+        check.
+    progress
+        A progress bar on stderr.
+    on_chunk
+        Called with the number of chunks finished by this call after each is checkpointed.
+
+    Raises
+    ------
+    ParameterError, InputError
+        Bad definition or settings, an existing output or checkpoint, no room (all before any
+        work is done).
+    KeyboardInterrupt
+        Interrupted: the message says how many chunks were kept and how to resume.
+    """
+    from .result import artifact_hashes, assemble, build_dataset, check_out_path, save_dataset
+
+    t_start = time.perf_counter()
+    base = _model(model, tuple(sorted((options or {}).items())))
+    if isinstance(params, str | os.PathLike):
+        from ..params import load_params
+
+        params = load_params(params)
+    check_design(design, params, base.param_names, base.switch_names)
+    n_steps = _check_time(t_end, dt, every, t0)
+    spec = MetricSpec(float(discard), peak_signal, n_peaks)
+    check_spec(spec, base.state_names + base.output_names, t_end - t0, dt * every)
+    if chunk is None:
+        chunk = DEFAULT_CHUNK
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise InputError(f"--chunk {chunk!r} must be a whole number >= 1")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise InputError(f"--workers {workers!r} must be a whole number >= 1")
+    if scheduler is not None and (serial or workers is not None):
+        raise InputError("--scheduler uses an existing cluster: it takes neither --serial "
+                         "nor --workers")
+    p_base = base.pack(params, switches)
+    x0_arr = None if x0 is None else np.asarray(
+        [x0[n] for n in base.state_names] if isinstance(x0, Mapping) else x0, dtype=float)
+    points = design.points()
+    P = np.repeat(p_base[None, :], design.n_points, axis=0)
+    for j, name in enumerate(design.names):
+        P[:, base.param_names.index(name)] = points[:, j]
+
+    identity = {
+        "format": 1, "model": base.name, "variant": base.variant, "options": base.options,
+        "artifacts": artifact_hashes(base), "params": params.to_dict(),
+        "switches": {k: float(v) for k, v in (switches or {}).items()},
+        "design": design.to_dict(),
+        "integration": {"t_end": float(t_end), "dt": float(dt), "every": int(every),
+                        "t0": float(t0), "n_steps": n_steps,
+                        "x0": None if x0_arr is None else x0_arr.tolist()},
+        "metrics": spec.to_dict(),
+    }
+    path = None if out is None else check_out_path(out, force=force)
+    ckpt = None if path is None else Checkpoint(f"{path}.parts", identity, design.n_points)
+    if ckpt is not None and ckpt.exists() and not resume:
+        if not force:
+            raise InputError(f"{ckpt.directory} holds the checkpoint of an interrupted sweep: "
+                             "add --resume to continue it, or --force to discard it")
+        ckpt.remove()
+    rows = n_steps // every + 2
+    local = 0 if scheduler else (1 if serial else (workers or os.cpu_count() or 1))
+    need = estimate(design.n_points, n_peaks, len(design.axes), chunk, rows, base.nx,
+                    len(base.output_names), local)
+    if not force:
+        _check_room(path, need, chunk)
+    if ckpt is not None:
+        ckpt.start(resume=resume)
+
+    parts = ckpt.load() if (ckpt is not None and resume) else []
+    done = np.zeros(design.n_points, dtype=bool)
+    for index, _ in parts:
+        done[index] = True
+    n_resumed = int(done.sum())
+    todo = np.flatnonzero(~done)
+    blocks = _chunks(todo, chunk)
+    tasks = [{"model": base.name, "options": tuple(sorted((options or {}).items())),
+              "P": P[idx], "x0": x0_arr, "t_end": float(t_end), "dt": float(dt),
+              "every": int(every), "t0": float(t0), "spec": spec} for idx in blocks]
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=design.n_points, initial=n_resumed, unit="pt", desc="sweep",
+               file=sys.stderr, disable=not progress, dynamic_ncols=True)
+    client = None
+    n_chunks = 0
+    try:
+        if serial or not tasks:
+            results: Iterator[tuple[int, Any]] = _serial(tasks)
+        else:
+            client = _client(scheduler, workers, processes)
+            results = _dask(tasks, client)
+        for i, metrics in results:
+            if ckpt is not None:
+                ckpt.save(blocks[i], metrics)
+            parts.append((blocks[i], metrics))
+            n_chunks += 1
+            bar.update(len(blocks[i]))
+            if on_chunk is not None:
+                on_chunk(n_chunks)
+    except KeyboardInterrupt:
+        kept = sum(len(ix) for ix, _ in parts)
+        where = (f"kept in {ckpt.directory}: run the same command with --resume to continue"
+                 if ckpt is not None else "lost (no output file, so no checkpoint)")
+        raise KeyboardInterrupt(f"{kept} of {design.n_points} points {where}") from None
+    finally:
+        bar.close()
+        if client is not None:
+            _close(client, own_cluster=scheduler is None)
+
+    metrics_all = assemble(parts, design.n_points, n_peaks)
+    ds = build_dataset(design, metrics_all, base, params, identity)
+    if path is not None:
+        save_dataset(ds, path, force=force)
+        ckpt.remove()
+    n_failed = int(np.count_nonzero(metrics_all["failed"]))
+    return SweepOutcome(ds, path, design.n_points, n_failed, int(len(todo)), n_resumed,
+                        time.perf_counter() - t_start)
