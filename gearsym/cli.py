@@ -43,6 +43,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "campbell": ("gearsym.commands.campbell", "Campbell diagram: modes over a swept parameter"),
     "frf": ("gearsym.commands.frf", "frequency response functions of the linearized model"),
     "floquet": ("gearsym.commands.floquet", "Floquet stability of the time-varying mesh"),
+    "sweep": ("gearsym.commands.sweep",
+              "metrics over a parameter grid or sample, on Dask, checkpointed"),
     "bench": ("gearsym.commands.bench", "benchmark the model backends"),
 }
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -84,6 +84,8 @@ class SweepDesign:
         ``"uniform"`` or ``"lhs"`` (samples only).
     seed : int
         Seed of the sample (samples only).
+    problems : tuple of str
+        Problems found while reading the definition (reported by :func:`check_design`).
     """
 
     kind: str
@@ -91,6 +93,7 @@ class SweepDesign:
     n_samples: int = 0
     method: str = ""
     seed: int = 0
+    problems: tuple[str, ...] = field(default=(), compare=False, repr=False)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -194,8 +197,11 @@ def parse_axis(text: str, *, grid: bool) -> tuple[Axis | None, list[str]]:
     return Axis(name, values[0], values[1], n, log), []
 
 
-def grid_design(specs: Sequence[str]) -> SweepDesign:
+def grid_design(specs: Sequence[str], *, check: bool = True) -> SweepDesign:
     """A full-factorial grid from ``NAME=START:STOP:N[:log]`` texts (first one outermost).
+
+    With ``check=False`` the problems are kept in ``design.problems`` for
+    :func:`check_design` to report together with those that need the model.
 
     Raises
     ------
@@ -204,14 +210,17 @@ def grid_design(specs: Sequence[str]) -> SweepDesign:
         for the checks that need the model).
     """
     axes, problems = _parse_all(specs, grid=True)
-    design = SweepDesign("grid", tuple(axes))
-    _raise(problems + _shape_problems(design))
+    design = SweepDesign("grid", tuple(axes), problems=tuple(problems))
+    if check:
+        _raise(problems + _shape_problems(design))
     return design
 
 
 def sample_design(n: int, bounds: Sequence[str], *, method: str = "lhs",
-                  seed: int = 0) -> SweepDesign:
+                  seed: int = 0, check: bool = True) -> SweepDesign:
     """``n`` seeded points within ``NAME=LO:HI[:log]`` bounds (``method`` uniform or lhs).
+
+    ``check=False``: as for :func:`grid_design`.
 
     Raises
     ------
@@ -224,8 +233,9 @@ def sample_design(n: int, bounds: Sequence[str], *, method: str = "lhs",
     if isinstance(n, bool) or not isinstance(n, int | np.integer):
         problems.append(f"--sample N = {n!r} is not a whole number")
         n = 0
-    design = SweepDesign("sample", tuple(axes), int(n), method, int(seed))
-    _raise(problems + _shape_problems(design))
+    design = SweepDesign("sample", tuple(axes), int(n), method, int(seed), tuple(problems))
+    if check:
+        _raise(problems + _shape_problems(design))
     return design
 
 
@@ -286,7 +296,7 @@ def check_design(design: SweepDesign, params: Params, param_names: Sequence[str]
     """
     option = "--grid" if design.kind == "grid" else "--bounds"
     usable = [n for n in param_names if n not in set(switch_names)]
-    problems = _shape_problems(design)
+    problems = list(design.problems) + _shape_problems(design)
     for a in design.axes:
         if a.name not in usable:
             close = difflib.get_close_matches(a.name, usable, n=2, cutoff=0.6)
@@ -295,6 +305,9 @@ def check_design(design: SweepDesign, params: Params, param_names: Sequence[str]
             did = f" (did you mean {' or '.join(map(repr, hint))}?)" if hint else ""
             problems.append(f"{option}: unknown parameter {a.name!r}{did}")
             continue
+        if not (math.isfinite(a.start) and math.isfinite(a.stop)) or \
+                (a.log and min(a.start, a.stop) <= 0):
+            continue  # reported above
         values = a.values() if design.kind == "grid" and a.n >= 1 else [a.start, a.stop]
         for v in dict.fromkeys(float(x) for x in values):   # each value once, in order
             merged = dict(params.to_dict())

@@ -123,7 +123,7 @@ def ensemble_metrics(ens: Any, spec: MetricSpec) -> dict[str, np.ndarray]:
         try:
             _member(ens.member(i), spec, out, i)
         except (GearsymError, ValueError, FloatingPointError) as err:
-            for name, arr in out.items():
+            for arr in out.values():
                 if arr.dtype.kind == "f":
                     arr[i] = np.nan
             out["regime"][i] = ""

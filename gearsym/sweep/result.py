@@ -93,7 +93,7 @@ def assemble(parts: Sequence[tuple[np.ndarray, Mapping[str, np.ndarray]]], n_poi
     if not seen.all():
         raise InputError(f"{int((~seen).sum())} points have no result")  # pragma: no cover
     for name in _TEXT:
-        out[name] = np.array(text[name], dtype=object)
+        out[name] = np.array(text[name], dtype=str)
     return out
 
 

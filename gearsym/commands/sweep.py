@@ -1,0 +1,133 @@
+"""``gearsym sweep``: metrics over a parameter grid or sample, on Dask, checkpointed.
+
+``--grid NAME=START:STOP:N[:log]`` (repeat for the full factorial) or ``--sample N --bounds
+NAME=LO:HI[:log] …`` (Latin hypercube by default, ``--sampling uniform``); the result goes to
+``--out FILE.nc`` (or ``DIR.zarr``), the finished chunks to ``FILE.nc.parts/`` while it runs:
+after an interruption the same command with ``--resume`` computes only what is missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import add_model_options, emit_json, resolve_params
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``gearsym sweep``."""
+    add_model_options(parser)
+    m = parser.add_argument_group("model options")
+    m.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                   help="model option, e.g. backlash=smooth or turbine=aero (repeatable)")
+    m.add_argument("--switch", action="append", default=[], metavar="NAME=0|1",
+                   help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
+    d = parser.add_argument_group("what to sweep")
+    d.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:N[:log]",
+                   help="grid axis (repeat for the full factorial), e.g. beta=0.1:0.8:8 or "
+                        "K_m0=1e3:1e5:9:log")
+    d.add_argument("--sample", type=int, default=None, metavar="N",
+                   help="N random points within --bounds")
+    d.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI[:log]",
+                   help="bounds of a sampled parameter (repeatable; :log samples log-uniformly)")
+    d.add_argument("--sampling", choices=["lhs", "uniform"], default="lhs",
+                   help="Latin hypercube (default) or independent uniform points")
+    d.add_argument("--seed", type=int, default=0, help="seed of the sample (default 0)")
+    g = parser.add_argument_group("integration and metrics")
+    g.add_argument("--t-end", type=float, default=20.0, help="end time [s] (default 20)")
+    g.add_argument("--dt", type=float, default=1e-3, help="RK4 step [s] (default 1e-3)")
+    g.add_argument("--every", type=int, default=10, help="store every N-th step (default 10)")
+    g.add_argument("--discard", type=float, default=0.0,
+                   help="transient [s] left out of every metric (default 0)")
+    g.add_argument("--peak-signal", default="theta4_dot", metavar="NAME",
+                   help="signal whose spectral peaks are reported (default theta4_dot)")
+    g.add_argument("--peaks", type=int, default=3, metavar="K",
+                   help="number of spectral peaks kept, strongest first (default 3)")
+    e = parser.add_argument_group("execution")
+    where = e.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on an existing Dask cluster (e.g. tcp://host:8786)")
+    where.add_argument("--serial", action="store_true",
+                       help="no Dask: one chunk after the other in this process")
+    e.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local cluster (default: one per core)")
+    e.add_argument("--chunk", type=int, default=None,
+                   help="points per ensemble call (default 32)")
+    e.add_argument("--resume", action="store_true",
+                   help="continue the interrupted sweep whose checkpoint is OUT.parts/")
+    e.add_argument("--force", action="store_true",
+                   help="overwrite OUT, discard a checkpoint, skip the disk and memory check")
+    e.add_argument("--no-progress", action="store_true", help="no progress bar")
+    o = parser.add_argument_group("output")
+    o.add_argument("--out", required=True, metavar="FILE.nc|DIR.zarr",
+                   help="the result (netCDF, or Zarr)")
+    o.add_argument("--plot", metavar="FILE.png",
+                   help="plot a metric over the swept parameters (one or two)")
+    o.add_argument("--plot-metric", metavar="NAME", default=None,
+                   help="metric to plot (default: regime over two parameters, rms_theta4_dot "
+                        "over one)")
+
+
+def _pairs(items: list[str], option: str) -> dict[str, str]:
+    from ..errors import InputError
+
+    out: dict[str, str] = {}
+    for item in items:
+        k, sep, v = item.partition("=")
+        if not sep or not k.strip() or not v.strip():
+            raise InputError(f"bad {option} {item!r}: expected NAME=VALUE")
+        out[k.strip()] = v.strip()
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..errors import InputError
+    from ..sweep.design import grid_design, sample_design
+    from ..sweep.engine import run_sweep
+    from .simulate import parse_switches
+
+    if args.grid and (args.sample is not None or args.bounds):
+        raise InputError("give either --grid or --sample with --bounds, not both")
+    if args.sample is not None:
+        design = sample_design(args.sample, args.bounds, method=args.sampling, seed=args.seed,
+                               check=False)
+    elif args.bounds:
+        raise InputError("--bounds needs --sample N (the number of points)")
+    else:
+        if not args.grid:
+            raise InputError("nothing to sweep: give --grid NAME=START:STOP:N or "
+                             "--sample N --bounds NAME=LO:HI")
+        design = grid_design(args.grid, check=False)
+    if args.plot_metric and not args.plot:
+        raise InputError("--plot-metric needs --plot FILE.png")
+    params = resolve_params(args)
+    res = run_sweep(design, model=args.model, options=_pairs(args.option, "--option") or None,
+                    params=params, switches=parse_switches(args.switch), t_end=args.t_end,
+                    dt=args.dt, every=args.every, discard=args.discard,
+                    peak_signal=args.peak_signal, n_peaks=args.peaks, out=args.out,
+                    chunk=args.chunk, serial=args.serial, scheduler=args.scheduler,
+                    workers=args.workers, resume=args.resume, force=args.force,
+                    progress=not args.no_progress)
+    if args.plot:
+        from ..sweep.plot import plot_sweep
+
+        plot_sweep(res.dataset, args.plot_metric, args.plot)
+        print(f"plotted {args.plot}", file=sys.stderr)
+    if args.json:
+        emit_json(res)
+        return 0
+    ds = res.dataset
+    over = " x ".join(f"{a.name} ({a.n})" if design.kind == "grid" else a.name
+                      for a in design.axes)
+    resumed = f", {res.n_resumed} from the checkpoint" if res.n_resumed else ""
+    print(f"{ds.attrs['model']}: {res.n_points} points over {over}{resumed}; "
+          f"{res.n_failed} failed; {res.wall_time_s:.1f} s; saved {res.path}")
+    if res.n_failed:
+        failed = ds["message"].values[ds["failed"].values]
+        print(f"first failure: {failed.ravel()[0]}")
+    regimes, counts = np.unique(ds["regime"].values[~ds["failed"].values], return_counts=True)
+    if len(regimes):
+        print("regimes: " + ", ".join(f"{r} {c}" for r, c in zip(regimes, counts, strict=True)))
+    return 0
