@@ -24,15 +24,16 @@ REGIMES = ("no impact", "single-sided impacts", "double-sided impacts", "never i
 _COLOURS = ("#4c72b0", "#dd8452", "#c44e52", "#8c8c8c", "#000000")
 
 
-def _values(ds: Any, metric: str) -> tuple[np.ndarray, str]:
+def _values(ds: Any, metric: str, dims: tuple[str, ...]) -> tuple[np.ndarray, str]:
     if metric not in ds.data_vars:
         known = ", ".join(n for n in ds.data_vars if n not in ("message", "status"))
         raise InputError(f"unknown metric {metric!r} to plot (known: {known})")
     var = ds[metric]
     if "peak" in var.dims:
         var = var.isel(peak=0)
+    var = var.transpose(*dims)
     if metric == "regime":
-        reg = np.where(ds["failed"].values, "failed", var.values.astype(str))
+        reg = np.where(ds["failed"].transpose(*dims).values, "failed", var.values.astype(str))
         return np.vectorize(REGIMES.index, otypes=[float])(reg), "regime"
     if var.dtype.kind not in "fiub":
         raise InputError(f"metric {metric!r} is not numeric and cannot be plotted")
@@ -64,17 +65,21 @@ def plot_sweep(ds: Any, metric: str | None = None,
     from matplotlib.patches import Patch
 
     design = SweepDesign.from_dict(json.loads(ds.attrs["definition"]))
-    if len(design.axes) not in (1, 2):
+    if design.kind == "grid":   # the dimensions left (a selection may have dropped some)
+        names = tuple(d for d in ds["failed"].dims if d != "peak")
+        log = tuple(ds[d].attrs.get("spacing") == "log" for d in names)
+    else:
+        names, log = design.names, tuple(a.log for a in design.axes)
+    if len(names) not in (1, 2):
         raise InputError(f"a plot shows one or two swept parameters, this sweep has "
-                         f"{len(design.axes)} ({', '.join(design.names)})")
-    metric = metric or ("regime" if len(design.axes) == 2 else "rms_theta4_dot")
-    z, zlabel = _values(ds, metric)
+                         f"{len(names)} ({', '.join(names)}): select some with .sel/.isel")
+    metric = metric or ("regime" if len(names) == 2 else "rms_theta4_dot")
+    z, zlabel = _values(ds, metric, names if design.kind == "grid" else ("point",))
     categorical = metric == "regime"
     cmap = ListedColormap(_COLOURS) if categorical else plt.get_cmap("viridis")
     norm = BoundaryNorm(np.arange(len(REGIMES) + 1) - 0.5, len(REGIMES)) if categorical \
         else None
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    names = design.names
     if len(names) == 1:
         x = ds[names[0]].values
         order = np.argsort(x, kind="stable")
@@ -85,7 +90,7 @@ def plot_sweep(ds: Any, metric: str | None = None,
             ax.plot(x[order], z[order], "o-", ms=3, lw=1)
             ax.set_ylabel(zlabel)
         ax.set_xlabel(_label(ds, names[0]))
-        if design.axes[0].log:
+        if log[0]:
             ax.set_xscale("log")
         ax.grid(alpha=0.3)
     else:
@@ -98,9 +103,9 @@ def plot_sweep(ds: Any, metric: str | None = None,
             im = ax.scatter(ds[ya].values, ds[xa].values, c=z, cmap=cmap, norm=norm, s=25)
         ax.set_xlabel(_label(ds, ya))
         ax.set_ylabel(_label(ds, xa))
-        if design.axes[1].log:
+        if log[1]:
             ax.set_xscale("log")
-        if design.axes[0].log:
+        if log[0]:
             ax.set_yscale("log")
         if categorical:
             present = sorted({int(v) for v in z.ravel()})

@@ -93,7 +93,7 @@ def assemble(parts: Sequence[tuple[np.ndarray, Mapping[str, np.ndarray]]], n_poi
     if not seen.all():
         raise InputError(f"{int((~seen).sum())} points have no result")  # pragma: no cover
     for name in _TEXT:
-        out[name] = np.array(text[name], dtype=str)
+        out[name] = np.array(text[name], dtype=object)   # variable-length strings in the file
     return out
 
 
@@ -187,7 +187,7 @@ def save_dataset(ds: Any, path: str | os.PathLike[str], *, force: bool = False) 
         _zarr()
         tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
         try:
-            ds.to_zarr(tmp, mode="w", consolidated=True)
+            ds.to_zarr(tmp, mode="w", consolidated=False)
             if path.exists():
                 shutil.rmtree(path)
             os.replace(tmp, path)
@@ -221,7 +221,7 @@ def load_sweep(path: str | os.PathLike[str]) -> Any:
     try:
         if path.suffix.lower() == ".zarr":
             _zarr()
-            ds = xr.open_zarr(path).load()
+            ds = xr.open_zarr(path, consolidated=False).load()
         else:
             with xr.open_dataset(path, engine="h5netcdf") as f:
                 ds = f.load()
