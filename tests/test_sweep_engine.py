@@ -191,3 +191,34 @@ def test_plots(tmp_path, serial_grid):
     assert (tmp_path / "map.png").stat().st_size > 1000
     with pytest.raises(InputError, match="unknown metric"):
         plot_sweep(serial_grid, "nope")
+
+
+def test_an_existing_cluster_by_address(serial_grid):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        res = run_sweep(grid_design(GRID), scheduler=cluster.scheduler_address, chunk=5,
+                        **SETTINGS)
+        assert len(cluster.scheduler.workers) == 1   # the cluster is left running
+    assert_bitwise(res.dataset, serial_grid)
+
+
+def test_an_error_in_a_chunk_keeps_the_finished_ones(tmp_path, monkeypatch):
+    real, calls = engine.compute_chunk, []
+
+    def failing_second(task):
+        calls.append(1)
+        if len(calls) == 2:
+            raise MemoryError("worker out of memory")
+        return real(task)
+
+    monkeypatch.setattr(engine, "compute_chunk", failing_second)
+    out = tmp_path / "e.nc"
+    with pytest.raises(engine.SweepError, match=r"worker out of memory; 2 of 5 points kept in "
+                                                r".*--resume"):
+        run_sweep(grid_design(["beta=0.2:0.6:5"]), serial=True, chunk=2, out=out, **SETTINGS)
+    monkeypatch.setattr(engine, "compute_chunk", real)
+    res = run_sweep(grid_design(["beta=0.2:0.6:5"]), serial=True, out=out, resume=True,
+                    **SETTINGS)
+    assert res.n_resumed == 2 and res.n_computed == 3

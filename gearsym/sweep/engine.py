@@ -30,15 +30,19 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import GearsymError, InputError
 from ..params import Params
 from .checkpoint import Checkpoint
 from .design import SweepDesign, check_design
 from .metrics import MetricSpec, check_spec, ensemble_metrics, scalar_metric_names
 
-__all__ = ["SweepOutcome", "compute_chunk", "run_sweep"]
+__all__ = ["SweepError", "SweepOutcome", "compute_chunk", "run_sweep"]
 
 DEFAULT_CHUNK = 32
+
+
+class SweepError(GearsymError, RuntimeError):
+    """A sweep stopped by an error after it started (its finished chunks are kept)."""
 
 
 @dataclass
@@ -335,33 +339,41 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     client = None
     n_chunks = 0
     try:
-        if serial or not tasks:
-            results: Iterator[tuple[int, Any]] = _serial(tasks)
-        else:
-            client = _client(scheduler, workers, processes)
-            results = _dask(tasks, client)
-        for i, metrics in results:
-            if ckpt is not None:
-                ckpt.save(blocks[i], metrics)
-            parts.append((blocks[i], metrics))
-            n_chunks += 1
-            bar.update(len(blocks[i]))
-            if on_chunk is not None:
-                on_chunk(n_chunks)
+        try:
+            if serial or not tasks:
+                results: Iterator[tuple[int, Any]] = _serial(tasks)
+            else:
+                client = _client(scheduler, workers, processes)
+                results = _dask(tasks, client)
+            for i, metrics in results:
+                if ckpt is not None:
+                    ckpt.save(blocks[i], metrics)
+                parts.append((blocks[i], metrics))
+                n_chunks += 1
+                bar.update(len(blocks[i]))
+                if on_chunk is not None:
+                    on_chunk(n_chunks)
+        finally:
+            bar.close()
+            if client is not None:
+                _close(client, own_cluster=scheduler is None)
+        metrics_all = assemble(parts, design.n_points, n_peaks)
+        ds = build_dataset(design, metrics_all, base, params, identity)
+        if path is not None:
+            save_dataset(ds, path, force=force)
     except KeyboardInterrupt:
         kept = sum(len(ix) for ix, _ in parts)
         where = (f"kept in {ckpt.directory}: run the same command with --resume to continue"
                  if ckpt is not None else "lost (no output file, so no checkpoint)")
         raise KeyboardInterrupt(f"{kept} of {design.n_points} points {where}") from None
-    finally:
-        bar.close()
-        if client is not None:
-            _close(client, own_cluster=scheduler is None)
-
-    metrics_all = assemble(parts, design.n_points, n_peaks)
-    ds = build_dataset(design, metrics_all, base, params, identity)
-    if path is not None:
-        save_dataset(ds, path, force=force)
+    except Exception as err:
+        if ckpt is None:
+            raise
+        kept = sum(len(ix) for ix, _ in parts)
+        raise SweepError(f"the sweep stopped: {' '.join(str(err).split()) or type(err).__name__}"
+                         f"; {kept} of {design.n_points} points kept in {ckpt.directory}: run "
+                         "the same command with --resume to continue") from err
+    if ckpt is not None:
         ckpt.remove()
     n_failed = int(np.count_nonzero(metrics_all["failed"]))
     return SweepOutcome(ds, path, design.n_points, n_failed, int(len(todo)), n_resumed,

@@ -1,0 +1,81 @@
+"""``gearsym sweep`` end to end, its one-line errors and Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gearsym import cli
+from gearsym.sweep import engine, load_sweep
+
+xr = pytest.importorskip("xarray")
+
+SHORT = ["--t-end", "2", "--dt", "1e-3", "--every", "5", "--discard", "1", "--no-progress"]
+
+
+def gearsym(*args: str, cwd=None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "gearsym", *args], capture_output=True,
+                          text=True, timeout=120, check=False, cwd=cwd)
+
+
+def test_cli_end_to_end(tmp_path):
+    out, png = tmp_path / "plane.nc", tmp_path / "plane.png"
+    proc = gearsym("sweep", "--grid", "beta=0.2:0.6:3", "--grid", "K_m0=1e3:1e9:3:log",
+                   *SHORT, "--serial", "--out", str(out), "--plot", str(png), "--json")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["points"] == 9 and summary["failed"] == 3
+    assert summary["output"] == str(out) and summary["wall_time_s"] > 0
+    ds = load_sweep(out)
+    assert ds["regime"].dims == ("beta", "K_m0") and ds["failed"].values.sum() == 3
+    assert png.stat().st_size > 1000
+    # the same sweep through the API (serial) gives the same numbers
+    from gearsym.sweep import grid_design, run_sweep
+
+    ref = run_sweep(grid_design(["beta=0.2:0.6:3", "K_m0=1e3:1e9:3:log"]), serial=True,
+                    t_end=2.0, dt=1e-3, every=5, discard=1.0, progress=False).dataset
+    xr.testing.assert_identical(ds, ref)
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--grid", "betta=0:1:3"], "unknown parameter 'betta' (did you mean 'beta'?)"),
+    (["--grid", "K_m0=0:1e5:3:log"], "log spacing needs positive bounds"),
+    (["--sample", "4"], "no parameter to sweep"),
+    (["--bounds", "beta=0.1:0.2"], "--bounds needs --sample N"),
+    (["--grid", "beta=0.1:0.2:2", "--out", "x.txt"], "give a file name ending in .nc"),
+    (["--grid", "beta=0.1:0.2:2", "--t-end", "2.0005"], "not a whole number of steps"),
+])
+def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, args, fragment):
+    if "--out" not in args:
+        args = [*args, "--out", str(tmp_path / "o.nc")]
+    proc = gearsym("sweep", *args, cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gearsym: error: "), proc.stderr
+    assert fragment in lines[0]
+
+
+def test_ctrl_c_keeps_the_chunks_and_says_how_to_resume(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "c.nc"
+    argv = ["sweep", "--grid", "beta=0.2:0.6:5", *SHORT, "--serial", "--chunk", "2",
+            "--out", str(out)]
+    real, calls = engine.compute_chunk, []
+
+    def interrupted_on_the_second_chunk(task):
+        calls.append(len(task["P"]))
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(task)
+
+    monkeypatch.setattr(engine, "compute_chunk", interrupted_on_the_second_chunk)
+    assert cli.main(argv) == 130
+    err = capsys.readouterr().err
+    assert "interrupted: 2 of 5 points kept in" in err and "--resume" in err
+    monkeypatch.setattr(engine, "compute_chunk", real)
+    assert cli.main([*argv, "--resume"]) == 0
+    assert "2 from the checkpoint" in capsys.readouterr().out
+    assert np.isfinite(load_sweep(out)["rms_theta4_dot"].values).all()
