@@ -3,6 +3,8 @@ metrics against single runs, output formats and refusals."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -222,3 +224,19 @@ def test_an_error_in_a_chunk_keeps_the_finished_ones(tmp_path, monkeypatch):
     res = run_sweep(grid_design(["beta=0.2:0.6:5"]), serial=True, out=out, resume=True,
                     **SETTINGS)
     assert res.n_resumed == 2 and res.n_computed == 3
+
+
+@pytest.mark.slow
+def test_an_option_set_derived_on_demand(tmp_path):
+    # not shipped: derived into the cache (SymPy, a few seconds), loaded again in the workers
+    res = run_sweep(grid_design(["beta=0.2:0.6:2"]), options={"mesh_damping": "always"},
+                    workers=1, processes=False, **SETTINGS)
+    ds = res.dataset
+    assert not ds["failed"].values.any(), ds["message"].values
+    assert json.loads(ds.attrs["model_options"])["mesh_damping"] == "always"
+    ref = gearsym.simulate(gearsym.load_model("gear4", options={"mesh_damping": "always"}),
+                           gearsym.load_params("table1").replace(beta=0.6), t_end=2.0, dt=1e-3,
+                           every=5)
+    y = ref.signal("mesh_force")[ref.t >= 1.0]
+    np.testing.assert_allclose(float(ds["rms_mesh_force"].sel(beta=0.6)),
+                               np.sqrt(np.mean(y * y)), rtol=1e-12)

@@ -101,7 +101,7 @@ def compute_chunk(task: Mapping[str, Any]) -> dict[str, np.ndarray]:
     model = _model(task["model"], task["options"])
     ens = simulate_ensemble(model, task["P"], t_end=task["t_end"], dt=task["dt"],
                             every=task["every"], x0=task["x0"], t0=task["t0"], n_threads=1)
-    return ensemble_metrics(ens, task["spec"])
+    return ensemble_metrics(ens, task["spec"], model)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -287,6 +287,8 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     if scheduler is not None and (serial or workers is not None):
         raise InputError("--scheduler uses an existing cluster: it takes neither --serial "
                          "nor --workers")
+    if serial and workers is not None:
+        raise InputError("--workers sets the size of the local Dask cluster: not with --serial")
     p_base = base.pack(params, switches)
     x0_arr = None if x0 is None else np.asarray(
         [x0[n] for n in base.state_names] if isinstance(x0, Mapping) else x0, dtype=float)
@@ -328,7 +330,7 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     n_resumed = int(done.sum())
     todo = np.flatnonzero(~done)
     blocks = _chunks(todo, chunk)
-    tasks = [{"model": base.name, "options": tuple(sorted((options or {}).items())),
+    tasks = [{"model": model, "options": tuple(sorted((options or {}).items())),
               "P": P[idx], "x0": x0_arr, "t_end": float(t_end), "dt": float(dt),
               "every": int(every), "t0": float(t0), "spec": spec} for idx in blocks]
 
