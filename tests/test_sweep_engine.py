@@ -240,3 +240,16 @@ def test_an_option_set_derived_on_demand(tmp_path):
     y = ref.signal("mesh_force")[ref.t >= 1.0]
     np.testing.assert_allclose(float(ds["rms_mesh_force"].sel(beta=0.6)),
                                np.sqrt(np.mean(y * y)), rtol=1e-12)
+
+
+def test_missing_optional_packages_give_one_line_errors(tmp_path, monkeypatch, serial_grid):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pandas", None)   # import pandas -> ImportError
+    with pytest.raises(InputError, match=r"the table needs pandas: pip install 'gearsym\[table\]'"):
+        to_table(serial_grid)
+    monkeypatch.setitem(sys.modules, "zarr", None)
+    with pytest.raises(InputError, match=r"writing \.zarr needs zarr"):
+        run_sweep(grid_design(["beta=0.2:0.3:2"]), serial=True, out=tmp_path / "z.zarr",
+                  **SETTINGS)
+    assert not (tmp_path / "z.zarr.parts").exists()

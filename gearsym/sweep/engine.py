@@ -12,7 +12,8 @@ Every point's metrics depend on that point alone (an ensemble member equals the 
 bit for bit), so the result does not depend on the chunking, the scheduler or the order in
 which chunks finish: a Dask run equals a serial one and a resumed run an uninterrupted one, bit
 for bit. The client process writes the checkpoint (workers need no shared file system); the
-workers must have the same gearsym installed.
+workers must have the same gearsym installed. The LocalCluster starts worker processes: in a
+script, call :func:`run_sweep` under ``if __name__ == "__main__":``.
 """
 
 from __future__ import annotations
