@@ -48,6 +48,8 @@ def test_cli_end_to_end(tmp_path):
     (["--bounds", "beta=0.1:0.2"], "--bounds needs --sample N"),
     (["--grid", "beta=0.1:0.2:2", "--out", "x.txt"], "give a file name ending in .nc"),
     (["--grid", "beta=0.1:0.2:2", "--t-end", "2.0005"], "not a whole number of steps"),
+    (["--grid", "beta=0.1:0.2:2", "--plot", "p.png", "--plot-metric", "rms"],
+     "unknown --plot-metric 'rms'"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, args, fragment):
     if "--out" not in args:

@@ -102,6 +102,10 @@ def run(args: argparse.Namespace) -> int:
         design = grid_design(args.grid, check=False)
     if args.plot_metric and not args.plot:
         raise InputError("--plot-metric needs --plot FILE.png")
+    if args.plot:
+        from ..sweep.plot import plottable
+
+        plottable(design, args.plot_metric)
     params = resolve_params(args)
     res = run_sweep(design, model=args.model, options=_pairs(args.option, "--option") or None,
                     params=params, switches=parse_switches(args.switch), t_end=args.t_end,

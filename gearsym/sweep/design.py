@@ -285,9 +285,9 @@ def check_design(design: SweepDesign, params: Params, param_names: Sequence[str]
     """Check ``design`` against a parameter set and the parameters a model uses.
 
     Every swept name must be a parameter of the model (``param_names`` without the
-    ``switch_names``), and every value a grid takes (every bound of a sample: the parameter
-    constraints are intervals) must pass :func:`gearsym.params.validate` with the rest of
-    ``params``.
+    ``switch_names``), and both ends of every axis (the parameter constraints are intervals,
+    so every value between them then passes) must pass :func:`gearsym.params.validate` with
+    the rest of ``params``.
 
     Raises
     ------
@@ -308,8 +308,8 @@ def check_design(design: SweepDesign, params: Params, param_names: Sequence[str]
         if not (math.isfinite(a.start) and math.isfinite(a.stop)) or \
                 (a.log and min(a.start, a.stop) <= 0):
             continue  # reported above
-        values = a.values() if design.kind == "grid" and a.n >= 1 else [a.start, a.stop]
-        for v in dict.fromkeys(float(x) for x in values):   # each value once, in order
+        # the constraints are intervals: the values of a grid lie between its ends
+        for v in dict.fromkeys((float(a.start), float(a.stop))):
             merged = dict(params.to_dict())
             merged[a.name] = v
             try:

@@ -126,6 +126,22 @@ def _check_time(t_end: float, dt: float, every: int, t0: float) -> int:
     return int(n)
 
 
+def _initial_state(x0: Any, names: Sequence[str]) -> np.ndarray | None:
+    """``x0`` (None, a mapping name -> value, or values in state order) as a vector."""
+    if x0 is None:
+        return None
+    if isinstance(x0, Mapping):
+        unknown = sorted(set(x0) - set(names))
+        if unknown:
+            raise InputError(f"unknown state(s) {', '.join(unknown)} in x0 "
+                             f"(states: {', '.join(names)})")
+        return np.array([float(x0.get(n, 0.0)) for n in names])
+    x = np.asarray(x0, dtype=float).ravel()
+    if x.shape != (len(names),) or not np.isfinite(x).all():
+        raise InputError(f"x0 must be {len(names)} finite values ({', '.join(names)})")
+    return x
+
+
 def _bytes(n: float) -> str:
     for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
         if n < 1024 or unit == "TiB":
@@ -135,12 +151,12 @@ def _bytes(n: float) -> str:
 
 
 def estimate(n_points: int, n_peaks: int, n_axes: int, chunk: int, rows: int, nx: int,
-             ny: int, local_workers: int) -> dict[str, int]:
+             ny: int, local_workers: int, n_params: int = 0) -> dict[str, int]:
     """Bytes the sweep needs: ``disk`` (checkpoint parts and the result, written once each)
-    and ``memory`` (the result in the client, twice, plus one chunk's trajectories, outputs
-    and metrics per local worker)."""
+    and ``memory`` (the parameter vectors of every point and the result in the client,
+    twice, plus one chunk's trajectories and outputs per local worker)."""
     per_point = 8 * (len(scalar_metric_names()) + 2 * n_peaks + 2 + n_axes) + 320
-    result = n_points * per_point
+    result = n_points * (per_point + 16 * n_params)
     per_chunk = chunk * rows * (nx + ny + 2) * 8 * 2
     return {"disk": 2 * result + 2**20, "memory": 2 * result + local_workers * per_chunk,
             "result": result, "chunk": per_chunk}
@@ -275,6 +291,8 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
         from ..params import load_params
 
         params = load_params(params)
+    elif not isinstance(params, Params):
+        params = Params(params)   # validated
     check_design(design, params, base.param_names, base.switch_names)
     n_steps = _check_time(t_end, dt, every, t0)
     spec = MetricSpec(float(discard), peak_signal, n_peaks)
@@ -291,13 +309,7 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     if serial and workers is not None:
         raise InputError("--workers sets the size of the local Dask cluster: not with --serial")
     p_base = base.pack(params, switches)
-    x0_arr = None if x0 is None else np.asarray(
-        [x0[n] for n in base.state_names] if isinstance(x0, Mapping) else x0, dtype=float)
-    points = design.points()
-    P = np.repeat(p_base[None, :], design.n_points, axis=0)
-    for j, name in enumerate(design.names):
-        P[:, base.param_names.index(name)] = points[:, j]
-
+    x0_arr = _initial_state(x0, base.state_names)
     identity = {
         "format": 1, "model": base.name, "variant": base.variant, "options": base.options,
         "artifacts": artifact_hashes(base), "params": params.to_dict(),
@@ -318,11 +330,15 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     rows = n_steps // every + 2
     local = 0 if scheduler else (1 if serial else (workers or os.cpu_count() or 1))
     need = estimate(design.n_points, n_peaks, len(design.axes), chunk, rows, base.nx,
-                    len(base.output_names), local)
+                    len(base.output_names), local, base.np)
     if not force:
         _check_room(path, need, chunk)
     if ckpt is not None:
         ckpt.start(resume=resume)
+    points = design.points()
+    P = np.repeat(p_base[None, :], design.n_points, axis=0)
+    for j, name in enumerate(design.names):
+        P[:, base.param_names.index(name)] = points[:, j]
 
     parts = ckpt.load() if (ckpt is not None and resume) else []
     done = np.zeros(design.n_points, dtype=bool)

@@ -16,12 +16,26 @@ import numpy as np
 from ..errors import InputError
 from .design import SweepDesign
 
-__all__ = ["REGIMES", "plot_sweep"]
+__all__ = ["REGIMES", "plot_sweep", "plottable"]
 
 #: the regimes in a fixed order (the colours do not change from one sweep to the next)
 REGIMES = ("no impact", "single-sided impacts", "double-sided impacts", "never in contact",
            "failed")
 _COLOURS = ("#4c72b0", "#dd8452", "#c44e52", "#8c8c8c", "#000000")
+
+
+def plottable(design: SweepDesign, metric: str | None) -> None:
+    """Refuse, before a sweep runs, a plot that :func:`plot_sweep` could not draw."""
+    from .metrics import scalar_metric_names
+
+    known = scalar_metric_names() + ("peak_freq_hz", "peak_amplitude", "regime", "failed")
+    problems = []
+    if metric is not None and metric not in known:
+        problems.append(f"unknown --plot-metric {metric!r} (known: {', '.join(known)})")
+    if len(design.axes) > 2:
+        problems.append(f"--plot shows one or two swept parameters, not {len(design.axes)}")
+    if problems:
+        raise InputError("; ".join(problems))
 
 
 def _values(ds: Any, metric: str, dims: tuple[str, ...]) -> tuple[np.ndarray, str]:
