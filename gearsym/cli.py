@@ -53,7 +53,7 @@ PROG = "gearsym"
 #: verbs that write files (``--out``/``--plot``) or can be asked for more than fits: they
 #: take ``--force``
 WRITERS = ("simulate", "spectrum", "reproduce", "modes", "mac", "campbell", "frf", "floquet",
-           "bench")
+           "sweep", "bench")
 
 
 class UsageError(Exception):

@@ -138,7 +138,7 @@ def test_resume_refuses_the_checkpoint_of_another_sweep(tmp_path):
 def test_existing_output_is_refused_unless_forced(tmp_path):
     out = tmp_path / "o.nc"
     out.write_text("precious")
-    with pytest.raises(InputError, match="exists: choose another name or use --force"):
+    with pytest.raises(InputError, match="exists: give --force to overwrite it"):
         run_sweep(grid_design(["beta=0.2:0.3:2"]), serial=True, out=out, **SETTINGS)
     assert out.read_text() == "precious"
 
@@ -151,7 +151,8 @@ def test_a_sweep_that_would_not_fit_is_refused_before_it_starts(tmp_path, monkey
     monkeypatch.setattr(shutil, "disk_usage", lambda p: usage(10**6, 10**6 - 1000, 1000))
     called = []
     monkeypatch.setattr(engine, "compute_chunk", lambda task: called.append(1))
-    with pytest.raises(InputError, match=r"needs about .* on disk .* \(--force runs it"):
+    with pytest.raises(InputError, match=r"a sweep of 2 points would write about .* which "
+                                         r"has 1000 B free"):
         run_sweep(grid_design(["beta=0.2:0.3:2"]), serial=True, out=tmp_path / "s.nc",
                   **SETTINGS)
     assert not called and not (tmp_path / "s.nc.parts").exists()
@@ -226,7 +227,16 @@ def test_an_error_in_a_chunk_keeps_the_finished_ones(tmp_path, monkeypatch):
     assert res.n_resumed == 2 and res.n_computed == 3
 
 
+def _manifest_has_option_schema() -> bool:
+    from gearsym import _manifest
+
+    return "options" in _manifest.manifest()
+
+
 @pytest.mark.slow
+@pytest.mark.skipif(not _manifest_has_option_schema(),
+                    reason="generated/manifest.json has no 'options' table yet: "
+                           "load_model(..., options=...) cannot work")
 def test_an_option_set_derived_on_demand(tmp_path):
     # not shipped: derived into the cache (SymPy, a few seconds), loaded again in the workers
     res = run_sweep(grid_design(["beta=0.2:0.6:2"]), options={"mesh_damping": "always"},

@@ -4,6 +4,8 @@
 NAME=LO:HI[:log] …`` (Latin hypercube by default, ``--sampling uniform``); the result goes to
 ``--out FILE.nc`` (or ``DIR.zarr``), the finished chunks to ``FILE.nc.parts/`` while it runs:
 after an interruption the same command with ``--resume`` computes only what is missing.
+``--force`` (added by the command line for every verb that writes) overwrites the output,
+discards a checkpoint and skips the disk and memory checks.
 """
 
 from __future__ import annotations
@@ -20,8 +22,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     m = parser.add_argument_group("model options")
     m.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                    help="model option, e.g. backlash=smooth or turbine=aero (repeatable)")
-    m.add_argument("--switch", action="append", default=[], metavar="NAME=0|1",
-                   help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
     d = parser.add_argument_group("what to sweep")
     d.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:N[:log]",
                    help="grid axis (repeat for the full factorial), e.g. beta=0.1:0.8:8 or "
@@ -55,8 +55,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="points per ensemble call (default 32)")
     e.add_argument("--resume", action="store_true",
                    help="continue the interrupted sweep whose checkpoint is OUT.parts/")
-    e.add_argument("--force", action="store_true",
-                   help="overwrite OUT, discard a checkpoint, skip the disk and memory check")
     e.add_argument("--no-progress", action="store_true", help="no progress bar")
     o = parser.add_argument_group("output")
     o.add_argument("--out", required=True, metavar="FILE.nc|DIR.zarr",
@@ -86,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..sweep.design import grid_design, sample_design
     from ..sweep.engine import run_sweep
-    from .simulate import parse_switches
+    from . import parse_switches
 
     if args.grid and (args.sample is not None or args.bounds):
         raise InputError("give either --grid or --sample with --bounds, not both")
@@ -108,7 +106,8 @@ def run(args: argparse.Namespace) -> int:
         plottable(design, args.plot_metric)
     params = resolve_params(args)
     res = run_sweep(design, model=args.model, options=_pairs(args.option, "--option") or None,
-                    params=params, switches=parse_switches(args.switch), t_end=args.t_end,
+                    params=params, switches=parse_switches(args.switch),
+                    backend=args.backend, t_end=args.t_end,
                     dt=args.dt, every=args.every, discard=args.discard,
                     peak_signal=args.peak_signal, n_peaks=args.peaks, out=args.out,
                     chunk=args.chunk, serial=args.serial, scheduler=args.scheduler,

@@ -8,9 +8,9 @@ The checkpoint of ``OUT.nc`` is the directory ``OUT.nc.parts/`` next to it:
 ``part-<first point>-<n>.npz``
     the metrics of the points of one finished chunk (their indices, the sweep hash).
 
-Every file is written to a temporary name in the same directory and renamed into place with
-:func:`os.replace`, so an interruption at any moment leaves only whole files. A resumed sweep
-reads the parts whose hash matches and computes only the points that none of them holds; a
+Every file is written to a temporary name in the same directory and renamed into place
+(:func:`gearsym.fileio.atomic_write`), so an interruption at any moment leaves only whole
+files. A resumed sweep reads the parts whose hash matches and computes only the points that none of them holds; a
 checkpoint of another sweep (another hash) is refused.
 """
 
@@ -20,7 +20,6 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..fileio import atomic_write
 
 __all__ = ["Checkpoint", "sweep_hash"]
 
@@ -40,23 +40,6 @@ def sweep_hash(identity: Mapping[str, Any]) -> str:
     """SHA-256 of the canonical JSON of ``identity`` (floats written exactly, keys sorted)."""
     text = json.dumps(identity, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
-
-
-def _atomic_write(path: Path, write: Any) -> None:
-    """Call ``write(fileobj)`` on a temporary file next to ``path``, then rename it over."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def _differences(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[str]:
@@ -113,7 +96,8 @@ class Checkpoint:
         self.directory.mkdir(parents=True, exist_ok=True)
         text = json.dumps({"format": FORMAT, "hash": self.hash, "identity": self.identity},
                           indent=1, sort_keys=True, allow_nan=False)
-        _atomic_write(path, lambda fh: fh.write(text.encode()))
+        with atomic_write(path) as tmp:
+            tmp.write_text(text)
 
     def remove(self) -> None:
         """Delete the checkpoint (after the result is safely written)."""
@@ -123,7 +107,7 @@ class Checkpoint:
         """The finished part files (temporary files of an interrupted write excluded)."""
         if not self.directory.is_dir():
             return []
-        return sorted(p for p in self.directory.glob("part-*.npz") if not p.name.startswith("."))
+        return sorted(self.directory.glob("part-*.npz"))   # temporary files start with "."
 
     def save(self, index: np.ndarray, metrics: Mapping[str, np.ndarray]) -> Path:
         """Write the metrics of the points ``index`` (one finished chunk) atomically."""
@@ -133,7 +117,8 @@ class Checkpoint:
             a = np.asarray(arr)
             arrays[name] = a.astype(str) if name in _TEXT_KEYS else a
         path = self.directory / f"part-{int(index[0]):010d}-{len(index)}.npz"
-        _atomic_write(path, lambda fh: np.savez(fh, **arrays))
+        with atomic_write(path) as tmp:   # keeps the .npz suffix
+            np.savez(tmp, **arrays)
         return path
 
     def load(self) -> list[tuple[np.ndarray, dict[str, np.ndarray]]]:

@@ -19,9 +19,9 @@ script, call :func:`run_sweep` under ``if __name__ == "__main__":``.
 from __future__ import annotations
 
 import functools
+import json
 import math
 import os
-import shutil
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -84,25 +84,40 @@ class SweepOutcome:
 # ---------------------------------------------------------------------------------------------
 # the work of one chunk (runs in a Dask worker)
 # ---------------------------------------------------------------------------------------------
+def _model_spec(model: Any) -> str:
+    """How a worker loads ``model`` again (JSON): a shipped artifact by its name, an option
+    set derived on demand by its variant and options; with its switches and backend."""
+    from .. import _manifest
+
+    shipped = model.name in _manifest.manifest()["variants"]
+    return json.dumps({"name": model.name if shipped else model.variant,
+                       "options": None if shipped else dict(model.options),
+                       "switches": dict(model.switches), "backend": model.backend.name},
+                      sort_keys=True)
+
+
 @functools.lru_cache(maxsize=8)
-def _model(name: str, options: tuple[tuple[str, str], ...]) -> Any:
+def _model(spec_json: str) -> Any:
     from ..model import load_model
 
-    return load_model(name, options=dict(options) or None)
+    spec = json.loads(spec_json)
+    return load_model(spec["name"], backend=spec["backend"], options=spec["options"],
+                      switches=spec["switches"])
 
 
 def compute_chunk(task: Mapping[str, Any]) -> dict[str, np.ndarray]:
     """Simulate one chunk (one ensemble call, one thread) and return its metrics.
 
-    ``task`` holds ``model``, ``options`` (pairs), ``P`` (points × parameters, ABI order),
-    ``x0``, ``t_end``, ``dt``, ``every``, ``t0`` and ``spec`` (a :class:`MetricSpec`).
+    ``task`` holds ``model`` (:func:`_model_spec`), ``P`` (points ×
+    parameters, ABI order), ``x0``, ``t_end``, ``dt``, ``every``, ``t0``, ``force`` and
+    ``spec`` (a :class:`MetricSpec`).
     """
     from ..simulation import simulate_ensemble
 
-    model = _model(task["model"], task["options"])
-    ens = simulate_ensemble(model, task["P"], t_end=task["t_end"], dt=task["dt"],
-                            every=task["every"], x0=task["x0"], t0=task["t0"], n_threads=1)
-    return ensemble_metrics(ens, task["spec"], model)
+    ens = simulate_ensemble(_model(task["model"]), task["P"], t_end=task["t_end"],
+                            dt=task["dt"], every=task["every"], x0=task["x0"], t0=task["t0"],
+                            n_threads=1, force=task["force"])
+    return ensemble_metrics(ens, task["spec"])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -142,14 +157,6 @@ def _initial_state(x0: Any, names: Sequence[str]) -> np.ndarray | None:
     return x
 
 
-def _bytes(n: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
-        if n < 1024 or unit == "TiB":
-            return f"{n:.3g} {unit}"
-        n /= 1024
-    return f"{n:.3g} TiB"  # pragma: no cover
-
-
 def estimate(n_points: int, n_peaks: int, n_axes: int, chunk: int, rows: int, nx: int,
              ny: int, local_workers: int, n_params: int = 0) -> dict[str, int]:
     """Bytes the sweep needs: ``disk`` (checkpoint parts and the result, written once each)
@@ -162,24 +169,17 @@ def estimate(n_points: int, n_peaks: int, n_axes: int, chunk: int, rows: int, nx
             "result": result, "chunk": per_chunk}
 
 
-def _check_room(out: Path | None, need: Mapping[str, int], chunk: int) -> None:
-    problems = []
+def _check_room(out: Path | None, need: Mapping[str, int], n_points: int, chunk: int,
+                workers: int) -> None:
+    """Refuse a sweep that would not fit (:mod:`gearsym.limits`, ResourceLimitError)."""
+    from .. import limits
+
+    what = f"a sweep of {n_points:,} points"
     if out is not None:
-        free = shutil.disk_usage(out.parent).free
-        if need["disk"] > free:
-            problems.append(f"the sweep needs about {_bytes(need['disk'])} on disk and "
-                            f"{out.parent} has {_bytes(free)} free")
-    try:
-        mem = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
-        mem = None
-    if mem is not None and need["memory"] > mem:
-        problems.append(f"the sweep needs about {_bytes(need['memory'])} of memory "
-                        f"({_bytes(need['chunk'])} per chunk of {chunk} points and worker) and "
-                        f"this machine has {_bytes(mem)}; a smaller --chunk or a larger "
-                        "--every needs less")
-    if problems:
-        raise InputError("; ".join(problems) + " (--force runs it anyway)")
+        limits.check_disk(out, need["disk"], what)
+    on = f" on {workers} local workers" if workers > 1 else ""
+    limits.check_memory(need["memory"], f"{what} (chunks of {chunk} points{on})",
+                        "a smaller --chunk, a larger --every or fewer --workers")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -232,9 +232,10 @@ def _close(client: Any, own_cluster: bool) -> None:
             cluster.close()
 
 
-def run_sweep(design: SweepDesign, *, model: str = "gear4",
+def run_sweep(design: SweepDesign, *, model: Any = "gear4",
               options: Mapping[str, str] | None = None, params: Params | str = "table1",
-              switches: Mapping[str, float] | None = None, t_end: float = 20.0,
+              switches: Mapping[str, float] | None = None, backend: str | None = None,
+              t_end: float = 20.0,
               dt: float = 1e-3, every: int = 10, t0: float = 0.0, x0: Any = None,
               discard: float = 0.0, peak_signal: str = "theta4_dot", n_peaks: int = 3,
               out: str | os.PathLike[str] | None = None, chunk: int | None = None,
@@ -248,9 +249,12 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     ----------
     design
         From :func:`~gearsym.sweep.grid_design` or :func:`~gearsym.sweep.sample_design`.
-    model, options, params, switches
-        Model name and options (:func:`gearsym.load_model`), the base parameter set (a name,
-        a file or a :class:`~gearsym.params.Params`) and gear4-paper's switches.
+    model, options, switches, backend
+        A :class:`~gearsym.model.Model`, or a model name with its options, printed-error
+        switches and backend (:func:`gearsym.load_model`).
+    params
+        The base parameter set: a name, a file, a :class:`~gearsym.params.Params` or a
+        mapping.
     t_end, dt, every, t0, x0
         Integration of every point (RK4, as :func:`gearsym.simulate_ensemble`).
     discard, peak_signal, n_peaks
@@ -269,7 +273,7 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
         Continue the checkpoint of this sweep; refuses one of another sweep.
     force
         Overwrite ``out``, discard a checkpoint (without ``resume``), skip the disk and memory
-        check.
+        checks (here and in :func:`gearsym.simulate_ensemble`).
     progress
         A progress bar on stderr.
     on_chunk
@@ -286,13 +290,18 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     from .result import artifact_hashes, assemble, build_dataset, check_out_path, save_dataset
 
     t_start = time.perf_counter()
-    base = _model(model, tuple(sorted((options or {}).items())))
-    if isinstance(params, str | os.PathLike):
-        from ..params import load_params
+    from ..model import Model, load_model
 
-        params = load_params(params)
-    elif not isinstance(params, Params):
-        params = Params(params)   # validated
+    if isinstance(model, Model):
+        if options or switches or backend:
+            raise InputError("give options, switches and backend to load_model, not with a "
+                             "loaded Model")
+        base = model
+    else:
+        base = load_model(model, backend=backend, options=options, switches=switches)
+    if isinstance(params, os.PathLike):
+        params = os.fspath(params)
+    params = base.as_params(params)   # a name, a file, a mapping: validated
     check_design(design, params, base.param_names, base.switch_names)
     n_steps = _check_time(t_end, dt, every, t0)
     spec = MetricSpec(float(discard), peak_signal, n_peaks)
@@ -308,12 +317,12 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
                          "nor --workers")
     if serial and workers is not None:
         raise InputError("--workers sets the size of the local Dask cluster: not with --serial")
-    p_base = base.pack(params, switches)
+    p_base = base.pack(params)
     x0_arr = _initial_state(x0, base.state_names)
+    model_spec = _model_spec(base)
     identity = {
-        "format": 1, "model": base.name, "variant": base.variant, "options": base.options,
+        "format": 1, "model": base.ref.to_dict(), "artifact": base.name,
         "artifacts": artifact_hashes(base), "params": params.to_dict(),
-        "switches": {k: float(v) for k, v in (switches or {}).items()},
         "design": design.to_dict(),
         "integration": {"t_end": float(t_end), "dt": float(dt), "every": int(every),
                         "t0": float(t0), "n_steps": n_steps,
@@ -332,7 +341,7 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     need = estimate(design.n_points, n_peaks, len(design.axes), chunk, rows, base.nx,
                     len(base.output_names), local, base.np)
     if not force:
-        _check_room(path, need, chunk)
+        _check_room(path, need, design.n_points, chunk, local)
     if ckpt is not None:
         ckpt.start(resume=resume)
     points = design.points()
@@ -347,9 +356,9 @@ def run_sweep(design: SweepDesign, *, model: str = "gear4",
     n_resumed = int(done.sum())
     todo = np.flatnonzero(~done)
     blocks = _chunks(todo, chunk)
-    tasks = [{"model": model, "options": tuple(sorted((options or {}).items())),
-              "P": P[idx], "x0": x0_arr, "t_end": float(t_end), "dt": float(dt),
-              "every": int(every), "t0": float(t0), "spec": spec} for idx in blocks]
+    tasks = [{"model": model_spec, "P": P[idx], "x0": x0_arr, "t_end": float(t_end),
+              "dt": float(dt), "every": int(every), "t0": float(t0), "spec": spec,
+              "force": bool(force)} for idx in blocks]
 
     from tqdm import tqdm
 

@@ -98,12 +98,8 @@ def _empty(n: int, k: int) -> dict[str, np.ndarray]:
     return out
 
 
-def ensemble_metrics(ens: Any, spec: MetricSpec, model: Any = None) -> dict[str, np.ndarray]:
-    """The metrics of every member of an :class:`~gearsym.simulation.EnsembleRun`.
-
-    ``model`` is the :class:`~gearsym.model.Model` that ran it: a member then computes its
-    outputs with it instead of loading the model again by name (which fails for option sets
-    derived on demand, whose names are not in the manifest).
+def ensemble_metrics(ens: Any, spec: MetricSpec) -> dict[str, np.ndarray]:
+    """The metrics of every member of an :class:`~gearsym.run.EnsembleRun`.
 
     Returns
     -------
@@ -124,11 +120,8 @@ def ensemble_metrics(ens: Any, spec: MetricSpec, model: Any = None) -> dict[str,
                 f"(t = {float(ens.t[0]) + step * ens.dt:.6g} s); fixed-step RK4 is unstable "
                 "when dt times the fastest natural angular frequency exceeds 2.8")
             continue
-        run = ens.member(i)
-        if model is not None and getattr(run, "_model", None) is None:
-            run._model = model
         try:
-            _member(run, spec, out, i)
+            _member(ens.member(i), spec, out, i)
         except (GearsymError, ValueError, FloatingPointError) as err:
             for arr in out.values():
                 if arr.dtype.kind == "f":

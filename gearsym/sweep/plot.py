@@ -130,6 +130,8 @@ def plot_sweep(ds: Any, metric: str | None = None,
     ax.set_title(f"{ds.attrs.get('model', '')}: {metric}")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=120)
+        from ..fileio import save_figure
+
+        save_figure(fig, path, dpi=120)
         plt.close(fig)
     return fig

@@ -4,8 +4,9 @@ Dimensions: one per grid parameter (coordinates: its values), or ``point`` for a
 (coordinates: every swept parameter along ``point``); ``peak`` (strongest first) for the
 spectral peaks. One variable per metric (:mod:`gearsym.sweep.metrics`). Attributes:
 ``definition`` (the sweep definition, JSON), ``params`` (the base parameter set, JSON),
-``model``, ``variant``, ``model_options`` (JSON), ``switches`` (JSON), ``artifact_hashes``
-(SHA-256 of the generated files, JSON), ``integration`` and ``metrics`` (settings, JSON),
+``model`` (its label), ``variant``, ``artifact``, ``model_ref`` (variant, options, switches,
+backend: :class:`gearsym.model.ModelRef` as JSON), ``model_options`` and ``switches`` (JSON),
+``artifact_hashes`` (SHA-256 of the generated files, JSON), ``integration`` and ``metrics`` (settings, JSON),
 ``sweep_hash`` and ``gearsym_version``.
 
 ``FILE.nc`` is written through h5netcdf (``engine="h5netcdf"``), ``DIR.zarr`` through zarr (an
@@ -27,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..fileio import atomic_write, refuse_existing
 from .design import SweepDesign
 from .metrics import CONTACT_METRICS, METRIC_SIGNALS, scalar_metric_names
 
@@ -57,9 +59,7 @@ def check_out_path(out: str | os.PathLike[str], *, force: bool) -> Path:
         _zarr()
     elif path.is_dir():
         raise InputError(f"--out {out} is a folder; give a file name")
-    if path.exists() and not force:
-        raise InputError(f"--out {out} exists: choose another name or use --force to "
-                         "overwrite it")
+    refuse_existing(path, "--out", force)
     return path
 
 
@@ -158,13 +158,14 @@ def build_dataset(design: SweepDesign, metrics: Mapping[str, np.ndarray], model:
         else:
             data[name] = (dims, arr.reshape(shape), attrs)
     attrs = {
-        "title": f"gearsym sweep of {model.name} over {', '.join(design.names)}",
+        "title": f"gearsym sweep of {model.ref.label()} over {', '.join(design.names)}",
         "gearsym_sweep": 1,
         "definition": json.dumps(design.to_dict()),
         "params": json.dumps(dict(params)),
-        "model": model.name, "variant": model.variant,
+        "model": model.ref.label(), "variant": model.variant, "artifact": model.name,
+        "model_ref": json.dumps(model.ref.to_dict(), sort_keys=True),
         "model_options": json.dumps(model.options, sort_keys=True),
-        "switches": json.dumps(identity["switches"], sort_keys=True),
+        "switches": json.dumps(model.switches, sort_keys=True),
         "artifact_hashes": json.dumps(identity["artifacts"], sort_keys=True),
         "integration": json.dumps(identity["integration"]),
         "metrics": json.dumps(identity["metrics"]),
@@ -194,14 +195,8 @@ def save_dataset(ds: Any, path: str | os.PathLike[str], *, force: bool = False) 
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         return path
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp_name, engine="h5netcdf")
-        os.replace(tmp_name, path)
-    finally:
-        if os.path.exists(tmp_name):
-            os.unlink(tmp_name)
+    with atomic_write(path) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
     return path
 
 
