@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,6 +36,9 @@ from ..params import Params
 from .checkpoint import Checkpoint
 from .design import SweepDesign, check_design
 from .metrics import MetricSpec, check_spec, ensemble_metrics, scalar_metric_names
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..model import Model
 
 __all__ = ["SweepError", "SweepOutcome", "compute_chunk", "run_sweep"]
 
@@ -232,11 +235,12 @@ def _close(client: Any, own_cluster: bool) -> None:
             cluster.close()
 
 
-def run_sweep(design: SweepDesign, *, model: Any = "gear4",
-              options: Mapping[str, str] | None = None, params: Params | str = "table1",
+def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
+              options: Mapping[str, str] | None = None,
+              params: Params | Mapping[str, float] | str = "table1",
               switches: Mapping[str, float] | None = None, backend: str | None = None,
-              t_end: float = 20.0,
-              dt: float = 1e-3, every: int = 10, t0: float = 0.0, x0: Any = None,
+              t_end: float = 20.0, dt: float = 1e-3, every: int = 10, t0: float = 0.0,
+              x0: Any = None,
               discard: float = 0.0, peak_signal: str = "theta4_dot", n_peaks: int = 3,
               out: str | os.PathLike[str] | None = None, chunk: int | None = None,
               serial: bool = False, scheduler: str | None = None, workers: int | None = None,
