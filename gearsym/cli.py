@@ -45,6 +45,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "campbell": ("gearsym.commands.campbell", "Campbell diagram: modes over a swept parameter"),
     "frf": ("gearsym.commands.frf", "frequency response functions of the linearized model"),
     "floquet": ("gearsym.commands.floquet", "Floquet stability of the time-varying mesh"),
+    "sweep": ("gearsym.commands.sweep",
+              "metrics over a parameter grid or sample, on Dask, checkpointed"),
     "bench": ("gearsym.commands.bench", "benchmark the model backends"),
 }
 
@@ -53,7 +55,7 @@ PROG = "gearsym"
 #: verbs that write files (``--out``/``--plot``) or can be asked for more than fits: they
 #: take ``--force``
 WRITERS = ("simulate", "spectrum", "reproduce", "modes", "mac", "campbell", "frf", "floquet",
-           "bench")
+           "sweep", "bench")
 
 
 class UsageError(Exception):
