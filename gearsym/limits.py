@@ -70,7 +70,8 @@ def check_memory(nbytes: float, what: str, fix: str, *, force: bool = False,
         return
     took = f", about {_duration(seconds)}" if seconds else ""
     raise ResourceLimitError(f"{what} needs about {format_bytes(nbytes)} of memory{took}; "
-                             f"{format_bytes(limit)} can be used: {fix} (or force it)")
+                             f"{format_bytes(limit)} can be used: {fix}, or insist with --force "
+                             "(force=True)")
 
 
 def check_disk(path: str | os.PathLike[str], nbytes: float, what: str, *,
@@ -83,7 +84,8 @@ def check_disk(path: str | os.PathLike[str], nbytes: float, what: str, *,
     if force or nbytes <= free:
         return
     raise ResourceLimitError(f"{what} would write about {format_bytes(nbytes)} to {folder}, "
-                             f"which has {format_bytes(free)} free (or force it)")
+                             f"which has {format_bytes(free)} free (insist with --force, "
+                             "force=True)")
 
 
 def _duration(s: float) -> str:

@@ -120,7 +120,7 @@ def _check_size(model: Model, n_steps: int, every: int, members: int = 1,
     per_step = 4e-8 if model.backend.name == "c" else 2e-6
     what = (f"a run of {n_steps:,} steps storing {n_samples:,} samples" if members == 1 else
             f"an ensemble of {members} members x {n_steps:,} steps ({n_samples:,} samples)")
-    limits.check_memory(nbytes, what, "store fewer samples (a larger 'every' / --every) or "
+    limits.check_memory(nbytes, what, "store fewer samples (a larger --every / every=) or "
                         "a shorter span", force=force,
                         seconds=None if adaptive else per_step * n_steps * members)
 

@@ -353,3 +353,15 @@ def test_non_editable_install_finds_the_artifacts(tmp_path, load_c, table1):
     want = load_c("gear4").rhs(0.0, np.zeros(8), table1)
     assert info["rhs"] == want.tolist()
     np.testing.assert_allclose(info["rhs_casadi"], want, rtol=1e-12, atol=1e-12)
+    # the checkout works as a checkout after a non-editable install: derive --check from its
+    # root (the console script; the source tree's gearsym/ must not shadow the installation)
+    gs = venv / "bin" / "gearsym"
+    r = subprocess.run([str(gs), "derive", "--check"], capture_output=True, text=True, env=env,
+                       cwd=src)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "up to date" in r.stdout
+    # outside a checkout it cannot run: one line, exit 2 (stale would be 1)
+    r = subprocess.run([str(gs), "derive", "--check"], capture_output=True, text=True, env=env,
+                       cwd=elsewhere)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "checkout" in r.stderr
