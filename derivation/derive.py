@@ -5,8 +5,8 @@
 ``manifest.json`` (names, orders, options, hashes of the derivation sources and of every
 artifact, the versions of the generators, the C ABI of every variant (``c_abi``), the model
 option schema (``options``) and the units of every state, parameter and output
-(``signals``)). ``write`` puts them in a directory and removes
-stale generated files; ``check`` compares without writing and lists what differs.
+(``signals``)). ``write`` puts them in a directory and removes stale generated files;
+``check`` compares without writing and lists what differs.
 
 Determinism: no timestamps, sorted keys, canonical CSE order, and the command line runs this
 with ``PYTHONHASHSEED=0`` so that no set iteration order can leak into the output.
@@ -33,7 +33,8 @@ SOURCE_SUFFIXES = (".py", ".c", ".h")
 
 
 def source_hashes() -> dict[str, str]:
-    """sha256 of every derivation source file (the inputs of the generated artifacts)."""
+    """sha256 of every derivation source file, subpackages included (the inputs of the
+    generated artifacts), keyed by its path from the repository root."""
     out = {}
     files = [p for p in SOURCE_DIR.rglob("*")
              if p.suffix in SOURCE_SUFFIXES and p.is_file() and "__pycache__" not in p.parts]

@@ -21,9 +21,11 @@ import numpy as np
 
 from . import _manifest
 from .errors import InputError
+from .fileio import atomic_write, save_figure
 from .model import Model, load_model
 from .params import Params, load_params
-from .simulation import Run, simulate
+from .run import Run
+from .simulation import simulate
 from .spectra import Spectrum, amplitude_spectrum, broadband_level, find_peaks
 
 VARIANTS = ("gear4-paper", "gear4")
@@ -119,9 +121,11 @@ class _Runner:
             # gear6's mesh mode (about 50 Hz with the assumed K_m0) is beyond RK4's stability
             # limit at dt = 0.01 s; it runs at a fifth of the step, sampled on the same grid
             k = 5 if variant == "gear6" else 1
-            self.cache[key] = simulate(self.models[variant], params, t_end=self.s.t_end,
-                                       dt=self.s.dt / k, every=self.s.every * k,
-                                       switches=switches)
+            model = self.models[variant]
+            if switches:
+                model = model.with_switches(**switches)
+            self.cache[key] = simulate(model, params, t_end=self.s.t_end,
+                                       dt=self.s.dt / k, every=self.s.every * k)
         return self.cache[key]
 
     def spectrum(self, run: Run, signal: str) -> Spectrum:
@@ -175,7 +179,7 @@ def _figure_cases(runner: _Runner, cases: list[tuple[str, Params]], signal: str,
             r += 1
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -198,7 +202,7 @@ def _figure_excitations(runner: _Runner, path3: Path, path4: Path) -> list[Path]
         a2.set_xlim(0, 3.0)
         a2.set_title("spectrum", fontsize=9)
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
         out.append(path)
     return out
@@ -223,7 +227,7 @@ def _figure_gear6(runner: _Runner, path: Path) -> Path:
         ax.set_title(f"gear6: {label} - spectrum of theta4_dot", fontsize=9)
     fig.suptitle("The 6-DOF model without the no-slip constraint rotates (reference)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -241,7 +245,7 @@ def _bar(path: Path, title: str, data: dict[str, dict[str, float]], ylabel: str)
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -340,7 +344,7 @@ def _conclusions(runner: _Runner) -> list[Conclusion]:
 def _error_effects(runner: _Runner) -> tuple[dict[str, float], list[dict]]:
     """Each printed error of gear4-paper switched on alone (all others repaired)."""
     m = runner.models["gear4-paper"]
-    sw = [s["name"] for s in m.switches]
+    sw = list(m.switch_names)
     p = load_params("table1")
     base = runner.run("gear4-paper", p, {s: 0.0 for s in sw})
     y0 = {sig: _steady(base, sig, runner.s.discard) for sig in ("theta1_dot", "theta4_dot")}
@@ -356,7 +360,7 @@ def _error_effects(runner: _Runner) -> tuple[dict[str, float], list[dict]]:
                                  / (np.std(y) or 1.0)))
         effects[s] = eff
     return effects, [{"name": s["name"], "finding": s.get("finding", ""),
-                      "description": s.get("description", "")} for s in m.switches] + [
+                      "description": s.get("description", "")} for s in m.switch_info] + [
         {"name": "_check", "finding": "", "description": f"max |gear4-paper(all off) - gear4| "
                                                         f"= {check:.3g}"}]
 
@@ -445,7 +449,8 @@ def reproduce(out_dir: str | Path, settings: Settings | None = None,
         runner.close()
     wall = time.perf_counter() - t_start
     report = out / "report.md"
-    report.write_text(_report_text(s, concl, effects, sw_info, figs, n_runs, wall))
+    with atomic_write(report) as tmp:
+        tmp.write_text(_report_text(s, concl, effects, sw_info, figs, n_runs, wall))
     return Reproduction(out, report, figs, concl, effects, wall)
 
 

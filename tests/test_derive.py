@@ -303,7 +303,7 @@ mc = gearsym.load_model("gear4", backend="casadi")
 from gearsym.derivation.cgen import template
 runtime = template.read("runtime.c")  # the C template ships with the package
 print(json.dumps({"gearsym": gearsym.__file__, "generated": str(_manifest.generated_dir()),
-                  "backend": m.backend, "models": sorted(_manifest.manifest()["variants"]),
+                  "backend": m.backend.name, "models": sorted(_manifest.manifest()["variants"]),
                   "rhs": m.rhs(0, [0] * 8, p).tolist(),
                   "rhs_casadi": mc.rhs(0, [0] * 8, p).tolist(),
                   "template": str(template.__file__), "runtime_c": len(runtime)}))

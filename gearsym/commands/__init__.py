@@ -35,14 +35,33 @@ from typing import IO, TYPE_CHECKING, Any
 if TYPE_CHECKING:  # pragma: no cover
     from ..params import Params
 
-__all__ = ["add_model_options", "check_output_paths", "emit_json", "resolve_params",
-           "to_jsonable"]
+__all__ = ["add_model_options", "check_output_paths", "emit_json", "parse_switches",
+           "resolve_model", "resolve_params", "to_jsonable"]
 
 #: what each verb's ``--out`` may be: file suffixes, or "dir" for a directory
 OUT_KINDS: dict[str, tuple[str, ...] | str] = {
     "simulate": (".npz", ".csv"), "floquet": (".npz",), "bench": (".md", ".txt"),
     "derive": "dir", "reproduce": "dir",
 }
+
+
+#: verbs whose ``--out`` file is a checkpoint that an existing file resumes
+RESUMABLE = ("floquet",)
+#: verbs whose ``--out`` folder must be empty (or ``--force``)
+DIR_REFUSE_NONEMPTY = ("reproduce",)
+
+
+def probe_writable(folder: str, option: str) -> None:
+    """Refuse a folder that cannot be written to (checked before any work)."""
+    import tempfile
+
+    from ..errors import InputError
+
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".gearsym-probe."):
+            pass
+    except OSError as err:
+        raise InputError(f"{option}: cannot write to {folder}: {err.strerror or err}") from None
 
 
 def check_output_paths(verb: str, args: argparse.Namespace) -> None:
@@ -57,9 +76,13 @@ def check_output_paths(verb: str, args: argparse.Namespace) -> None:
         if os.path.isdir(path):
             raise InputError(f"{option} {path} is a folder; give a file name")
 
+    from ..fileio import refuse_existing
+
+    force = bool(getattr(args, "force", False))
     plot = getattr(args, "plot", None)
     if plot:
         parent_ok(plot, "--plot")
+        refuse_existing(plot, "--plot", force)
         suffix = os.path.splitext(plot)[1].lower().lstrip(".")
         from matplotlib.backend_bases import FigureCanvasBase
 
@@ -67,6 +90,7 @@ def check_output_paths(verb: str, args: argparse.Namespace) -> None:
         if suffix not in known:
             raise InputError(f"--plot {plot}: give a file name ending in one of "
                              f"{', '.join('.' + k for k in sorted(known))}")
+        probe_writable(os.path.dirname(os.path.abspath(plot)), "--plot")
     out = getattr(args, "out", None)
     kind = OUT_KINDS.get(verb)
     if not out or kind is None:
@@ -74,14 +98,21 @@ def check_output_paths(verb: str, args: argparse.Namespace) -> None:
     if kind == "dir":
         if os.path.exists(out) and not os.path.isdir(out):
             raise InputError(f"--out {out} exists and is not a folder")
+        if verb in DIR_REFUSE_NONEMPTY and os.path.isdir(out) and os.listdir(out) and not force:
+            raise InputError(f"--out {out} is a folder that is not empty: give --force to "
+                             "write into it, or another name")
         return
     parent_ok(out, "--out")
     if os.path.splitext(out)[1].lower() not in kind:
         raise InputError(f"--out {out}: give a file name ending in {' or '.join(kind)}")
+    if verb not in RESUMABLE:
+        refuse_existing(out, "--out", force)
+    probe_writable(os.path.dirname(os.path.abspath(out)), "--out")
 
 
 def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gear4") -> None:
-    """Add ``--model``, ``--params``, repeated ``--set NAME=VALUE`` and ``--json``.
+    """Add ``--model``, ``--params``, repeated ``--set NAME=VALUE``, ``--switch NAME=0|1``,
+    ``--backend`` and ``--json``.
 
     Parameters
     ----------
@@ -99,8 +130,39 @@ def add_model_options(parser: argparse.ArgumentParser, default_model: str = "gea
     group.add_argument("--set", action="append", default=[], dest="set", metavar="NAME=VALUE",
                        help="override one parameter (repeatable); VALUE is a number or pi "
                             "arithmetic such as pi/12")
+    group.add_argument("--switch", action="append", default=[], metavar="NAME=0|1",
+                       help="gear4-paper: switch a printed error off (0) or on (1), repeatable")
+    group.add_argument("--backend", choices=["c", "casadi"], default=None,
+                       help="model backend (default: C, CasADi if no compiler)")
     group.add_argument("--json", action="store_true",
                        help="print the result as JSON on stdout (nothing else on stdout)")
+
+
+def parse_switches(items: list[str] | None, option: str = "--switch") -> dict[str, float]:
+    """``NAME=0|1`` items → ``{name: value}``; a name given twice is an error."""
+    from ..errors import InputError
+
+    out: dict[str, float] = {}
+    for s in items or []:
+        k, sep, v = s.partition("=")
+        k = k.strip()
+        if not sep or not k or v.strip() not in ("0", "1"):
+            raise InputError(f"bad {option} {s!r}: use NAME=0 (repaired) or NAME=1 (as printed)")
+        if k in out:
+            raise InputError(f"{option} {k} given twice")
+        out[k] = float(v)
+    return out
+
+
+def resolve_model(args: argparse.Namespace, suffix: str = "") -> Any:
+    """The model named by ``--model`` (or ``--model-b`` …) with its ``--switch`` values and
+    ``--backend``."""
+    from ..model import load_model
+
+    attr = suffix.replace("-", "_")
+    name = getattr(args, f"model{attr}", None) or getattr(args, "model", "gear4")
+    switches = parse_switches(getattr(args, f"switch{attr}", None), f"--switch{suffix}")
+    return load_model(name, backend=getattr(args, "backend", None), switches=switches)
 
 
 def resolve_params(args: argparse.Namespace) -> Params:
@@ -114,7 +176,14 @@ def resolve_params(args: argparse.Namespace) -> Params:
     from ..params import load_params, parse_set
 
     overrides = parse_set(getattr(args, "set", None) or [])
-    return load_params(getattr(args, "params", None) or "table1", **overrides)
+    name = getattr(args, "params", None)
+    if name is None:
+        name = "table1"
+    if not str(name).strip():
+        from ..errors import ParameterError
+
+        raise ParameterError("--params is empty: give a shipped set name or a TOML file")
+    return load_params(name, **overrides)
 
 
 def to_jsonable(obj: Any) -> Any:
