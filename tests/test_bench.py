@@ -235,8 +235,7 @@ def test_a_bad_targets_file_is_one_line_error(tmp_path, text, match):
 
 
 def test_the_checkout_defines_every_other_contender():
-    own = {"gearsym", "gearsym-ens1", "gearsym-ens2"}
-    assert set(oracles.BUILDERS) == set(bench.ALL_CONTENDERS) - own
+    assert set(oracles.BUILDERS) == set(bench.ALL_CONTENDERS) - set(bench.OWN_CONTENDERS)
 
 
 def test_the_bench_help_lists_every_contender():

@@ -39,6 +39,7 @@ from .config import (
     ENSEMBLE_MEMBERS,
     MODEL,
     NX,
+    OWN_CONTENDERS,
     PARAMS,
     PARTS,
     RK4_RTOL,
@@ -49,7 +50,7 @@ from .report import BenchReport, ContenderResult
 from .run import run_bench
 from .targets import Target
 
-__all__ = ["ADAPTIVE_RTOL", "ALL_CONTENDERS", "Agreement", "BenchReport", "BuildContext",
+__all__ = ["ADAPTIVE_RTOL", "ALL_CONTENDERS", "OWN_CONTENDERS", "Agreement", "BenchReport", "BuildContext",
            "CheckoutMissing", "Contender", "ContenderResult", "ContenderUnavailable", "DT",
            "ENSEMBLE_MEMBERS", "MODEL", "NX", "PARAMS", "PARTS", "RK4_RTOL", "Settings", "Target",
            "check_agreement", "gearsym_contenders", "reference_trajectories", "run_bench",

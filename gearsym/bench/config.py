@@ -22,9 +22,15 @@ RK4_RTOL = 1e-9
 ADAPTIVE_RTOL = 2e-5
 
 #: every contender key, in report order: the checkout's ``benchmarks/contenders`` defines all
-#: but gearsym's own (``gearsym``, ``gearsym-ens<threads>``)
+#: but gearsym's own (``gearsym``, ``gearsym-ens<threads>``: the raw C loops;
+#: ``gearsym-simulate``, ``gearsym-simulate-ens1``: what a user calls, ``gearsym.simulate`` and
+#: ``gearsym.simulate_ensemble`` end to end, result construction and contact data included)
 ALL_CONTENDERS = ("python", "numpy", "numba", "sympy-c", "casadi-c", "casadi-py", "scipy-rk45",
-                  "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2")
+                  "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-simulate",
+                  "gearsym-simulate-ens1")
+#: gearsym's own contenders (built by the harness, not by the checkout's benchmarks/)
+OWN_CONTENDERS = ("gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-simulate",
+                  "gearsym-simulate-ens1")
 #: the parts of a run besides the contenders (each can be skipped)
 PARTS = ("flags", "cli", "derive")
 

@@ -83,6 +83,41 @@ class BuildContext:
     shared: dict[str, Any] = field(default_factory=dict)
 
 
+def user_contenders(model: Any, params: Mapping[str, float], setup_s: dict[str, float],
+                    keys: Sequence[str], every: int = 10) -> list[Contender]:
+    """What a user calls: ``gearsym.simulate`` and ``gearsym.simulate_ensemble`` end to end
+    (argument checks, result construction and the per-step contact data included), storing
+    every ``every``-th step."""
+    from ..simulation import simulate, simulate_ensemble
+
+    out = []
+    if "gearsym-simulate" in keys:
+        def run_s(n: int) -> None:
+            simulate(model, params, t_end=n * DT, dt=DT, every=every)
+
+        def traj_s(n: int, k: int) -> np.ndarray:
+            return simulate(model, params, t_end=n * DT, dt=DT, every=k).x
+
+        out.append(Contender("gearsym-simulate", f"gearsym.simulate (every={every}), end to end",
+                             run_s, traj_s, setup_s=dict(setup_s),
+                             note="the user path: result and contact data included"))
+    if "gearsym-simulate-ens1" in keys:
+        nm = ENSEMBLE_MEMBERS
+        sets = [params] * nm
+
+        def run_e(n: int) -> None:
+            simulate_ensemble(model, sets, t_end=n * DT, dt=DT, every=every, n_threads=1)
+
+        def traj_e(n: int, k: int) -> np.ndarray:
+            return simulate_ensemble(model, sets, t_end=n * DT, dt=DT, every=k, n_threads=1).x
+
+        out.append(Contender("gearsym-simulate-ens1",
+                             f"gearsym.simulate_ensemble, {nm} members, 1 thread, end to end",
+                             run_e, traj_e, unit="member-step", members=nm,
+                             setup_s=dict(setup_s), note="per member-step; the user path"))
+    return out
+
+
 def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
                        threads: Sequence[int]) -> list[Contender]:
     """gearsym's single trajectory and its ensembles (one per thread count)."""

@@ -18,7 +18,13 @@ from . import checkout
 from .agreement import check_agreement, reference_trajectories
 from .clock import measure_clock_ghz
 from .config import ALL_CONTENDERS, DT, MODEL, PARAMS, PARTS, Settings
-from .contender import BuildContext, Contender, ContenderUnavailable, gearsym_contenders
+from .contender import (
+    BuildContext,
+    Contender,
+    ContenderUnavailable,
+    gearsym_contenders,
+    user_contenders,
+)
 from .flags import measure_flags
 from .flops import contender_flops, flop_analysis
 from .machine import loadavg, machine_info
@@ -135,7 +141,8 @@ def _run(settings: Settings, keys: list[str], skip: Sequence[str], command: str,
         except Exception as err:  # noqa: BLE001 - one broken contender must not stop the run
             failed[key] = f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}"
     threads = [int(k[len("gearsym-ens"):]) for k in keys if k.startswith("gearsym-ens")]
-    built = gearsym_contenders(model, p, g_setup, threads) + built
+    built = (gearsym_contenders(model, p, g_setup, threads)
+             + user_contenders(model, params, g_setup, keys) + built)
 
     # --- agreement before timing
     every = max(1, settings.check_steps // 100)

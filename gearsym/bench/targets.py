@@ -78,6 +78,8 @@ class TargetSpec:
     slow: str = ""
     fast: str = ""
     measure: str = ""
+    #: a speedup target states ``at_least`` (higher is better) or ``at_most`` (an overhead)
+    higher_is_better: bool = True
 
 
 def load_targets(path: Path) -> list[TargetSpec]:
@@ -100,8 +102,11 @@ def load_targets(path: Path) -> list[TargetSpec]:
     out = []
     try:
         for t in data.get("speedup", []):
-            out.append(TargetSpec(str(t["name"]), "speedup", float(t["at_least"]),
-                                  slow=str(t["slow"]), fast=str(t["fast"])))
+            most = "at_most" in t
+            out.append(TargetSpec(str(t["name"]), "speedup",
+                                  float(t["at_most"] if most else t["at_least"]),
+                                  slow=str(t["slow"]), fast=str(t["fast"]),
+                                  higher_is_better=not most))
         for t in data.get("wall_time", []):
             out.append(TargetSpec(str(t["name"]), "wall_time", float(t["below"]),
                                   measure=str(t["measure"])))
@@ -135,7 +140,7 @@ def evaluate_targets(report: Any, specs: list[TargetSpec]) -> list[Target]:
         if s.kind == "speedup":
             med = stat(s.slow, "median") / stat(s.fast, "median")
             mn = stat(s.slow, "min") / stat(s.fast, "min")
-            out.append(Target(s.name, med, s.threshold, "x", True, mn))
+            out.append(Target(s.name, med, s.threshold, "x", s.higher_is_better, mn))
         else:
             med, mn = WALL_TIMES[s.measure](report.system)
             out.append(Target(s.name, med, s.threshold, "s", False, mn))
