@@ -16,10 +16,12 @@ from pathlib import Path
 from .errors import InputError
 
 __all__ = ["ResourceLimitError", "available_memory", "check_disk", "check_memory",
-           "format_bytes"]
+           "check_time", "format_bytes"]
 
 #: fraction of the available memory a single request may use
 MEMORY_FRACTION = 0.8
+#: the longest run time [s] a request may be estimated to take before it is refused
+TIME_LIMIT_S = 6 * 3600.0
 
 
 class ResourceLimitError(InputError):
@@ -93,3 +95,12 @@ def _duration(s: float) -> str:
         if s >= size:
             return f"{s / size:.3g} {unit}"
     return f"{s:.3g} s"
+
+
+def check_time(seconds: float, what: str, fix: str, *, force: bool = False) -> None:
+    """Refuse ``what`` if it is estimated to take longer than :data:`TIME_LIMIT_S`."""
+    if force or seconds <= TIME_LIMIT_S:
+        return
+    raise ResourceLimitError(f"{what} would take about {_duration(seconds)} (more than "
+                             f"{_duration(TIME_LIMIT_S)}): {fix}, or insist with --force "
+                             "(force=True)")

@@ -241,3 +241,12 @@ def test_two_processes_build_the_same_model_in_an_empty_cache(tmp_path):
         assert p.returncode == 0, e
         assert o.split()[0] == "c"
     assert outs[0][0] == outs[1][0]
+
+
+@pytest.mark.parametrize("args", [
+    ("campbell", "--sweep", "beta=0.1:1:100000000", "--no-progress"),
+    ("floquet", "--chart", "f_m=0.2:20:10000,K_0=0:5000:10000", "--no-progress"),
+])
+def test_huge_sweeps_and_charts_are_refused_before_work(args):
+    rc, _, err = run_cli(*args)
+    assert_one_line_error(rc, err, "points", "--force")

@@ -24,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
 
     sweep = parse_sweep(args.sweep)
     model, params = load(args)
-    cb = campbell(model, params, sweep, progress=not args.no_progress)
+    cb = campbell(model, params, sweep, progress=not args.no_progress, force=args.force)
     if args.plot:
         cb.plot(args.plot)
         print(f"plotted {args.plot}", file=sys.stderr)

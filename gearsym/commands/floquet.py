@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         xa, ya = (parse_sweep(s, "--chart") for s in parts)
         chart = model_stability_chart(model, params, xa, ya,
                                       n_steps=args.steps, progress=not args.no_progress,
-                                      checkpoint=args.out)
+                                      checkpoint=args.out, force=args.force)
         if args.out:
             print(f"saved {args.out}", file=sys.stderr)
         if args.plot:

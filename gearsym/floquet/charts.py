@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError, ModelError, SimulationError
 from ..fileio import save_figure
 from ..linear.layout import _with
@@ -336,7 +337,8 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
                           x: tuple[str, float, float, int], y: tuple[str, float, float, int], *,
                           n_steps: int | None = None, tol: float = 1e-6,
                           progress: bool = True,
-                          checkpoint: str | os.PathLike[str] | None = None) -> StabilityChart:
+                          checkpoint: str | os.PathLike[str] | None = None,
+                          force: bool = False) -> StabilityChart:
     """Floquet stability chart of the model over two parameters (e.g. ``f_m`` and ``K_0``).
 
     Each grid point runs :func:`model_floquet` (periodic orbit by Newton, monodromy in C);
@@ -376,6 +378,13 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
     (xn, xs), (yn, ys) = axes
     if xn == yn:
         raise InputError("the two chart axes must be different parameters")
+    n_points = xs.size * ys.size
+    what = f"a Floquet chart of {xs.size} x {ys.size} = {n_points:,} points"
+    limits.check_memory(n_points * 64, what, "use fewer points", force=force)
+    # measured: a periodic orbit and its monodromy take 19 ms per point for gear4 and 92 ms
+    # for gear6 (Table 1, this machine, loaded); an estimate for the time limit only
+    limits.check_time(n_points * (0.02 if model.nx <= 8 else 0.09), what, "use fewer points (or resume it in parts with "
+                      "a checkpoint)", force=force)
     base = dict(params.items()) if not hasattr(params, "replace") else params
 
     def build(xv: float, yv: float) -> Mapping[str, float]:

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import limits
 from ..errors import InputError, ModelError, SimulationError
 from ..fileio import save_figure
 from ..model import ModelRef
@@ -143,9 +144,13 @@ class Campbell:
         return fig
 
 
+#: measured cost of one sweep point (operating point, linearisation, modes): 3.7 ms for gear4,
+#: 4.1 ms for gear6 (Table 1, this machine, loaded); an estimate for the time limit only
+_POINT_S = 4e-3
+
+
 def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float, float, int],
-             *,
-             progress: bool = True) -> Campbell:
+             *, progress: bool = True, force: bool = False) -> Campbell:
     """Campbell-style diagram: modes of the linearisation over a swept parameter.
 
     Parameters
@@ -158,6 +163,9 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
         ``(name, start, stop, n)``: ``n`` equally spaced values of the parameter ``name``.
     progress
         tqdm progress bar on stderr.
+    force
+        run a sweep whose estimated memory or time exceeds the limits of
+        :mod:`gearsym.limits`.
 
     Returns
     -------
@@ -178,6 +186,11 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
     nsteps = int(nsteps)
     if nsteps < 2:
         raise InputError(f"a sweep needs at least 2 points, got {nsteps}")
+    what = f"a Campbell sweep of {nsteps:,} points"
+    # per point: frequencies, damping ratios and complex shapes of every mode
+    limits.check_memory(nsteps * model.nx * (24 + 16 * model.nx) * 2, what,
+                        "sweep fewer points", force=force)
+    limits.check_time(nsteps * _POINT_S, what, "sweep fewer points", force=force)
     values = np.linspace(float(start), float(stop), nsteps)
     freqs: list[np.ndarray | None] = []
     zetas: list[np.ndarray | None] = []
