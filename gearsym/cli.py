@@ -48,6 +48,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sweep": ("gearsym.commands.sweep",
               "metrics over a parameter grid or sample, on Dask, checkpointed"),
     "bench": ("gearsym.commands.bench", "benchmark the model backends"),
+    "lyapunov": ("gearsym.commands.lyapunov", "Lyapunov exponents of a model"),
+    "poincare": ("gearsym.commands.poincare",
+                 "stroboscopic Poincaré section of a run, and the response class"),
+    "bifurcation": ("gearsym.commands.bifurcation",
+                    "bifurcation diagram: section samples against a swept parameter"),
 }
 
 PROG = "gearsym"
@@ -55,7 +60,7 @@ PROG = "gearsym"
 #: verbs that write files (``--out``/``--plot``) or can be asked for more than fits: they
 #: take ``--force``
 WRITERS = ("simulate", "spectrum", "reproduce", "modes", "mac", "campbell", "frf", "floquet",
-           "sweep", "bench")
+           "sweep", "bench", "lyapunov", "poincare", "bifurcation")
 
 
 class UsageError(Exception):

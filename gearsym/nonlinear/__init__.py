@@ -6,7 +6,9 @@ sampled data, so that a model backend plugs in without changes here. Modules:
 - :mod:`~gearsym.nonlinear.lyapunov` — Benettin's algorithm (largest exponent, spectrum);
 - :mod:`~gearsym.nonlinear.zero_one` — Gottwald and Melbourne's 0–1 test for chaos;
 - :mod:`~gearsym.nonlinear.poincare` — stroboscopic sections, distinct points, phase plots;
-- :mod:`~gearsym.nonlinear.classify` — equilibrium / periodic (k) / quasi-periodic / chaotic.
+- :mod:`~gearsym.nonlinear.classify` — equilibrium / periodic (k) / quasi-periodic / chaotic;
+- :mod:`~gearsym.nonlinear.model` — the same on a gearsym model: exponents with the
+  backend's variational RK4, sections of a run, bifurcation diagrams.
 
 Names are imported lazily (``from gearsym.nonlinear import lyapunov_spectrum``).
 """
@@ -31,6 +33,12 @@ _LAZY = {
     "plot_poincare": "poincare",
     "Classification": "classify",
     "classify_response": "classify",
+    "Bifurcation": "model",
+    "ModelLyapunov": "model",
+    "bifurcation": "model",
+    "excitation_period": "model",
+    "model_lyapunov": "model",
+    "model_section": "model",
 }
 
 __all__ = sorted(_LAZY)

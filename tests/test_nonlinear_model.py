@@ -1,0 +1,110 @@
+"""The nonlinear diagnostics on the model: exponents with the backend's variational RK4,
+sections and bifurcation diagrams, checked against the linearisation and closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import gearsym
+from gearsym.errors import InputError
+from gearsym.linear import linearize, operating_point
+from gearsym.nonlinear import bifurcation, excitation_period, model_lyapunov, model_section
+
+
+@pytest.fixture(scope="module")
+def in_contact():
+    """gear4, Table 1 averaged (K_0 = 0, no gust, no transmission error, no ripple): a linear
+    time-invariant system about its operating point while the mesh stays in contact."""
+    m = gearsym.load_model("gear4")
+    p = gearsym.load_params("table1").replace(K_0=0.0, T_0=0.0, e_0=0.0, T_j=0.0)
+    return m, p, operating_point(m, p), linearize(m, p)
+
+
+def test_exponents_of_a_mesh_in_contact_are_the_eigenvalues_real_parts(in_contact):
+    m, p, op, lin = in_contact
+    ev, V = np.linalg.eig(lin.A)
+    T = 1000.0
+    res = model_lyapunov(m, p, t_end=T, dt=1e-3, renorm=1.0, x0=op.x, n_exponents=None)
+    assert res.contact_changes == 0
+    # a linear system: |λ1 − max Re λ(A)| ≤ log(cond V)/T (the transient of the tangent
+    # vectors in the eigenbasis), and the sum is the trace (Liouville) up to RK4's error per
+    # step of the determinant, O((h|λ|max)^5) ≈ 1e-5 relative at h = 1e-3 s
+    assert abs(res.largest - ev.real.max()) <= math.log(np.linalg.cond(V)) / T
+    np.testing.assert_allclose(res.result.sum, np.trace(lin.A), rtol=1e-4)
+    np.testing.assert_allclose(np.sort(res.exponents)[::-1][-1], ev.real.min(),
+                               atol=math.log(np.linalg.cond(V)) / T)
+
+
+def test_the_exponents_track_the_same_rk4_map_as_the_python_loop(in_contact):
+    """The backend's variational step equals the generic code's RK4 tangent step (the
+    linearisation of the same RK4 map) on a short run."""
+    from gearsym.nonlinear import lyapunov_spectrum
+
+    m, p, op, _ = in_contact
+    pp = m.pack(p)
+    x0 = op.x + 1e-4
+    a = model_lyapunov(m, p, t_end=2.0, dt=1e-3, renorm=0.1, x0=x0, n_exponents=3)
+    b = lyapunov_spectrum(lambda t, x: m.rhs(t, x, pp), lambda t, x: m.jac(t, x, pp), x0,
+                          t_end=2.0, dt=1e-3, renorm=0.1, n_exponents=3)
+    np.testing.assert_allclose(a.exponents, b.exponents, rtol=1e-9, atol=1e-12)
+
+
+def test_excitation_period_is_the_common_period():
+    m = gearsym.load_model("gear4")
+    p = gearsym.load_params("table1")
+    with pytest.raises(InputError, match="incommensurate"):  # w_j = 1 rad/s against f_m
+        excitation_period(m, p)
+    q = p.replace(T_j=0.0, f_m=0.5, f_e=0.25, f_i=0.2)     # 1 s, 4 s, 5 s
+    assert excitation_period(m, q) == pytest.approx(20.0)
+    with pytest.raises(InputError, match="no periodic excitation"):
+        excitation_period(m, q.replace(K_0=0.0, e_0=0.0, T_0=0.0))
+
+
+def test_a_periodic_response_has_one_point_per_period(in_contact):
+    m, _, op, _ = in_contact
+    p = gearsym.load_params("table1").replace(T_0=0.0, e_0=0.0, T_j=0.0)  # K_m(t) alone
+    T = excitation_period(m, p)
+    run = gearsym.simulate(m, p, t_end=400 * T, dt=T / 500, every=50, x0=op.x)
+    sec = model_section(run, discard=300 * T)
+    assert sec.period_multiple() == 1 and sec.n_distinct() == 1
+
+
+def test_bifurcation_continues_the_state_and_sweeps_both_ways():
+    m = gearsym.load_model("gear4")
+    p = gearsym.load_params("table1").replace(T_0=0.0, e_0=0.0, T_j=0.0)
+    res = bifurcation(m, p, ("T_1", 40.0, 60.0, 3), signal="theta1_dot", settle=5.0,
+                      n_sections=4, dt=1e-3, both_directions=True, progress=False)
+    assert list(res.direction) == ["forward"] * 3 + ["backward"] * 3
+    np.testing.assert_allclose(res.values, [40, 50, 60, 60, 50, 40])
+    assert all(len(s) == 4 for s in res.samples) and not res.failed
+    d = res.to_dict()
+    assert d["model"]["variant"] == "gear4" and len(d["samples"]) == 6
+
+
+def test_the_nonlinear_verbs_run_and_refuse_bad_input(tmp_path):
+    import contextlib
+    import io
+    import json
+
+    from gearsym import cli
+
+    def run(*args):
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = cli.main(list(args))
+        return rc, out.getvalue(), err.getvalue()
+
+    rc, out, err = run("lyapunov", "--t-end", "5", "--set", "K_0=0", "--json")
+    assert rc == 0, err
+    assert json.loads(out)["model"]["variant"] == "gear4"
+    rc, out, err = run("bifurcation", "--set", "T_j=0", "--sweep", "T_1=40:60:2", "--settle",
+                       "2", "--sections", "2", "--no-progress", "--json")
+    assert rc == 0, err
+    assert len(json.loads(out)["samples"]) == 2
+    for bad in (("bifurcation", "--sweep", "T_1=40:60:x"), ("poincare", "--t-end", "20"),
+                ("lyapunov", "--renorm", "0.00015")):
+        rc, _, err = run(*bad)
+        assert rc == 2 and err.count("\n") == 1 and err.startswith("gearsym: error: "), err
