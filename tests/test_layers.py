@@ -40,7 +40,13 @@ def _imports(path: Path, name: str) -> set[str]:
     tree = ast.parse(path.read_text(), filename=str(path))
     pkg = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     out = set()
+    typing_only = set()  # imports under "if TYPE_CHECKING:" are annotations, not imports
     for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", "") == "TYPE_CHECKING":
+            typing_only.update(id(n) for b in node.body for n in ast.walk(b))
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names if a.name.startswith("gearsym"))
         elif isinstance(node, ast.ImportFrom):
