@@ -5,8 +5,8 @@
 ``manifest.json`` (names, orders, options, hashes of the derivation sources and of every
 artifact, the versions of the generators, the C ABI of every variant (``c_abi``), the model
 option schema (``options``) and the units of every state, parameter and output
-(``signals``)). ``write`` puts them in a directory and removes
-stale generated files; ``check`` compares without writing and lists what differs.
+(``signals``)). ``write`` puts them in a directory and removes stale generated files;
+``check`` compares without writing and lists what differs.
 
 Determinism: no timestamps, sorted keys, canonical CSE order, and the command line runs this
 with ``PYTHONHASHSEED=0`` so that no set iteration order can leak into the output.

@@ -12,8 +12,9 @@ Modules, by concept: :mod:`.printer` (the strict C99 printer and its CSE blocks)
 :mod:`.functions` (the per-variant bodies on one state vector), :mod:`.ensemble` (the fused
 SIMD ensemble kernel), :mod:`.header` (``v.h``), :mod:`.abi` (the exported signatures, for the
 header and the manifest), :mod:`.template` (the hand-written C, files in this package: the
-start of every source ``prelude.c``, the integrator runtime ``runtime.c``, the entry-point
-documentation ``runtime.h``).
+start of every source ``prelude.c``, the integrator runtime ``runtime.c``, the model-input
+entry points and the RK4 loop with input sources ``inputs.c``, the entry-point documentation
+``runtime.h``).
 
 The state-level code of the right-hand side is emitted once as text with access macros
 (``X(i)``, ``PP(i)``, ``E(i)``, ``OUT(i)``) and compiled twice: for one state vector, and
@@ -74,6 +75,8 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         ensemble.excite_block(v, b),
         "\n",
         template.render("runtime.c", v),
+        "\n",
+        template.render("inputs.c", v),
     ])
 
 
