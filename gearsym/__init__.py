@@ -24,7 +24,7 @@ _LAZY = {
     "simulate": "gearsym.simulation",
     "simulate_ensemble": "gearsym.simulation",
     "solve_reference": "gearsym.simulation",
-    "replay": "gearsym.driven",
+    "replay": "gearsym.simulation",
     "load_run": "gearsym.run",
     "Run": "gearsym.run",
     "EnsembleRun": "gearsym.run",

@@ -14,7 +14,8 @@ microseconds) per control interval on top of the steps.
 
 The run records the inputs it saw at its samples (``run.w``, ``run.signal("T_m")``) and their
 provenance (``run.stats["inputs"]``: tables with their data and digest, constants, the
-controller's parameters); :func:`replay` runs a recorded run again from that record.
+controller's parameters); :func:`gearsym.replay` runs a recorded run again from that record
+(:func:`replay_arguments`).
 """
 
 from __future__ import annotations
@@ -23,14 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, SimulationError
 from .inputs.sources import InputPlan
 from .inputs.table import PiecewisePolynomial
 from .model import Model
 from .params import Params
+from .rk4_steps import RK4_STABLE_IMAGINARY, RK4_STABLE_RADIUS
 from .run import Run
 
-__all__ = ["fixed_step_in", "replay"]
+__all__ = ["divergence", "fixed_step_in", "replay_arguments"]
 
 
 def _steps_stored(n_steps: int, every: int) -> np.ndarray:
@@ -64,6 +66,20 @@ def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0
     return n_steps, out, wout
 
 
+def divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step: int,
+               time_: float, bad: np.ndarray, method: str, dt: float) -> SimulationError:
+    """The error of a fixed-step run whose state became non-finite (the samples so far in
+    ``err.result``)."""
+    names = [model.state_names[i] for i in np.flatnonzero(~np.isfinite(bad))]
+    msg = (f"the state became non-finite at step {step + 1} (t = {time_:.6g} s): "
+           f"{', '.join(names)}; {len(t)} samples up to t = {t[-1]:.6g} s kept"
+           + ("" if not np.isfinite(dt) else
+              "; fixed-step RK4 can be unstable once dt times the fastest natural angular "
+              f"frequency exceeds {RK4_STABLE_RADIUS:.3g} ({RK4_STABLE_IMAGINARY:.3g} for an "
+              "undamped mode; 'gearsym modes' lists them): try a smaller dt"))
+    return SimulationError(msg, Run(t, x, model, params, method, dt, False, msg))
+
+
 def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
                   dt: float, n_steps: int, every: int, plan: InputPlan) -> Run:
     """RK4 of ``n_steps`` steps from ``x`` with the sources of ``plan``; samples every
@@ -94,9 +110,7 @@ def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0
         x_out, w_out = out[: len(steps)], wout[: len(steps)]
     t = t0 + dt * steps
     if not finished:
-        from .simulation import _divergence
-
-        raise _divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, "rk4", dt)
+        raise divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, "rk4", dt)
     u_steps = model.backend.mesh_u(t0, dt, out, p) if k == 1 else None
     return Run(t, x_out, model, params, "rk4", dt, stats=stats, u_steps=u_steps, w=w_out)
 
@@ -117,13 +131,11 @@ def _inputs_at(model: Model, plan: InputPlan, t: float, x: np.ndarray, p: np.nda
     return w
 
 
-def replay(run: Run, **overrides: Any) -> Run:
-    """Run a recorded run again: its model, parameters, span, step, sampling, first state
-    and, from ``run.stats["inputs"]``, its input sources and built-in controller (a Python
-    controller cannot be recorded: pass ``controller=`` again). ``overrides`` are passed to
-    :func:`gearsym.simulate`."""
-    from .simulation import simulate
-
+def replay_arguments(run: Run) -> dict[str, Any]:
+    """The keyword arguments of :func:`gearsym.simulate` that run a recorded run again: its
+    span, step, sampling, first state and, from ``run.stats["inputs"]``, its input sources and
+    built-in controller (a Python controller cannot be recorded: pass ``controller=`` again).
+    :func:`gearsym.replay` runs them."""
     rec = run.stats.get("inputs") or {}
     inputs: dict[str, Any] = {}
     controller = None
@@ -142,8 +154,6 @@ def replay(run: Run, **overrides: Any) -> Run:
             controller = c
             control_interval = r.get("control_interval")
     every = int(round((run.t[1] - run.t[0]) / run.dt)) if len(run.t) > 1 else 1
-    kw: dict[str, Any] = {"t_end": float(run.t[-1]), "dt": run.dt, "every": every,
-                          "x0": run.x[0], "t0": float(run.t[0]), "inputs": inputs or None,
-                          "controller": controller, "control_interval": control_interval}
-    kw.update(overrides)
-    return simulate(run.model, run.params, **kw)
+    return {"t_end": float(run.t[-1]), "dt": run.dt, "every": every, "x0": run.x[0],
+            "t0": float(run.t[0]), "inputs": inputs or None, "controller": controller,
+            "control_interval": control_interval}

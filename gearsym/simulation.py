@@ -29,13 +29,14 @@ from typing import Any
 import numpy as np
 
 from . import limits
+from .driven import divergence as _divergence
+from .driven import fixed_step_in
 from .errors import InputError, ModelError, SimulationError
 from .model import Model, load_model
 from .params import Params
-from .rk4_steps import RK4_STABLE_IMAGINARY, RK4_STABLE_RADIUS
 from .run import EnsembleRun, Run
 
-__all__ = ["METHODS", "simulate", "simulate_ensemble", "solve_reference"]
+__all__ = ["METHODS", "replay", "simulate", "simulate_ensemble", "solve_reference"]
 
 METHODS = ("rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes")
 
@@ -93,18 +94,6 @@ def _check_aero(model: Model, p: np.ndarray, x: np.ndarray) -> None:
             raise InputError("the unregularised aerodynamic torque (eq. 4, omega_reg = 0) is "
                              "singular at zero turbine speed: give theta1_dot(0) != 0 or "
                              "omega_reg > 0")
-
-
-def _divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step: int,
-                time_: float, bad: np.ndarray, method: str, dt: float) -> SimulationError:
-    names = [model.state_names[i] for i in np.flatnonzero(~np.isfinite(bad))]
-    msg = (f"the state became non-finite at step {step + 1} (t = {time_:.6g} s): "
-           f"{', '.join(names)}; {len(t)} samples up to t = {t[-1]:.6g} s kept"
-           + ("" if not np.isfinite(dt) else
-              "; fixed-step RK4 can be unstable once dt times the fastest natural angular "
-              f"frequency exceeds {RK4_STABLE_RADIUS:.3g} ({RK4_STABLE_IMAGINARY:.3g} for an "
-              "undamped mode; 'gearsym modes' lists them): try a smaller dt"))
-    return SimulationError(msg, Run(t, x, model, params, method, dt, False, msg))
 
 
 def _check_size(model: Model, n_steps: int, every: int, members: int = 1,
@@ -201,8 +190,6 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
                              f"{method!r}")
     t_start = time.perf_counter()
     if plan is not None and not plan.all_builtin:
-        from .driven import fixed_step_in
-
         run = fixed_step_in(model, ps, p, x, float(t0), float(dt), n_steps, every, plan)
     elif method in ("rk4", "rk4-events"):
         run = _fixed_step(model, ps, p, x, t0, dt, n_steps, every, method)
@@ -427,7 +414,6 @@ def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.
                  t0: float, dt: float, n_steps: int, every: int, inputs: Any, controller: Any,
                  control_interval: float | None) -> EnsembleRun:
     """An ensemble driven by input sources: its members one by one (see simulate_ensemble)."""
-    from .driven import fixed_step_in
     from .inputs.controllers import Controller, make_controller
     from .inputs.sources import resolve
 
@@ -467,3 +453,13 @@ def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.
     return EnsembleRun(t0 + dt * steps, x, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
                         "n_threads": 1, "inputs": recs}, params=plist, w=w)
+
+
+def replay(run: Run, **overrides: Any) -> Run:
+    """Run a recorded run again: its model, parameters, span, step, sampling, first state
+    and the input sources and built-in controller recorded in ``run.stats["inputs"]``
+    (:func:`gearsym.driven.replay_arguments`); ``overrides`` change any argument of
+    :func:`simulate` (``controller=`` for a run driven by a Python controller)."""
+    from .driven import replay_arguments
+
+    return simulate(run.model, run.params, **(replay_arguments(run) | overrides))

@@ -16,7 +16,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import gearsym
-from gearsym.driven import replay
 from gearsym.errors import InputError
 from gearsym.inputs import from_samples
 from gearsym.inputs.controllers import make_controller
@@ -190,7 +189,7 @@ def test_a_driven_run_records_saves_and_replays(gear4, table1, tmp_path):
     np.testing.assert_array_equal(run.signal("T_t"), tab(run.t))
     back = gearsym.load_run(run.save(tmp_path / "r.npz"))
     np.testing.assert_array_equal(back.signal("T_m"), run.signal("T_m"))
-    again = replay(back)
+    again = gearsym.replay(back)
     assert np.array_equal(again.x, run.x)
 
 

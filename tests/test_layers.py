@@ -19,7 +19,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("gearsym.backend",),
     ("gearsym.params", "gearsym.model"),
     ("gearsym.run", "gearsym.inputs", "gearsym.contact", "gearsym.spectra", "gearsym.fatigue",
-     "gearsym.mac"),
+     "gearsym.mac", "gearsym.driven"),
     ("gearsym.simulation",),
     ("gearsym.linear", "gearsym.floquet", "gearsym.nonlinear", "gearsym.ocp",
      "gearsym.fmu", "gearsym.export"),

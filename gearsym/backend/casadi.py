@@ -212,8 +212,6 @@ class CasadiBackend(Backend):
         """The C loop ``rk4_in`` with the same rules, in Python: the tables evaluated by
         :class:`~gearsym.inputs.PiecewisePolynomial` at every stage time, the built-in
         controller by its Python reference (a fresh copy) at the start of each step."""
-        from ..inputs.controllers import make_controller
-
         every = max(1, every)
         src = np.asarray(sources.src)
         kinds = [int(src[3 * k]) for k in range(self.nw)]
@@ -223,7 +221,9 @@ class CasadiBackend(Backend):
         for k, kd in enumerate(kinds):
             value.append(next(tables) if kd == 2 else
                          float(sources.tab[src[3 * k + 1]]) if kd == 1 else None)
-        ctl = None if sources.controller is None else make_controller(sources.controller.params)
+        c0 = sources.controller  # a fresh copy of the reference: its own state
+        ctl = None if c0 is None else type(c0)(**{k: v for k, v in c0.params.items()
+                                                  if k != "type"})
         i4 = self.entry["states"].index("theta4_dot")
         step = self._step_in(h, use)
         cmd = 0.0

@@ -18,10 +18,7 @@ from . import add_model_options, emit_json, resolve_params
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``gearsym sweep``."""
-    add_model_options(parser)
-    m = parser.add_argument_group("model options")
-    m.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
-                   help="model option, e.g. backlash=smooth or turbine=aero (repeatable)")
+    add_model_options(parser)  # --option KEY=VALUE among them
     d = parser.add_argument_group("what to sweep")
     d.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:N[:log]",
                    help="grid axis (repeat for the full factorial), e.g. beta=0.1:0.8:8 or "
