@@ -125,3 +125,35 @@ def test_rk4_in_with_builtin_sources_is_rk4_bit_for_bit(c_model, table1):
     for k in range(0, len(o1), 50):
         np.testing.assert_allclose(wout[k], c_model.inputs_builtin(t[k], o1[k], p),
                                    rtol=1e-12)
+
+
+@pytest.mark.parametrize("variant", ["gear6", "gear4", "gear4-paper"])
+def test_the_input_form_with_builtin_signals_is_the_audited_model(variant, table1):
+    """The spec's right-hand side (derived with input symbols, the built-in signals then
+    substituted) equals the equations derived directly with the built-in signals, which the
+    audit checks, at random points (SymPy, no generated code)."""
+    import sympy as sp
+
+    from gearsym.derivation import backlash, lagrange, paper
+    from gearsym.derivation.physics import Options
+    from gearsym.derivation.spec import build_spec
+    from gearsym.derivation.symbols import t
+
+    spec = build_spec(variant, Options())
+    direct = {"gear6": lambda: lagrange.gear6(Options()),
+              "gear4": lambda: lagrange.gear4(Options()),
+              "gear4-paper": lambda: paper.gear4_paper(opts=Options(), switches=True)}[variant]()
+    args = [t, *spec.states, *spec.params]
+    def concrete(exprs):
+        return [backlash.concretize(e, "exact") for e in exprs]
+
+    f_spec = sp.lambdify(args, concrete(spec.rhs), "math")
+    f_direct = sp.lambdify(args, concrete(direct.rhs), "math")
+    rng = np.random.default_rng(3)
+    base = [float(table1[n]) if n in table1 else 1.0 for n in spec.param_names]
+    for _ in range(5):
+        p = [v * rng.uniform(0.8, 1.2) for v in base]
+        x = list(rng.normal(size=len(spec.states)) * 1e-4)
+        tt = float(rng.uniform(0.0, 3.0))
+        a, b = np.array(f_spec(tt, *x, *p)), np.array(f_direct(tt, *x, *p))
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-10 * (np.abs(b).max() + 1))
