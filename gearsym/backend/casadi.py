@@ -44,6 +44,18 @@ def load_functions(path: Path, count: int = 4) -> dict[str, Any]:
     return out
 
 
+def _table(tab: Any, t: float) -> float:
+    """A table at ``t`` as the C loop evaluates it: the interval ``t_k <= t < t_k+1`` clamped
+    to the table (a stage time a rounding past its end stays in the last interval), then the
+    Horner steps of :class:`~gearsym.inputs.PiecewisePolynomial`."""
+    bp, c = tab.breakpoints, tab.coefficients
+    k = min(max(int(np.searchsorted(bp, t, side="right")) - 1, 0), len(c) - 1)
+    s = t - float(bp[k])
+    y = float(c[k, 3]) * s + float(c[k, 2])
+    y = y * s + float(c[k, 1])
+    return y * s + float(c[k, 0])
+
+
 class CasadiBackend(Backend):
     """The model's CasADi functions (see the module docstring)."""
 
@@ -229,8 +241,9 @@ class CasadiBackend(Backend):
         cmd = 0.0
 
         def at(t: float) -> np.ndarray:
-            return np.array([value[k](t) if kinds[k] == 2 else value[k] if kinds[k] == 1
-                             else cmd if kinds[k] == 3 else 0.0 for k in range(self.nw)])
+            return np.array([_table(value[k], t) if kinds[k] == 2 else value[k]
+                             if kinds[k] == 1 else cmd if kinds[k] == 3 else 0.0
+                             for k in range(self.nw)])
 
         def record(row: int, t: float, w: np.ndarray) -> None:
             if wout is not None:
