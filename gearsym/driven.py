@@ -63,6 +63,10 @@ def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0
         if k < m:
             return done + k, out[: done + k + 1], wout[: done + k + 1]
         done += m
+    # the last row: the command from t_end on, as the compiled controllers record it
+    t = t0 + n_steps * dt
+    cmd = ctl(t, dict(zip(model.state_names, map(float, x), strict=True)))
+    wout[-1, model.input_names.index("T_m")] = float(cmd["T_m"])
     return n_steps, out, wout
 
 
@@ -98,9 +102,7 @@ def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0
         wout = np.empty((rows, model.nw))
         done = model.backend.rk4_in(t0, dt, n_steps, k, xw, p, plan.flat(), out, wout)
         if k > 1 and done >= n_steps and n_steps % k:
-            # the final state, after the last whole stride; its inputs as the loop sees them
-            out[-1] = xw
-            wout[-1] = _inputs_at(model, plan, t0 + n_steps * dt, xw, p, wout)
+            out[-1] = xw  # the final state, after the last whole stride (its inputs: wout)
     finished = done >= n_steps
     if k == 1:
         steps = idx[idx <= done]
@@ -113,22 +115,6 @@ def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0
         raise divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, "rk4", dt)
     u_steps = model.backend.mesh_u(t0, dt, out, p) if k == 1 else None
     return Run(t, x_out, model, params, "rk4", dt, stats=stats, u_steps=u_steps, w=w_out)
-
-
-def _inputs_at(model: Model, plan: InputPlan, t: float, x: np.ndarray, p: np.ndarray,
-               wout: np.ndarray) -> np.ndarray:
-    """The inputs at (t, x) outside the loop: built-in, constant, table; a controller's held
-    command is the last one the loop recorded."""
-    w = model.backend.inputs_builtin(t, x, p)
-    for k, name in enumerate(model.input_names):
-        s = plan.sources[name]
-        if isinstance(s, PiecewisePolynomial):
-            w[k] = s(t)
-        elif isinstance(s, float):
-            w[k] = s
-        elif s == "controller":
-            w[k] = wout[-2, k]
-    return w
 
 
 def replay_arguments(run: Run) -> dict[str, Any]:

@@ -338,9 +338,10 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
 
     ``inputs`` (one mapping for every member, or one per member), ``controller`` (one
     built-in controller or its mapping, copied for each member, or one per member) and
-    ``control_interval`` are those of :func:`simulate`; such an ensemble runs its members one
-    after the other through the compiled loop with input sources (each equals the same
-    :func:`simulate` run bit for bit; no SIMD blocks) and records ``w`` per member.
+    ``control_interval`` are those of :func:`simulate`; such an ensemble runs in one compiled
+    call, the members of the loop with input sources on ``n_threads`` OpenMP threads (each
+    equals the same :func:`simulate` run bit for bit; no SIMD blocks), or one member after
+    the other with Python controllers, and records ``w`` per member.
     """
     model = _resolve_model(model)
     plist: list[Params] | None
@@ -382,7 +383,7 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     _check_size(model, n_steps, every, members=nm, force=force)
     if inputs is not None or controller is not None:
         return _ensemble_in(model, plist, P, X, t0, dt, n_steps, every, inputs, controller,
-                            control_interval)
+                            control_interval, int(n_threads))
     rows = n_steps // every + 1
     out = np.full((nm, rows, model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)
@@ -412,7 +413,7 @@ def _per_member(value: Any, nm: int, what: str) -> list[Any]:
 
 def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
                  t0: float, dt: float, n_steps: int, every: int, inputs: Any, controller: Any,
-                 control_interval: float | None) -> EnsembleRun:
+                 control_interval: float | None, n_threads: int = 0) -> EnsembleRun:
     """An ensemble driven by input sources: its members one by one (see simulate_ensemble)."""
     from .inputs.controllers import Controller, make_controller
     from .inputs.sources import resolve
@@ -422,13 +423,18 @@ def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.
     ctls = _per_member(controller, nm, "controller")
     t_end = float(t0) + n_steps * float(dt)
     t_start = time.perf_counter()
-    xs, ws, status, recs = [], [], np.zeros(nm, dtype=np.int64), []
+    plans = []
     for m in range(nm):
         c = ctls[m]
         if isinstance(c, Controller):  # its own state per member
             c = make_controller(c.params)
-        plan = resolve(model.input_names, ins[m], c, control_interval, float(t0), t_end,
-                       float(dt))
+        plans.append(resolve(model.input_names, ins[m], c, control_interval, float(t0), t_end,
+                             float(dt)))
+    if not any(pl.python_controller for pl in plans):
+        return _ensemble_in_loop(model, plist, P, X, t0, dt, n_steps, every, plans, t_start,
+                                 n_threads)
+    xs, ws, status, recs = [], [], np.zeros(nm, dtype=np.int64), []
+    for m, plan in enumerate(plans):
         ps = plist[m] if plist is not None else model.as_params(P[m])
         try:
             run = fixed_step_in(model, ps, P[m], X[m], float(t0), float(dt), n_steps, every,
@@ -463,3 +469,26 @@ def replay(run: Run, **overrides: Any) -> Run:
     from .driven import replay_arguments
 
     return simulate(run.model, run.params, **(replay_arguments(run) | overrides))
+
+
+def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
+                      t0: float, dt: float, n_steps: int, every: int, plans: list[Any],
+                      t_start: float, n_threads: int) -> EnsembleRun:
+    """An ensemble with open-loop sources and built-in controllers: one compiled call, the
+    members on OpenMP threads, each the loop with sources alone bit for bit."""
+    nm = len(P)
+    rows = n_steps // every + 1
+    out = np.full((nm, rows, model.nx), np.nan)
+    # the inputs at every stored row and at t_end (a row of its own after a partial interval)
+    wout = np.full((nm, rows + (n_steps % every > 0), model.nw), np.nan)
+    status = np.zeros(nm, dtype=np.int64)
+    model.backend.rk4_in_ensemble(float(t0), float(dt), n_steps, every, X, P,
+                                  [pl.flat() for pl in plans], out, wout, status, n_threads)
+    steps = _sample_steps(n_steps, every)
+    if n_steps % every:  # the final state, after the last whole output interval
+        last = np.where((status >= n_steps)[:, None], X, np.nan)
+        out = np.concatenate([out, last[:, None, :]], axis=1)
+    return EnsembleRun(t0 + dt * steps, out, P, status, model, dt,
+                       {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
+                        "n_threads": n_threads, "inputs": [pl.provenance() for pl in plans]},
+                       params=plist, w=wout)

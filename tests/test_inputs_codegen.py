@@ -115,7 +115,7 @@ def test_rk4_in_with_builtin_sources_is_rk4_bit_for_bit(c_model, table1):
     src = np.zeros(3 * (c_model.nw + 1), dtype=np.int64)
     x1, x2 = np.zeros(c_model.nx), np.zeros(c_model.nx)
     o1, o2 = np.empty((n // every + 1, c_model.nx)), np.empty((n // every + 1, c_model.nx))
-    wout = np.empty((n // every + 1, c_model.nw))
+    wout = np.empty((n // every + 2, c_model.nw))  # a row for t_end: 7 does not divide 3000
     assert c_model.backend.rk4(0.0, 1e-4, n, every, x1, p, o1) == n
     assert c_model.backend.rk4_in(0.0, 1e-4, n, every, x2, p, Sources(src, np.zeros(1)), o2,
                                   wout) == n
@@ -125,6 +125,7 @@ def test_rk4_in_with_builtin_sources_is_rk4_bit_for_bit(c_model, table1):
     for k in range(0, len(o1), 50):
         np.testing.assert_allclose(wout[k], c_model.inputs_builtin(t[k], o1[k], p),
                                    rtol=1e-12)
+    np.testing.assert_allclose(wout[-1], c_model.inputs_builtin(n * 1e-4, x1, p), rtol=1e-12)
 
 
 @pytest.mark.parametrize("variant", ["gear6", "gear4", "gear4-paper"])

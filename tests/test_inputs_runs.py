@@ -154,16 +154,22 @@ def test_c_controllers_equal_the_python_references_sample_by_sample(load_c, tabl
     assert len(set(cmds)) > 10  # the controller did act
 
 
-def test_python_callable_controller_matches_the_builtin_one(gear4, table1):
-    spec = {**PI, "omega_ref": 30.0}
-    a = gearsym.simulate(gear4, table1, t_end=1.0, dt=1e-4, every=50,
-                         controller=make_controller(spec))
+def test_python_callable_controller_matches_the_builtin_one(load_c, table1):
+    m = load_c("gear6")
+    spec = {**PI, "omega_ref": 30.0, "T_min": -50.0}
+    kw = dict(t_end=1.0, dt=1e-4, every=50, x0=_rolling(m, table1, 28.0))
+    a = gearsym.simulate(m, table1, controller=make_controller(spec), **kw)
     py = make_controller(spec)
-    b = gearsym.simulate(gear4, table1, t_end=1.0, dt=1e-4, every=50,
-                         controller=lambda t, y: py(t, y), control_interval=spec["dt"])
+    b = gearsym.simulate(m, table1, controller=lambda t, y: py(t, y),
+                         control_interval=spec["dt"], **kw)
+    assert len(set(a.signal("T_m").tolist())) > 10  # the controller acts
     scale = np.abs(a.x).max(axis=0) + 1e-12
     assert (np.abs(a.x - b.x) / scale).max() < 1e-9
-    np.testing.assert_allclose(a.signal("T_m"), b.signal("T_m"), rtol=1e-9, atol=1e-9)
+    # the paths differ by rounding only (chunk start times, phasor resynchronisation), which
+    # the commands carry as kp times the speed difference (plus its integral): bound that
+    i4 = m.state_names.index("theta4_dot")
+    np.testing.assert_allclose(a.signal("T_m"), b.signal("T_m"), rtol=0,
+                               atol=10 * spec["kp"] * 1e-9 * scale[i4])
 
 
 def test_sources_are_checked(gear4, table1):
@@ -234,3 +240,19 @@ def test_wind_speed_input_of_the_aerodynamic_turbine(table1):
     run = gearsym.simulate(m, ps, inputs={"v_wind": gust}, **kw)
     np.testing.assert_array_equal(run.signal("v_wind"), gust(run.t))
     assert np.abs(run.x - base.x).max() > 1e-6
+
+
+def test_an_ensemble_with_a_builtin_controller_runs_its_members_in_one_call(load_c, table1):
+    m = load_c("gear6")
+    spec = {**PI, "omega_ref": 30.0, "T_min": -50.0}
+    tabs = [from_samples([0.0, 0.3], [v, v], "zoh", name="T_t") for v in (40.0, 60.0, 80.0)]
+    x0 = _rolling(m, table1, 28.0)
+    ens = gearsym.simulate_ensemble(m, [table1] * 3, t_end=0.3, dt=1e-3, every=7, x0=x0,
+                                    inputs=[{"T_t": tb} for tb in tabs],
+                                    controller=make_controller(spec), n_threads=2)
+    assert ens.stats["n_threads"] == 2 and (ens.status == 300).all()
+    for i, tb in enumerate(tabs):
+        one = gearsym.simulate(m, table1, t_end=0.3, dt=1e-3, every=7, x0=x0,
+                               inputs={"T_t": tb}, controller=make_controller(spec))
+        assert np.array_equal(ens.x[i], one.x)
+        assert np.array_equal(ens.w[i], one.w)

@@ -71,6 +71,10 @@ GROUPS: tuple[tuple[Function, ...], ...] = (
         Function("rk4_in", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"),
                                 (_P, "x"), (_CP, "p"), (_CIP, "src"), (_CP, "tab"), (_P, "out"),
                                 (_P, "wout"))),
+        Function("rk4_in_ensemble", _I, ((_I, "n_members"), (_D, "t0"), (_D, "h"),
+                                         (_I, "n_steps"), (_I, "every"), (_P, "x"), (_CP, "p"),
+                                         (_CIP, "src"), (_CP, "tab"), (_P, "out"), (_P, "wout"),
+                                         (_IP, "status"), (_I, "n_threads"))),
     ),
     (
         Function("rk4_step", "void", ((_D, "t"), (_D, "h"), (_P, "x"), (_CP, "p"))),

@@ -245,14 +245,41 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
             ++row;
         }
     }
-    if (wout && n_steps % every == 0) {
-        /* the last row: the inputs at t0 + n_steps h, as at the start of one more step */
+    if (wout) {
+        /* the last row: the inputs at t0 + n_steps h, as at the start of one more step (a
+           row of its own when every does not divide n_steps) */
         const double t = t0 + (double)n_steps * h;
-        double *wr = wout + (n_steps / every) * GS_NW;
+        double *wr = wout + (n_steps / every + (n_steps % every != 0)) * GS_NW;
         if (has_ctl) cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
         GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
         GS_FN(w_core)(x, pp, e0, wr);
         for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws0[k];
     }
     return n_steps;
+}
+
+/* independent runs of GS_FN(rk4_in), one per member, on n_threads OpenMP threads (0 =
+   default): x n_members x NX, p n_members x NP, src n_members x NSRC (offsets into the one
+   tab), out n_members x rows x NX and wout n_members x wrows x NW (rows = 1 + n_steps/every,
+   wrows as GS_FN(rk4_in); either may be NULL), status[m] = what GS_FN(rk4_in) returned for member m. Each member is
+   GS_FN(rk4_in) alone, bit for bit. Returns the number of members that completed every step. */
+int64_t GS_FN(rk4_in_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,
+                               int64_t every, double *x, const double *p, const int64_t *src,
+                               const double *tab, double *out, double *wout, int64_t *status,
+                               int64_t n_threads)
+{
+    const int64_t ev = every < 1 ? 1 : every;
+    const int64_t rows = n_steps / ev + 1, wrows = rows + (n_steps % ev != 0);
+    int64_t m, ok = 0;
+#ifdef _OPENMP
+    if (n_threads <= 0) n_threads = (int64_t)omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 1) num_threads((int)n_threads)
+#endif
+    for (m = 0; m < n_members; ++m)
+        status[m] = GS_FN(rk4_in)(t0, h, n_steps, every, x + m * GS_NX, p + m * GS_NP,
+                                  src + m * GS_NSRC, tab, out ? out + m * rows * GS_NX : NULL,
+                                  wout ? wout + m * wrows * GS_NW : NULL);
+    (void)n_threads;
+    for (m = 0; m < n_members; ++m) if (status[m] == n_steps) ++ok;
+    return ok;
 }

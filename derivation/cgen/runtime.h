@@ -64,9 +64,15 @@
  *       -x[GS_X_THETA4_DOT] at the start of the first step at or after each instant
  *       t0 + j dt (j = floor((t - t0)/dt + 1e-9)) and holds its command (zero-order hold);
  *       the recurrences are those of gearsym.inputs.controllers. wout (may be NULL) receives
- *       the inputs at the stored rows (1 + n_steps/every rows of NW: those applied from the
- *       row's time on). With every source built in this is GS_FN(rk4) bit for bit. Returns
+ *       the inputs at the stored rows and at t0 + n_steps h (1 + n_steps/every rows of NW,
+ *       one more when every does not divide n_steps: the inputs applied from each row's
+ *       time on). With every source built in this is GS_FN(rk4) bit for bit. Returns
  *       as GS_FN(rk4), or -1 when src is malformed.
+ *   GS_FN(rk4_in_ensemble)(n_members, t0, h, n_steps, every, x, p, src, tab, out, wout,
+ *                          status, n_threads)
+ *       n_members runs of GS_FN(rk4_in) on OpenMP threads (x, p, src, out, wout per member,
+ *       the offsets of every member's src into one tab; status[m] as GS_FN(rk4_in) returns),
+ *       each bit-identical to the same run alone. Returns the members that completed.
  *   GS_FN(rk4_events)(t0, h, n_steps, every, x, p, out, n_events)
  *       as GS_FN(rk4), but a step in which the mesh deflection crosses +-sigma
  *       is split at the crossing (located by bisection-safeguarded secant on the step's cubic

@@ -84,6 +84,23 @@ def _load(source: Path, prefix: str) -> ctypes.CDLL:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+def _stack_sources(sources: list[Sources]) -> tuple[np.ndarray, np.ndarray]:
+    """The members' ``src`` rows, their offsets shifted into one concatenated ``tab``."""
+    srcs, tabs, base = [], [], 0
+    for s in sources:
+        src = s.src.copy()
+        n = len(src) // 3
+        for k in range(n):
+            kind = src[3 * k]
+            if (k < n - 1 and kind in (1, 2)) or (k == n - 1 and kind != 0):
+                src[3 * k + 1] += base
+        srcs.append(src)
+        tabs.append(s.tab)
+        base += len(s.tab)
+    return (np.ascontiguousarray(np.stack(srcs), dtype=np.int64),
+            np.ascontiguousarray(np.concatenate(tabs), dtype=float))
+
+
 class CBackend(Backend):
     """The compiled generated C (see the module docstring)."""
 
@@ -165,6 +182,16 @@ class CBackend(Backend):
         if done < 0:
             raise ModelError(f"{self.prefix}_rk4_in refused its source description")
         return done
+
+    def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
+                        P: np.ndarray, sources: list[Sources], out: np.ndarray | None,
+                        wout: np.ndarray | None, status: np.ndarray, n_threads: int) -> None:
+        src, tab = _stack_sources(sources)
+        self.cfunc("rk4_in_ensemble")(len(X), t0, h, n_steps, every, ptr(X), ptr(P), ptr(src),
+                                      ptr(tab), ptr(out), ptr(wout), ptr(status),
+                                      int(n_threads))
+        if np.any(status < 0):
+            raise ModelError(f"{self.prefix}_rk4_in_ensemble refused a source description")
 
     # ------------------------------------------------------------------ integration
     def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,

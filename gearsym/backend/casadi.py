@@ -264,12 +264,19 @@ class CasadiBackend(Backend):
                 return n
             if out is not None and (n + 1) % every == 0:
                 out[(n + 1) // every] = x
-        if n_steps % every == 0:
-            t = t0 + n_steps * h
-            if ctl is not None:
-                cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
-            record(n_steps // every, t, at(t))
+        t = t0 + n_steps * h  # the last row (its own when every does not divide n_steps)
+        if ctl is not None:
+            cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
+        record(n_steps // every + (n_steps % every != 0), t, at(t))
         return n_steps
+
+    def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
+                        P: np.ndarray, sources: list[Any], out: np.ndarray | None,
+                        wout: np.ndarray | None, status: np.ndarray, n_threads: int) -> None:
+        for m in range(len(X)):
+            status[m] = self.rk4_in(t0, h, n_steps, every, X[m], P[m], sources[m],
+                                    None if out is None else out[m],
+                                    None if wout is None else wout[m])
 
     def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
                    p: np.ndarray, out: np.ndarray | None) -> tuple[int, int]:
