@@ -21,7 +21,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from .physics import Options
+from .physics import Options, option_schema
 
 SOURCE_DIR = Path(__file__).resolve().parent
 MANAGED_SUFFIXES = (".c", ".h", ".casadi", ".json", ".md")
@@ -87,8 +87,7 @@ def _model_job(args: tuple[str, dict[str, str]]) -> tuple[str, dict, dict[str, b
     entry = {
         "variant": spec.variant,
         "description": spec.description,
-        "options": {k: getattr(opts, k) for k in ("mesh_damping", "backlash", "generator",
-                                                  "turbine")},
+        "options": opts.as_dict(),
         "prefix": spec.prefix,
         "coordinates": list(spec.state_names[: len(spec.states) // 2]),
         "states": spec.state_names,
@@ -124,8 +123,7 @@ def jobs() -> list[tuple[str, dict[str, str]]]:
     out = []
     for variant, optsets in SHIPPED_OPTIONS.items():
         for o in optsets:
-            out.append((variant, {k: getattr(o, k) for k in ("mesh_damping", "backlash",
-                                                              "generator", "turbine")}))
+            out.append((variant, o.as_dict()))
     return out
 
 
@@ -133,6 +131,7 @@ def build_artifacts(parallel: int | None = None,
                     progress: Callable[[str], None] | None = None) -> dict[str, bytes]:
     """Every generated file, by name, as bytes."""
     from . import cgen, symbols
+    from .spec import VARIANTS
 
     js = jobs()
     workers = parallel if parallel is not None else min(len(js), os.cpu_count() or 1)
@@ -166,8 +165,9 @@ def build_artifacts(parallel: int | None = None,
         "sources": source_hashes(),
         "sources_sha256": _combined(source_hashes()),
         "parameters": symbols.parameter_table(),
+        "options": option_schema(),
         "variants": dict(sorted(variants.items())),
-        "default_models": {"gear6": "gear6", "gear4": "gear4", "gear4-paper": "gear4-paper"},
+        "default_models": {v: v for v in VARIANTS},
         "audit": {k: hashlib.sha256(v).hexdigest() for k, v in sorted(audit_files.items())},
         "c_abi": cgen.abi.manifest_table(),
     }

@@ -21,10 +21,17 @@ The 4-DOF model (no-slip constraint x2 = r2 θ2, x3 = r3 θ3) is derived
     ``λ = −(Φ_q M⁻¹ Φ_qᵀ)⁻¹ Φ_q M⁻¹ F``.
 
 ``λ`` are the axial forces the bearings' constraint must supply to keep x = r θ.
+
+The constraint has two readings (``Options.constraint``): eqs. (14)–(15) as printed
+(x3 = r3 θ3) or mirrored (x3 = −r3 θ3); ``gear4`` defaults to the printed one.
+
+The torsional model ``gear4_torsional`` holds the axial coordinates at zero (x2 = x3 = 0): the
+four-inertia torsional drivetrain with a helical mesh, which keeps its rigid-body mode.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 
@@ -95,17 +102,25 @@ def mass_and_forcing(residuals: list[sp.Expr], qdd: list) -> tuple[sp.Matrix, sp
     return M.applyfunc(sp.expand), F.applyfunc(sp.expand)
 
 
-def _energy_outputs(sys: Drivetrain, conv) -> dict[str, sp.Expr]:
-    """Energies and power terms: d(E_kin+E_pot)/dt = P_ext − P_diss + P_explicit."""
+def _energy_outputs(sys: Drivetrain, conv, conv_q=None) -> dict[str, sp.Expr]:
+    """Energies and power terms: d(E_kin+E_pot)/dt = P_ext − P_diss + P_explicit.
+
+    ``P_explicit`` is the power of the mesh excitations: ∂V/∂t with q held fixed, and with the
+    rotating mesh also ∂V/∂φ · θ̇2 (``conv_q`` converts q only, leaving the mesh angle φ(t)).
+    """
     p_ext = sum((Qi * qdi for Qi, qdi in zip(sys.Q, sys.qd, strict=True)), sp.Integer(0))
     p_diss = sum((sp.diff(sys.D, qdi) * qdi for qdi in sys.qd), sp.Integer(0))
     V = conv(sys.V)
+    if sys.mesh_angle is None:
+        p_expl = sp.diff(V, t)  # V depends on t through K_m(t) and e(t), q held fixed
+    else:
+        p_expl = conv(sp.diff((conv_q or conv)(sys.V), t))
     return {
         "E_kin": conv(sys.T),
         "E_pot": V,
         "P_ext": conv(p_ext),
         "P_diss": conv(p_diss),
-        "P_explicit": sp.diff(V, t),  # V depends on t through K_m(t) and e(t), q held fixed
+        "P_explicit": p_expl,
     }
 
 
@@ -114,27 +129,46 @@ def _signal_outputs(sys: Drivetrain, conv) -> dict[str, sp.Expr]:
         "u": conv(sys.u),
         "u_dot": conv(sys.udot),
         "mesh_force": conv(sys.mesh_force),
-        "K_m": sys.exc["K_m"],
+        "K_m": conv(sys.exc["K_m"]),
         "T_t": conv(sys.exc["T_t"]),
         "T_m": conv(sys.exc["T_m"]),
     }
 
 
+def mesh_angle_subs(sys: Drivetrain, conv):
+    """``conv`` extended by the substitution of the mesh angle φ(t) → θ2 (and φ̇ → θ̇2).
+
+    ``sys.mesh_angle`` exists only with the rotating mesh option; it is a coordinate function
+    that is not differentiated against, so the mesh force acts through the rigid geometry.
+    """
+    if sys.mesh_angle is None:
+        return conv
+    qs, qds = state_symbols(sys.names)
+    phi = sys.mesh_angle
+    sub = {phi.diff(t): qds[1], phi: qs[1]}
+
+    def conv_phi(expr: sp.Expr) -> sp.Expr:
+        return conv(expr).subs(sub)
+
+    return conv_phi
+
+
 def _equations(sys: Drivetrain, extra: dict[str, sp.Expr] | None = None) -> EquationsOfMotion:
     """Lagrange's equations of ``sys`` in state symbols, with the named outputs."""
     qs, qds = state_symbols(sys.names)
-    conv = functools.partial(to_states, q=sys.q, qd=sys.qd, qs=qs, qds=qds)
+    conv_q = functools.partial(to_states, q=sys.q, qd=sys.qd, qs=qs, qds=qds)
+    conv = mesh_angle_subs(sys, conv_q)
     M, F = mass_and_forcing(lagrange_residuals(sys), sys.qdd)
     M, F = M.applyfunc(conv), F.applyfunc(conv)
     rhs = sp.Matrix([*qds, *M.LUsolve(F)])
-    outs = _signal_outputs(sys, conv) | (extra or {}) | _energy_outputs(sys, conv)
+    outs = _signal_outputs(sys, conv) | (extra or {}) | _energy_outputs(sys, conv, conv_q)
     return EquationsOfMotion(sys.names, qs + qds, M, F, rhs, outs)
 
 
 @functools.lru_cache(maxsize=16)
 def gear6(opts: Options = Options()) -> EquationsOfMotion:
-    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3)."""
-    return _equations(Drivetrain(opts, constrained=False))
+    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3) (``opts.constraint`` unused)."""
+    return _equations(Drivetrain(opts, axial="free"))
 
 
 @functools.lru_cache(maxsize=16)
@@ -145,8 +179,19 @@ def gear4(opts: Options = Options()) -> EquationsOfMotion:
     (b) (:func:`multipliers`).
     """
     mult = multipliers(opts)
-    return _equations(Drivetrain(opts, constrained=True),
+    return _equations(Drivetrain(opts, axial="no-slip"),
                       {"lambda2": mult.lam[0], "lambda3": mult.lam[1]})
+
+
+@functools.lru_cache(maxsize=16)
+def gear4_torsional(opts: Options = Options()) -> EquationsOfMotion:
+    """4-DOF torsional model: the axial coordinates held at zero (x2 = x3 = 0).
+
+    The paper's text says "only rotation is allowed"; holding the axial coordinates (rather
+    than tying them to the rotation) gives the classic four-inertia torsional drivetrain with a
+    helical mesh, whose mesh acts along r cos β, and which keeps the rigid-body mode.
+    """
+    return _equations(Drivetrain(opts, axial="held"))
 
 
 @dataclass
@@ -161,15 +206,16 @@ class ConstrainedResult:
 @functools.lru_cache(maxsize=16)
 def multipliers(opts: Options = Options()) -> ConstrainedResult:
     """The 4-DOF model from gear6 by Lagrange multipliers, and the multipliers themselves."""
-    six = gear6(opts)
+    six = gear6(dataclasses.replace(opts, constraint="printed"))  # gear6 has no constraint
     q6 = six.states[:6]
     qd6 = six.states[6:]
     r2, r3 = P["r2"], P["r3"]
     th1, th2, th3, th4, x2, x3 = q6
-    phi = sp.Matrix([x2 - r2 * th2, x3 - r3 * th3])
+    s3 = 1 if opts.constraint == "printed" else -1
+    phi = sp.Matrix([x2 - r2 * th2, x3 - s3 * r3 * th3])
     Phi_q = phi.jacobian(q6)
     # evaluate on the constraint manifold: x = r θ, ẋ = r θ̇ (Φ_q is constant: Φ̈ = Φ_q q̈)
-    on = {x2: r2 * th2, x3: r3 * th3, qd6[4]: r2 * qd6[1], qd6[5]: r3 * qd6[2]}
+    on = {x2: r2 * th2, x3: s3 * r3 * th3, qd6[4]: r2 * qd6[1], qd6[5]: s3 * r3 * qd6[2]}
     M = six.mass_matrix.subs(on)
     F = six.forcing.subs(on)
     Minv = M.inv()

@@ -34,6 +34,38 @@ MESH_DAMPING = ("gated", "always")
 BACKLASH = ("exact", "smooth")
 GENERATOR = ("time", "position")
 TURBINE = ("constant", "aero")
+#: the no-slip constraint of the 4-DOF model: eqs. (14)–(15) as printed (x3 = r3 θ3) or with
+#: wheel 2's axial displacement mirrored (x3 = −r3 θ3, its angle counted in its own sense)
+CONSTRAINT = ("printed", "mirrored")
+#: what the mesh stiffness and the transmission error follow: time (eqs. 1–2) or the rotation
+#: of gear wheel 1 (z2 teeth)
+MESH = ("time", "rotation")
+#: every model option: its values (the default first) and what it chooses (the manifest's
+#: "options" schema; :class:`Options` has one field per key, in this order)
+OPTION_SCHEMA: dict[str, tuple[tuple[str, ...], str]] = {
+    "mesh_damping": (MESH_DAMPING, "mesh damping force: gated = C_m d/dt f(u) = C_m h(u) u_dot, "
+                     "zero inside the backlash (the paper's C_m f'(u)); always = C_m u_dot"),
+    "backlash": (BACKLASH, "backlash dead zone f(u) of eq. (6): exact = piecewise; smooth = "
+                 "smoothed with width epsilon"),
+    "generator": (GENERATOR, "generator back-EMF torque ripple: time = T_j sin(w_j t) as "
+                  "printed in eq. (5); position = T_j sin(w_j theta4), as the text describes it"),
+    "turbine": (TURBINE, "turbine torque: constant = T_1 + T_0 sin(2 pi f_i t) (eq. 3); aero = "
+                "T_1 replaced by eq. (4), rho_air pi R_blade^2 v_wind^3 C_p / (2 "
+                "sqrt(theta1_dot^2 + omega_reg^2))"),
+    "constraint": (CONSTRAINT, "no-slip constraint of gear4: printed = x2 = r2 theta2, "
+                   "x3 = r3 theta3 (eqs. 14-15); mirrored = x3 = -r3 theta3 (gear4 only)"),
+    "mesh": (MESH, "mesh excitation: time = K_m0 + K_0 sin^2(2 pi f_m t), e_0 sin(2 pi f_e t) "
+             "(eqs. 1-2); rotation = K_m0 + K_0 sin^2(z2 theta2), e_0 sin(z2 theta2) "
+             "(gear6, gear4, gear4-torsional)"),
+}
+#: every option key, in manifest order
+OPTION_KEYS = tuple(OPTION_SCHEMA)
+
+
+def option_schema() -> dict[str, dict]:
+    """The options as the manifest describes them: ``{key: {values, default, description}}``."""
+    return {k: {"values": list(vals), "default": vals[0], "description": desc}
+            for k, (vals, desc) in OPTION_SCHEMA.items()}
 
 
 @dataclass(frozen=True)
@@ -51,16 +83,30 @@ class Options:
     turbine
         ``constant``: ``T_t = T_1 + T_0 sin(2π f_i t)`` (eq. 3); ``aero``: ``T_1`` replaced by
         eq. (4), ``ρ π R² v³ C_p / (2 θ̇1)``, regularised as ``… / (2 sqrt(θ̇1² + omega_reg²))``.
+    constraint
+        the no-slip constraint of ``gear4``: ``printed`` x2 = r2 θ2, x3 = r3 θ3 (eqs. 14–15 as
+        printed; with eq. 7 the wheels then move axially in opposite senses and the gear ratio
+        depends on β); ``mirrored`` x3 = −r3 θ3 (wheel 2's angle counted in its own sense of
+        rotation: the ratio stays r2/r3 and eq. 18's helix factor cos β + sin β follows).
+        Only ``gear4`` has the constraint.
+    mesh
+        ``time``: K_m(t) = K_m0 + K_0 sin²(2π f_m t), e(t) = e_0 sin(2π f_e t) (eqs. 1–2);
+        ``rotation``: K_m = K_m0 + K_0 sin²(z2 θ2), e = e_0 sin(z2 θ2), the mesh excitation
+        follows the rotation of gear wheel 1 (z2 teeth): at constant speed θ̇2 it is the time
+        form with f_m = f_e = z2 θ̇2 / 2π. The excitations are parametric: the mesh force acts
+        through ∂u/∂q of the rigid geometry (the virtual work of the time form), and the work
+        the varying stiffness does is the output ``P_explicit``.
     """
 
     mesh_damping: str = "gated"
     backlash: str = "exact"
     generator: str = "time"
     turbine: str = "constant"
+    constraint: str = "printed"
+    mesh: str = "time"
 
     def __post_init__(self) -> None:
-        for name, allowed in (("mesh_damping", MESH_DAMPING), ("backlash", BACKLASH),
-                              ("generator", GENERATOR), ("turbine", TURBINE)):
+        for name, (allowed, _) in OPTION_SCHEMA.items():
             v = getattr(self, name)
             if v not in allowed:
                 raise ValueError(f"option {name}={v!r} is not one of {', '.join(allowed)}")
@@ -81,15 +127,32 @@ class Options:
             out.append("epsilon")
         if self.turbine == "aero":
             out += ["rho_air", "R_blade", "v_wind", "C_p", "omega_reg"]
+        if self.mesh == "rotation":
+            out.append("z2")
         return tuple(out)
+
+    def as_dict(self) -> dict[str, str]:
+        """Every option, in :data:`OPTION_KEYS` order."""
+        return {k: getattr(self, k) for k in OPTION_KEYS}
 
 
 def excitations(opts: Options, theta4: sp.Expr | None = None,
-                omega1: sp.Expr | None = None) -> dict[str, sp.Expr]:
-    """The excitation signals: K_m(t), e(t), T_t(t), T_m(t) (eqs. 1, 2, 3/4, 5)."""
+                omega1: sp.Expr | None = None,
+                theta2: sp.Expr | None = None) -> dict[str, sp.Expr]:
+    """The excitation signals: K_m(t), e(t), T_t(t), T_m(t) (eqs. 1, 2, 3/4, 5).
+
+    With ``opts.mesh == "rotation"`` K_m and e follow ``theta2`` (the mesh angle of gear
+    wheel 1) instead of t.
+    """
     p = P
-    km = p["K_m0"] + p["K_0"] * sp.sin(2 * sp.pi * p["f_m"] * t) ** 2
-    e = p["e_0"] * sp.sin(2 * sp.pi * p["f_e"] * t)
+    if opts.mesh == "time":
+        km = p["K_m0"] + p["K_0"] * sp.sin(2 * sp.pi * p["f_m"] * t) ** 2
+        e = p["e_0"] * sp.sin(2 * sp.pi * p["f_e"] * t)
+    else:
+        if theta2 is None:
+            raise ValueError("the rotating mesh excitation needs the angle of gear wheel 1")
+        km = p["K_m0"] + p["K_0"] * sp.sin(p["z2"] * theta2) ** 2
+        e = p["e_0"] * sp.sin(p["z2"] * theta2)
     if opts.turbine == "constant":
         t1 = p["T_1"]
     else:
@@ -103,16 +166,29 @@ def excitations(opts: Options, theta4: sp.Expr | None = None,
     return {"K_m": km, "e": e, "T_t": tt, "T_m": tm}
 
 
+#: how the axial coordinates enter: free (6-DOF), the no-slip constraint x = ±r θ (4-DOF,
+#: eqs. 14–15), or held at zero (4-DOF torsional: "only rotation is allowed")
+AXIAL = ("free", "no-slip", "held")
+
+
 @dataclass
 class Drivetrain:
     """Energies, dissipation and loads of the drivetrain in coordinates ``q(t)``.
 
-    ``coords`` is 6-DOF (θ1..θ4, x2, x3) or 4-DOF (θ1..θ4, with x2 = r2 θ2, x3 = r3 θ3
-    substituted *before* anything is differentiated — derivation (a) of the 4-DOF model).
+    ``axial`` chooses the coordinates: ``"free"`` 6-DOF (θ1..θ4, x2, x3); ``"no-slip"`` 4-DOF
+    (θ1..θ4) with x2 = r2 θ2 and x3 = ±r3 θ3 (``opts.constraint``: printed +, mirrored −)
+    substituted *before* anything is differentiated — derivation (a) of the 4-DOF model;
+    ``"held"`` 4-DOF with x2 = x3 = 0 (the torsional model).
+
+    With ``opts.mesh == "rotation"`` the mesh excitations follow a separate coordinate
+    function ``mesh_angle`` (φ(t), the angle of gear wheel 1) that is *not* a generalised
+    coordinate: the mesh force does its virtual work through the rigid geometry ∂u/∂q, as in
+    the time form; φ → θ2 is substituted after the equations are formed
+    (:func:`derivation.lagrange.mesh_angle_subs`).
     """
 
     opts: Options = field(default_factory=Options)
-    constrained: bool = False
+    axial: str = "free"
     #: the sign with which T_m enters the θ4 equation. +1 is the physically consistent choice
     #: (θ4 runs negative, so +T_m opposes the rotation and the generator absorbs power, as in
     #: the paper's eq. 19); eq. (11) prints −T_m. See the audit.
@@ -120,17 +196,24 @@ class Drivetrain:
 
     def __post_init__(self) -> None:
         p = P
-        names = COORDS4.names if self.constrained else COORDS6.names
+        if self.axial not in AXIAL:
+            raise ValueError(f"axial={self.axial!r} is not one of {', '.join(AXIAL)}")
+        names = self.names
         self.q: list[sp.Expr] = list(dynamicsymbols(" ".join(names)))
         self.qd: list[sp.Expr] = [qi.diff(t) for qi in self.q]
         self.qdd: list[sp.Expr] = [qi.diff(t, 2) for qi in self.q]
         th1, th2, th3, th4 = self.q[:4]
-        if self.constrained:
-            x2, x3 = p["r2"] * th2, p["r3"] * th3
+        if self.axial == "no-slip":
+            s3 = 1 if self.opts.constraint == "printed" else -1
+            x2, x3 = p["r2"] * th2, s3 * p["r3"] * th3
+        elif self.axial == "held":
+            x2, x3 = sp.Integer(0), sp.Integer(0)
         else:
             x2, x3 = self.q[4], self.q[5]
         self.x2, self.x3 = x2, x3
-        exc = excitations(self.opts, theta4=th4, omega1=th1.diff(t))
+        self.mesh_angle: sp.Expr | None = (dynamicsymbols("phi_mesh")
+                                           if self.opts.mesh == "rotation" else None)
+        exc = excitations(self.opts, theta4=th4, omega1=th1.diff(t), theta2=self.mesh_angle)
         self.exc = exc
         b = p["beta"]
         # mesh deflection along the line of action, eq. (7) minus the transmission error
@@ -156,6 +239,11 @@ class Drivetrain:
         self.Q = [sp.Integer(0)] * len(self.q)
         self.Q[0] = exc["T_t"]
         self.Q[3] = self.generator_sign * exc["T_m"]
+
+    @property
+    def constrained(self) -> bool:
+        """True for the 4-DOF models (the axial coordinates are not free)."""
+        return self.axial != "free"
 
     @property
     def names(self) -> tuple[str, ...]:

@@ -20,14 +20,30 @@ from .physics import Options
 from .structure import KEY, Lifter, compact
 from .symbols import COORDS4, COORDS6, CORE_PARAMS, P, t
 
-VARIANTS = ("gear6", "gear4", "gear4-paper")
+VARIANTS = ("gear6", "gear4", "gear4-paper", "gear4-torsional")
 
 #: option sets generated and committed in generated/ besides each variant's defaults
 SHIPPED_OPTIONS: dict[str, list[Options]] = {
     "gear6": [Options()],
     "gear4": [Options(), Options(backlash="smooth")],
     "gear4-paper": [Options()],
+    "gear4-torsional": [Options()],
 }
+
+#: options that only some variants have (option -> variants); any other option applies to all
+OPTION_VARIANTS: dict[str, tuple[str, ...]] = {
+    "constraint": ("gear4",),
+    "mesh": ("gear6", "gear4", "gear4-torsional"),
+}
+
+
+def check_applicable(variant: str, opts: Options) -> None:
+    """Refuse a non-default option that ``variant`` does not have (it would change nothing)."""
+    for key in opts.non_default():
+        allowed = OPTION_VARIANTS.get(key)
+        if allowed is not None and variant not in allowed:
+            raise ValueError(f"option {key}={getattr(opts, key)!r} does not apply to {variant} "
+                             f"(only to {', '.join(allowed)})")
 
 
 @dataclass(frozen=True)
@@ -88,13 +104,19 @@ def build_spec(variant: str, opts: Options = Options()) -> ModelSpec:
     """The :class:`ModelSpec` of a variant with the given options."""
     from . import lagrange
 
+    if variant in VARIANTS:
+        check_applicable(variant, opts)
     if variant == "gear6":
         return _from_eom(variant, lagrange.gear6(opts), opts, [],
                          "Lagrange's equations of the 6-DOF model (4 torsional + 2 axial DOF)")
     if variant == "gear4":
+        x3 = "r3 th3" if opts.constraint == "printed" else "-r3 th3 (mirrored reading)"
         return _from_eom(variant, lagrange.gear4(opts), opts, [],
-                         "Lagrange's equations with the no-slip constraint x2 = r2 th2, "
-                         "x3 = r3 th3")
+                         f"Lagrange's equations with the no-slip constraint x2 = r2 th2, x3 = {x3}")
+    if variant == "gear4-torsional":
+        return _from_eom(variant, lagrange.gear4_torsional(opts), opts, [],
+                         "Lagrange's equations with the axial coordinates held at zero "
+                         "(x2 = x3 = 0): the torsional model, which keeps its rigid-body mode")
     if variant == "gear4-paper":
         from . import paper
 

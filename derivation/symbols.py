@@ -73,6 +73,8 @@ _OPTIONAL: list[tuple[str, object, str, str]] = [
     ("C_p", ONE, "power coefficient [-]", "turbine=aero"),
     ("omega_reg", FREQ, "regularising speed of the aerodynamic torque near standstill [rad/s]",
      "turbine=aero"),
+    ("z2", ONE, "number of teeth of gear wheel 1: K_m = K_m0 + K_0 sin^2(z2 theta2), "
+     "e = e_0 sin(z2 theta2) [-]", "mesh=rotation"),
 ]
 
 CORE_PARAMS: tuple[str, ...] = tuple(n for n, _, _ in _CORE)
@@ -133,6 +135,7 @@ CONSTRAINT: dict[str, str] = {
     # amplitudes and torques carry a sign; frequencies do not (a negative one is a phase flip)
     **{n: "any" for n in ("e_0", "T_1", "T_0", "T_m0", "T_j")},
     "epsilon": "positive",
+    "z2": "positive",
     **{n: "nonnegative" for n in ("rho_air", "R_blade", "v_wind", "C_p", "omega_reg")},
 }
 OPTION_OF: dict[str, str | None] = {n: None for n in CORE_PARAMS} | {
