@@ -51,7 +51,7 @@ def symbolic_findings(ctx: Context) -> list[Finding]:
     for gid in sorted(groups):
         cs = groups[gid]
         if ctx.brief:
-            out.append(Finding(gid, "", "symbolic", "error", ""))
+            out.append(Finding(gid, "", "symbolic", "changes-results", ""))
             continue
         maker = _MAKERS.get(gid) or _MAKERS.get(re.sub(r"^eq\d+-", "eq*-", gid))
         out.append((maker or _generic_symbolic)(ctx, gid, cs))
@@ -71,7 +71,7 @@ def _generic_symbolic(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
                                                       else r"\neq") + r" \text{ printed})")
     atoms = ", ".join(sorted({c.atom for c in cs}))
     return Finding(
-        gid, eq_list(labels), "symbolic", "error",
+        gid, eq_list(labels), "symbolic", "changes-results",
         f"eq. ({', '.join(labels)}): the {classify(cs[0])[0].replace('-', ' ')} term(s) "
         f"[{atoms}] differ from {ref}",
         aligned([_cmp_line(c, "printed") for c in cs]),
@@ -149,7 +149,7 @@ def _inertia_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
     coefs = "; ".join(f"eq. ({lab}): " + ", ".join(f"${_coef_latex(n)}$" for n in names[lab])
                       for lab in labels)
     return Finding(
-        gid, eq_list(labels), "symbolic", "error",
+        gid, eq_list(labels), "symbolic", "changes-results",
         "Effective inertia of the gear wheels: I + m r printed where the constraint gives I + m r²",
         aligned([_cmp_line(c, "printed") for c in Js]),
         aligned([_cmp_line(c, "derived") for c in Js]),
@@ -195,7 +195,7 @@ def _bearing_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
                                        f" ({num(a / b)}× too large)"))
     unit = "N m/rad" if what == "stiffness" else "N m s/rad"
     return Finding(
-        gid, eq_list(labels), "symbolic", "error",
+        gid, eq_list(labels), "symbolic", "changes-results",
         f"Bearing {what} referred to the wheel rotation: {sym} r printed where the constraint "
         f"gives {sym} r²",
         aligned(pl), aligned(dl),
@@ -225,7 +225,7 @@ def _helix_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
     u4 = ctx.proc["u"]
     du = sp.factor_terms(sp.diff(u4, pp.S[c.coord]))
     return Finding(
-        gid, c.label, "symbolic", "error",
+        gid, c.label, "symbolic", "changes-results",
         f"Helix factor of the mesh term of eq. ({c.label}): {plain(hp)} printed where the "
         f"constraint gives {plain(hd)}",
         rf"{', '.join(_coef_latex(n) for n in names)}\,F\,\left({L(hp)}\right)",
@@ -281,7 +281,7 @@ def _ground_damping_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
         title = f"Eq. ({lab}): damping to ground differs from Lagrange ({', '.join(prm)})"
         cons = "The ground damping of this equation does not follow from the dissipation function."
     return Finding(
-        gid, "11 vs 19" if lab == "11" else lab, "symbolic", "error", title,
+        gid, "11 vs 19" if lab == "11" else lab, "symbolic", "changes-results", title,
         aligned([_cmp_line(c, "printed") for c in cs]),
         aligned([_cmp_line(c, "derived") for c in cs]),
         "$$" + aligned(ev) + "$$" + note, cons)
@@ -320,7 +320,7 @@ def _generator_torque_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
              + row("Lagrange gear6 (+T_m on θ4)", pf_l))
     motoring = pf_p["P_generator"] > 0
     return Finding(
-        gid, "11 vs 19", "physics", "error",
+        gid, "11 vs 19", "physics", "changes-results",
         "Sign of the generator torque: eq. (11) prints −T_m, eq. (19) +T_m; with −T_m the "
         "generator motors" if motoring else "Sign of the generator torque in eq. (11) differs "
         "from eq. (19) and Lagrange",
@@ -345,7 +345,7 @@ def _axial_radius_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
     cons = "; ".join(f"eq. ({c.label}): × {num(ctx.v(sp.cancel(c.printed / c.derived)))}"
                      for c in cs)
     return Finding(
-        gid, eq_list(labels), "symbolic", "error",
+        gid, eq_list(labels), "symbolic", "changes-results",
         "Eqs. (12)–(13): a radius multiplies the axial mesh force in a force balance",
         aligned([_cmp_line(c, "printed") for c in cs]),
         aligned([_cmp_line(c, "derived") for c in cs]),

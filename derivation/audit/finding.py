@@ -1,10 +1,37 @@
-"""The result type of the audit: :class:`Finding`, its severities and kinds."""
+"""The result type of the audit: :class:`Finding`, its severities and kinds.
+
+Severity (the machine field ``severity``; stable values, most consequential first):
+
+``invalidates``
+    the model cannot represent the system it is meant for (a wind turbine that turns);
+``changes-results``
+    a printed equation, sign or omission changes what the model computes;
+``inconsistent``
+    the paper contradicts itself or leaves a choice open (two readings, a value not given, a
+    text that says what the equation does not);
+``notation``
+    a name, an index or a symbol that is printed wrongly or means two things, without
+    changing any equation.
+
+Checks that pass (a table that agrees with a caption, equations that agree term by term) are
+not findings: they carry the severity ``verified`` and go to the report's method section.
+"""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-SEVERITIES = ("error", "warning", "info")
+SEVERITIES = ("invalidates", "changes-results", "inconsistent", "notation")
+#: the severity of a check that passed (not a finding)
+VERIFIED = "verified"
+#: one-line meaning of each severity (the report's legend)
+SEVERITY_MEANING = {
+    "invalidates": "invalidates the model",
+    "changes-results": "changes results",
+    "inconsistent": "inconsistent or ambiguous",
+    "notation": "notation",
+    VERIFIED: "a check that passed (not a finding)",
+}
 KINDS = ("symbolic", "dimension", "physics", "consistency")
 
 
@@ -21,7 +48,8 @@ class Finding:
     kind
         ``"symbolic" | "dimension" | "physics" | "consistency"``.
     severity
-        ``"error" | "warning" | "info"``.
+        one of :data:`SEVERITIES` (or :data:`VERIFIED` for a check that passed). A check sets
+        a provisional value; the root-cause table (:mod:`.causes`) sets the final one.
     title
         one line.
     printed, derived
@@ -32,6 +60,11 @@ class Finding:
         what it changes, with numbers at Table 1 / Table 2 values where it helps.
     switch
         the gear4-paper switch that repairs it (``err_*``), or None.
+    root_cause
+        id of its root cause (:data:`.causes.CAUSES`); "" for a check that passed.
+    folded
+        ids of the findings that restate this one (same cause, same place) and were folded into
+        it as evidence.
     """
 
     id: str
@@ -44,6 +77,10 @@ class Finding:
     evidence: str = ""
     consequence: str = ""
     switch: str | None = None
+    root_cause: str = ""
+    folded: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        d["folded"] = list(self.folded)
+        return d

@@ -83,7 +83,7 @@ def dimension_findings(ctx: Context) -> list[Finding]:
     for gid in sorted(groups):
         g = groups[gid]
         if ctx.brief:
-            out.append(Finding(gid, "", "dimension", "error", ""))
+            out.append(Finding(gid, "", "dimension", "changes-results", ""))
             continue
         iss: Inhomogeneous = g["issue"]
         terms = ", ".join(f"${L(a)}$ [{d}]" for a, d in zip(iss.terms, iss.dims, strict=True))
@@ -102,7 +102,7 @@ def dimension_findings(ctx: Context) -> list[Finding]:
         labels = sorted(g["labels"] - {""}, key=eq_key)
         eqfield = eq_list(labels) if labels else locs
         if gid == "dim-mesh-fprime":
-            sev, title = "warning", ("C_m f'(u) + K_m(t) f(u): homogeneous only if f'(u) is the "
+            sev, title = "inconsistent", ("C_m f'(u) + K_m(t) f(u): homogeneous only if f'(u) is the "
                                      "rate d/dt f(u), not the derivative df/du")
             mf = _mesh_force_in_u(ctx.g6)
             udot = _UDOT
@@ -116,7 +116,7 @@ def dimension_findings(ctx: Context) -> list[Finding]:
                     "reads f'(u) as d/dt f(u) = h(u) u̇ (mesh_damping='gated': no damping inside "
                     "the backlash), or C_m u̇ (mesh_damping='always').")
         else:
-            sev = "error"
+            sev = "changes-results"
             if gid.startswith("dim-eq"):
                 title = f"Eq. ({labels[0]}) is not dimensionally homogeneous"
             else:

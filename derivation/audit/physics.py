@@ -113,7 +113,7 @@ def rigid_body_findings(ctx: Context) -> list[Finding]:
     dpv = sp.expand(detp_n.xreplace(vals) / detp_d.xreplace(vals))
     rank6 = K6.xreplace(vals).xreplace({km: sp.Integer(1000)}).rank(simplify=True)
     return [Finding(
-        "rigid-body-mode", "14, 15", "physics", "error",
+        "rigid-body-mode", "14, 15", "physics", "changes-results",
         "The no-slip constraint removes the drivetrain's rigid-body mode: gear6 can rotate, "
         "gear4 and the printed 4-DOF model cannot",
         rf"\det K_{{\text{{printed 4-DOF}}}} = \frac{{{_poly_latex(detp_n, km)}}}{{{L(sp.factor(detp_d))}}}",
@@ -194,7 +194,7 @@ def constraint_findings(ctx: Context) -> list[Finding]:
             shaft = ctx.rows4[coord].N.get(coord, 0).xreplace({P["k2"]: 0, P["k3"]: 0})
             printed_k.append(sp.expand(-(c[0].printed - shaft)))
     return [Finding(
-        "constraint-bearing-springs", "14, 15", "physics", "error",
+        "constraint-bearing-springs", "14, 15", "physics", "changes-results",
         "The constraint x = r θ turns the axial bearing springs into torsional springs to ground "
         f"({', '.join(plain(d) for d in diag if d != 0)}): the 4-DOF drivetrain cannot rotate",
         (r"\text{printed (eqs. 17, 18): } " + ",\\;".join(L(x) for x in printed_k)
@@ -236,7 +236,7 @@ def _gear_ratio_findings(ctx: Context) -> list[Finding]:
     rows = "; ".join(f"β = {plain(x)}: {num(ctx.v(r4.xreplace({b: x})))} (radius ratio "
                      f"{num(ctx.v(r6))})" for x in figs)
     return [Finding(
-        "constraint-gear-ratio", "7, 14, 15", "physics", "error",
+        "constraint-gear-ratio", "7, 14, 15", "physics", "changes-results",
         "Under x = r θ the speed ratio of the gear pair depends on the helix angle and diverges "
         + (f"at β = {plain(sing[0])}" if sing else ""),
         rf"\dot\theta_3/\dot\theta_2\big|_{{\dot u = 0}} = {L(r4)}\;\text{{(4-DOF)}}",
@@ -275,7 +275,7 @@ def nonconservative_findings(ctx: Context) -> list[Finding]:
     vals = ctx.values["Table 1"]
     ratio = abs(float((asym / (K[0, 1] + K[1, 0])).xreplace(vals)))
     out.append(Finding(
-        "eq18-mesh-nonconservative", "17, 18", "physics", "error",
+        "eq18-mesh-nonconservative", "17, 18", "physics", "changes-results",
         "The printed mesh stiffness is not symmetric: the mesh force of eqs. (17)–(18) is not "
         "conservative",
         rf"K_{{\text{{mesh}}}} = {L(K)}",
@@ -310,7 +310,7 @@ def eq4_findings(ctx: Context) -> list[Finding]:
     if lim not in (sp.oo, -sp.oo) and not claim:
         return []
     return [Finding(
-        "eq4-singular", "3, 4", "physics", "warning",
+        "eq4-singular", "3, 4", "physics", "inconsistent",
         "Eq. (4): the 'average torque' T_1 depends on the turbine speed and is infinite at "
         "standstill",
         rf"T_1 = {L(eq.rhs)}",

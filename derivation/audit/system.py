@@ -60,7 +60,7 @@ def lhs_findings(ctx: Context) -> list[Finding]:
                    ("16", "17", "18", "19")}
             missing = sorted({f"theta{i}_ddot" for i in range(1, 5)} - lhs)
             out.append(Finding(
-                f"eq{lab}-lhs", lab, "symbolic", "error",
+                f"eq{lab}-lhs", lab, "symbolic", "changes-results",
                 f"Eq. ({lab}) has {plain(a.name)} on its left; it is the equation of {plain(coord)}",
                 rf"{L(a)} = \ldots", rf"{L(pp.S[coord + '_ddot'])} = \ldots",
                 f"The left sides of eqs. (16)–(19) are {', '.join(plain(x) for x in sorted(lhs))}: "
@@ -87,17 +87,17 @@ def u_findings(ctx: Context) -> list[Finding]:
     roles = sorted({PARAM_ROLE.get(s.name, "coefficient") for s in (d6 + d4).free_symbols
                     if s != t and s.name in PARAM_ROLE})
     if roles != ["transmission-error"]:
-        return [Finding("eq7-mesh-deflection", "7", "symbolic", "error",
+        return [Finding("eq7-mesh-deflection", "7", "symbolic", "changes-results",
                         "Eq. (7): the mesh deflection differs from Lagrange's",
                         L(u7), L(ctx.g6.outputs["u"]), f"$$u_{{printed}} - u = {L(d6)}$$",
                         "The mesh force acts on another deflection than the model's.")]
     if ctx.brief:
-        return [Finding("transmission-error", "", "symbolic", "error", "")]
+        return [Finding("transmission-error", "", "symbolic", "changes-results", "")]
     dep = P["e_0"] in printed_model_symbols(tr)
     users = sorted(lab for lab, eq in tr.equations.items()
                    if lab != "2" and eq.has(pp.e_i(t)))
     return [Finding(
-        "transmission-error", "2, 7", "symbolic", "error",
+        "transmission-error", "2, 7", "symbolic", "changes-results",
         "The static transmission error e(t) of eq. (2) never enters the mesh deflection u of "
         "eq. (7)",
         rf"u = {L(tr.equations['7'].rhs)}",
@@ -158,14 +158,14 @@ def coefficient_findings(ctx: Context) -> list[Finding]:
             agree.append(lab)
     n_ok = sum(1 for line in lines[2:] if line.endswith("yes |"))
     return [
-        Finding("coefficients", "17, 18", "symbolic", "info",
+        Finding("coefficients", "17, 18", "symbolic", "notation",
                 "The coefficients under eq. (19), one by one: printed vs the paper's own "
                 "procedure vs Lagrange",
                 "", "",
                 "Acceleration-form coefficients (each mesh coefficient split into its β-free "
                 "factor δ and its helix factor):\n\n" + "\n".join(lines),
                 f"{n_ok} of {len(lines) - 2} entries agree with Lagrange's equations."),
-        Finding("agreements", eq_list(agree) if agree else "—", "symbolic", "info",
+        Finding("agreements", eq_list(agree) if agree else "—", "symbolic", "notation",
                 "Printed equations that agree with Lagrange's equations term by term",
                 "", "",
                 ("Eqs. " + ", ".join(f"({x})" for x in agree) + " agree exactly with gear6 / "
@@ -198,7 +198,7 @@ def eq6_findings(ctx: Context) -> list[Finding]:
         return []
     cont = all(abs(float(a - b)) <= 2 * eps for _, a, b in holes)
     return [Finding(
-        "eq6-boundary", "6", "consistency", "info",
+        "eq6-boundary", "6", "consistency", "notation",
         "Eq. (6) leaves f(u) undefined at u = ±σ (strict inequalities)"
         + ("; f is continuous there, so it is harmless" if cont else ""),
         L(pw), L(sp.Piecewise((x - s, x > s), (x + s, x < -s), (0, True))),

@@ -71,7 +71,7 @@ def usage_findings(ctx: Context) -> list[Finding]:
                  for r in never_given]
         out.append(Finding(
             "used-never-given", eq_list({x for r in never_given for x in used[r]}), "consistency",
-            "warning", f"{len(never_given)} symbols are used in the equations and given no value "
+            "inconsistent", f"{len(never_given)} symbols are used in the equations and given no value "
             "anywhere (tables, captions, text)",
             "", "", "\n".join(lines),
             "The figures cannot be reproduced from the paper: the mesh stiffness, the backlash, "
@@ -82,7 +82,7 @@ def usage_findings(ctx: Context) -> list[Finding]:
     if never_used:
         lines = [f"- `{r}`: {', '.join(sorted(set(given[r])))}" for r in never_used]
         out.append(Finding(
-            "given-never-used", "Tables 1, 2", "consistency", "info",
+            "given-never-used", "Tables 1, 2", "consistency", "notation",
             f"{len(never_used)} values are given and used in no equation",
             "", "", "\n".join(lines),
             "Harmless for the model, but they suggest a model with turbine and generator "
@@ -102,7 +102,7 @@ def usage_findings(ctx: Context) -> list[Finding]:
         free = printed_model_symbols(tr)
         lost = sorted(s.name for s in eq.rhs.free_symbols - free - {t})
         out.append(Finding(
-            f"unused-eq{lab}", lab, "consistency", "warning",
+            f"unused-eq{lab}", lab, "consistency", "inconsistent",
             f"Eq. ({lab}) defines {n}, which no other equation uses",
             rf"{L(eq)}", "",
             f"{n} appears in no equation other than eq. ({lab}). Symbols of eq. ({lab}) absent from "
@@ -154,7 +154,7 @@ def table_findings(ctx: Context) -> list[Finding]:
     for row, items in sorted(wrong.items()):
         held = ", ".join(f"{q} [{d}]" for q, d in rows[row])
         out.append(Finding(
-            f"table-row-{idsafe(row.split()[0].lower())}", "Tables 1, 2", "consistency", "info",
+            f"table-row-{idsafe(row.split()[0].lower())}", "Tables 1, 2", "consistency", "notation",
             f"Tables 1–2 print values in the row '{row}' that are not {' or '.join(q for q, _ in rows[row])}",
             "", "", "; ".join(items) + f". The row '{row}' read literally holds {held}.",
             "A reader taking the row label at its word would use these values as another kind "
@@ -164,7 +164,7 @@ def table_findings(ctx: Context) -> list[Finding]:
     unit_rows = sorted({e.row for e in units})
     if len(unit_rows) < len(rows):
         out.append(Finding(
-            "table-units", "Tables 1, 2", "consistency", "info",
+            "table-units", "Tables 1, 2", "consistency", "notation",
             f"Only {len(unit_rows)} of {len(rows)} table rows state a unit",
             "", "", f"Rows with a unit: {', '.join(unit_rows)}; without: "
             f"{', '.join(r for r in rows if r not in unit_rows)}. The text gives Hz for w_m and "
@@ -183,7 +183,7 @@ def table_findings(ctx: Context) -> list[Finding]:
                     figs_no.append(fig)
             if figs_no:
                 out.append(Finding(
-                    f"figure-missing-{r}", ", ".join(figs_no), "consistency", "warning",
+                    f"figure-missing-{r}", ", ".join(figs_no), "consistency", "inconsistent",
                     f"{tab} has no {r}, and {', '.join(figs_no)} (which take their parameters "
                     f"from {tab}) do not give it",
                     "", "", f"{tab} lists {len(have)} quantities but not {r}; the captions of "
@@ -239,7 +239,7 @@ def caption_findings(ctx: Context) -> list[Finding]:
             groups.setdefault(key, []).append(m.group(3) if m else line)
         summary = "; ".join(f"{k}: {', '.join(v)}" for k, v in groups.items())
         out.append(Finding(
-            "captions-tables", "Figs. 5, 6; Tables 1, 2", "consistency", "info",
+            "captions-tables", "Figs. 5, 6; Tables 1, 2", "consistency", "notation",
             "The values of the Fig. 5/6 captions equal Table 1, and their ×10 values equal Table 2",
             "", "", f"{len(lines)} comparisons, all equal ({summary}); the (c,d) values are the "
             f"captions' values × {', '.join(sorted({sp.sstr(sc.factor) for sc in tr.scalings}))} "
@@ -248,7 +248,7 @@ def caption_findings(ctx: Context) -> list[Finding]:
             "captions write D_g where the tables write D_r."))
     if bad:
         out.append(Finding(
-            "captions-tables-mismatch", "Figs. 5, 6; Tables 1, 2", "consistency", "warning",
+            "captions-tables-mismatch", "Figs. 5, 6; Tables 1, 2", "consistency", "inconsistent",
             f"{len(bad)} caption values disagree with the tables", "", "",
             "; ".join(bad) + "." + (f" Equal: {'; '.join(lines)}." if lines else ""),
             "It is unclear which values the figures used."))

@@ -43,7 +43,7 @@ def meaning_findings(ctx: Context) -> list[Finding]:
                      f"(x2, x3) gives the 4-DOF $u = {L(ctx.proc['u'])}$ that eqs. (17)–(18) "
                      "imply.")
         out.append(Finding(
-            f"meaning-{idsafe(name)}", _where_eqs(refs), "consistency", "warning",
+            f"meaning-{idsafe(name)}", _where_eqs(refs), "consistency", "inconsistent",
             f"The name {_pretty(name)} is given {len(refs)} meanings",
             "", "",
             "\n".join(parts) + extra,
@@ -128,7 +128,7 @@ def spelling_findings(ctx: Context) -> list[Finding]:
                     extra += f" Eq. (3) at t = 0 gives T_t(0) = {sp.sstr(tt0)}: read as T_t(0) it is T_1."
         out.append(Finding(
             f"spelling-{idsafe(ref)}", _table_or_eq(names), "consistency",
-            "warning" if extra else "info",
+            "inconsistent" if extra else "notation",
             f"One quantity, several names: {referent_text(ref)}",
             "", "", desc + "." + extra,
             (f"gearsym's parameter files use the binding name `{ref}` (docs/ARCHITECTURE.md) "
@@ -136,7 +136,7 @@ def spelling_findings(ctx: Context) -> list[Finding]:
              f"The transcription reads all of them as one quantity, `{ref}`.")))
     if variants:
         out.append(Finding(
-            "spelling-variants", "Tables 1, 2; Abbreviations", "consistency", "info",
+            "spelling-variants", "Tables 1, 2; Abbreviations", "consistency", "notation",
             "Names printed in two forms that differ only in case, underscores or parentheses",
             "", "", "\n".join(variants),
             "Harmless once noticed; K_2/C_2 (tables, glossary) are the equations' k2/c2."))
@@ -222,7 +222,7 @@ def where_findings(ctx: Context) -> list[Finding]:
             cons = ("The clause defines a quantity that the equations it describes do not use; "
                     "the equations use another symbol in its place (see the symbolic findings).")
         out.append(Finding(
-            f"where-eq{lab}", ", ".join(follows), "consistency", "warning",
+            f"where-eq{lab}", ", ".join(follows), "consistency", "inconsistent",
             f"The clause after eq. ({follows[-1]}) describes {', '.join(plain(n) for n in absent)}, "
             f"which eq{'s' if plural else ''}. ({', '.join(follows)}) do{'' if plural else 'es'} "
             "not contain",
@@ -243,7 +243,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
             mean = sp.Add(*[a for a in sp.Add.make_args(e) if not a.has(t)])
             if not same(mean, c.subject[0]):
                 out.append(Finding(
-                    f"eq{c.equation}-average", c.equation, "consistency", "warning",
+                    f"eq{c.equation}-average", c.equation, "consistency", "inconsistent",
                     f"Eq. ({c.equation}): the time average of {pp.printed_name(c.signal)} is "
                     f"{sp.sstr(mean)}, not {pp.printed_name(c.subject[0])}",
                     rf"\overline{{{L(c.signal)}}} = {L(c.subject[0])}\;\text{{(text)}}",
@@ -265,7 +265,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
                 fr = sorted(freqs, key=sp.default_sort_key)
                 out.append(Finding(
                     f"eq{c.equation}-frequency", c.equation, "consistency",
-                    "warning" if c.equation != "2" else "info",
+                    "inconsistent" if c.equation != "2" else "notation",
                     f"Eq. ({c.equation}): {pp.printed_name(c.signal)} oscillates at "
                     f"{', '.join(sp.sstr(f) for f in fr)}, not at the {c.kind} "
                     f"{pp.printed_name(c.subject[0])} the text names",
@@ -286,7 +286,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
             sig = defs[c.signal]
             if not sig.has(c.subject[0]):
                 out.append(Finding(
-                    f"eq{c.equation}-dependence", c.equation, "consistency", "warning",
+                    f"eq{c.equation}-dependence", c.equation, "consistency", "inconsistent",
                     f"Eq. ({c.equation}) varies with {', '.join(plain(x) for x in sorted(str(s) for s in sig.free_symbols) if x in ('t', 'theta1', 'theta2', 'theta3', 'theta4'))}, "
                     f"not with {plain(str(c.subject[0]))} as the text says",
                     rf"{L(c.signal)} = {L(sig)}",
@@ -301,7 +301,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
             for s in c.subject:
                 if s not in free:
                     out.append(Finding(
-                        f"claim-influence-{s.name}", "conclusions", "consistency", "error",
+                        f"claim-influence-{s.name}", "conclusions", "consistency", "changes-results",
                         f"The conclusions rank the influence of {s.name}, which the printed model "
                         "does not contain",
                         "", "",
