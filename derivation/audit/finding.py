@@ -80,6 +80,9 @@ class Finding:
     root_cause: str = ""
     folded: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "folded", tuple(self.folded))
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d["folded"] = list(self.folded)

@@ -310,3 +310,84 @@ def claim_findings(ctx: Context) -> list[Finding]:
                         f"A simulation of the printed equations cannot show any effect of {s.name}; "
                         "the ranking cannot come from the printed model."))
     return out
+
+
+_BASE = re.compile(r"^([A-Za-z]+?)(?:_|\(|\d|$)")
+
+
+def printed_name_dimensions(tr: pp.Transcription) -> dict[str, object]:
+    """Printed name → its dimension (:class:`~gearsym.derivation.dimensions.Dim`), for every
+    parameter-like name of the equations, the coefficients and the tables (states, t and
+    inhomogeneous definitions excluded)."""
+    from ..dimensions import Dim, dimension_of, paper_dimensions
+    from ..symbols import DIMENSION
+
+    dims, rules = paper_dimensions(tr.coefficients)
+    # a coefficient whose printed definition is inhomogeneous gets the dimension its place in
+    # the equation requires: dim(θ̈) / dim(what it multiplies)
+    for lab in ("16", "17", "18", "19"):
+        eq = tr.equations[lab]
+        rhs = sp.expand(eq.rhs.xreplace({tr.mesh_group: pp.F}))
+        for n in tr.coefficients:
+            c = pp.COEF[n]
+            if dims.get(c) is None and rhs.has(c):
+                other = sp.diff(rhs, c)
+                d_lhs = dimension_of(eq.lhs, dims, rules)
+                d_other = dimension_of(other, dims, rules)
+                if d_lhs is not None and d_other is not None:
+                    dims[c] = d_lhs * d_other ** -1
+    states = set(pp.S.values()) | {t, pp.x1, pp.u, pp.u_i, pp.tau}
+    out: dict[str, object] = {}
+    syms: set[sp.Basic] = {s for e in tr.equations.values() for s in e.free_symbols}
+    syms |= {pp.COEF[n] for n in tr.coefficients}
+    for s in syms - states:
+        d = dims.get(s)
+        if d is not None:
+            out[pp.printed_name(s)] = d if isinstance(d, Dim) else Dim.of(d)
+    for e in tr.tables:
+        ref = tr.name_map.get(e.name)
+        if ref in DIMENSION:
+            out.setdefault(e.name, Dim.of(DIMENSION[ref]))
+    return out
+
+
+def collisions(dims: dict[str, object]) -> dict[str, dict[object, list[str]]]:
+    """Letters whose subscripted names denote quantities of different dimensions:
+    letter → {dimension: [names]} (only letters with two or more dimensions)."""
+    groups: dict[str, dict[object, list[str]]] = {}
+    for name, d in sorted(dims.items()):
+        m = _BASE.match(name)
+        if m:
+            groups.setdefault(m.group(1), {}).setdefault(d, []).append(name)
+    return {k: v for k, v in sorted(groups.items()) if len(v) > 1}
+
+
+def collision_findings(ctx: Context) -> list[Finding]:
+    """One letter, subscripted, for quantities of different kinds (β and β1…β4, K, C …)."""
+    col = collisions(printed_name_dimensions(ctx.tr))
+    if not col:
+        return []
+    lines = []
+    for letter, by in col.items():
+        parts = [f"{', '.join(f'`{n}`' for n in names)} [{_unit(d)}]" for d, names in by.items()]
+        lines.append(f"| {plain(letter)} | " + "; ".join(parts) + " |")
+    return [Finding(
+        "notation-collisions", "1–19; tables", "consistency", "notation",
+        f"{len(col)} letters name quantities of different kinds under different subscripts: "
+        + ", ".join(plain(k) for k in col),
+        "", "",
+        "Printed names grouped by their letter (the name without its subscript), with the "
+        "dimension of each (declared, or from its definition):\n\n| letter | names [unit] |\n"
+        "|---|---|\n" + "\n".join(lines),
+        "A reader cannot tell a stiffness per radian from one per metre, or the helix angle from "
+        "a stiffness ratio, by its name; the coefficient β1…β4 sits next to the helix angle β "
+        "in eqs. (17)–(18).")]
+
+
+def _unit(d: object) -> str:
+    parts = []
+    for k, sym in (("mass", "kg"), ("length", "m"), ("time", "s")):
+        e = getattr(d, k)
+        if e:
+            parts.append(sym if e == 1 else f"{sym}^{e}")
+    return " ".join(parts) or "1"

@@ -63,14 +63,24 @@ from .notation import (
     x1,
 )
 from .procedure import paper_procedure
-from .records import Claim, FigureTable, FigureValue, Scaling, Statement, TableEntry
+from .records import (
+    Claim,
+    FigureTable,
+    FigureValue,
+    ModelClaim,
+    RunSetting,
+    Scaling,
+    Statement,
+    TableEntry,
+)
 from .repairs import REPAIRS, SWITCHES, Repair, apply_repairs, switch_symbols
 from .transcription import Transcription, transcription
 from .variant import gear4_paper
 
 __all__ = [
     "COEF", "COEFFICIENT_NAMES", "LATEX_NAMES", "PRINTED_NAME", "REPAIRS", "SWITCHES", "Claim",
-    "F", "FigureTable", "FigureValue", "K_m", "Repair", "S", "Scaling", "Statement",
+    "F", "FigureTable", "FigureValue", "K_m", "ModelClaim", "Repair", "RunSetting", "S",
+    "Scaling", "Statement",
     "T_m", "T_t", "TableEntry", "Transcription", "acceleration_on_left", "apply_repairs", "ddt",
     "e_i", "eq7_reading", "fp", "gear4_paper", "latex", "m1", "m4", "make_eq", "mesh_reading",
     "omega", "paper_procedure", "printed_atoms", "printed_name", "r1", "r4", "switch_symbols",

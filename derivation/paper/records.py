@@ -84,3 +84,29 @@ class Claim:
     signal: sp.Basic | None
     where: str
     quote: str
+
+
+@dataclass(frozen=True)
+class RunSetting:
+    """A setting a reader needs to rerun the figures, and what the paper says about it.
+
+    ``given`` is the paper's value or statement (None: the paper gives none); ``where`` the
+    place it is given or would have to be.
+    """
+
+    name: str
+    where: str
+    given: str | None = None
+
+
+@dataclass(frozen=True)
+class ModelClaim:
+    """A claim of the abstract, introduction or conclusions about what the model does.
+
+    ``needs`` names the model property the claim requires (a key of the audit's
+    ``support.REQUIREMENTS``, each a computation on the printed model).
+    """
+
+    where: str
+    quote: str
+    needs: str

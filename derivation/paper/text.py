@@ -10,7 +10,16 @@ import sympy as sp
 
 from ..symbols import P, t
 from .notation import K_m, S, T_m, T_t, e_i, w_i
-from .records import Claim, FigureTable, FigureValue, Scaling, Statement, TableEntry
+from .records import (
+    Claim,
+    FigureTable,
+    FigureValue,
+    ModelClaim,
+    RunSetting,
+    Scaling,
+    Statement,
+    TableEntry,
+)
 
 _COORD_LIST = "§2, the generalised coordinates (θ1, θ2, θ3, θ4, x1, x2)"
 
@@ -240,3 +249,49 @@ def scalings() -> tuple[Scaling, ...]:
     return tuple(Scaling(fig, "c,d", sp.Integer(10), ("Torsional stiffness", "Damping"),
                          "In (c,d), the damping and torsional terms have been increased "
                          "by a factor of 10.") for fig in ("Fig. 5", "Fig. 6"))
+
+
+def run_settings() -> tuple[RunSetting, ...]:
+    """What a reader needs to rerun Figs. 5–10 besides the parameter values, and what the paper
+    says about each (None: nothing; the figures' axes are not transcribed)."""
+    return (
+        RunSetting("integrator", "§2.6", "RK4 ('solved using the RK4 algorithm')"),
+        RunSetting("step size of RK4", "§2.6, §3, captions"),
+        RunSetting("duration of each run", "§3, captions"),
+        RunSetting("initial state (angles and speeds)", "§2.6, §3, captions"),
+        RunSetting("transient discarded before the spectra", "§3, captions"),
+        RunSetting("FFT: window, record length, sampling interval", "§3, captions"),
+        RunSetting("time scale ω of the nondimensionalisation τ = ω t (eq. 20)", "§2.6"),
+        RunSetting("which equations are integrated", "§2.6",
+                   "'the above set of equations' after eqs. (16)–(20): the 4-DOF model"),
+        RunSetting("T_1: eq. (4) (speed-dependent) or a constant", "§2.2, Tables 1–2",
+                   "the tables give T(0) = 50"),
+        RunSetting("unit of the frequencies ω_m, ω_i", "§3, captions, tables",
+                   "§3 writes 'w_m = 0.05 Hz', 'w_i = 0.02 Hz'"),
+    )
+
+
+def model_claims() -> tuple[ModelClaim, ...]:
+    """Claims of the abstract, introduction and conclusions about what the model does."""
+    return (
+        ModelClaim("§1.1", "our main focus in this work is to develop a nonlinear multi-mass "
+                   "mathematical model of the drive train with a single helical gear stage to "
+                   "study the effects of tower vibrations, tower-induced vibrations in the drive "
+                   "train and the effect of wind gust", "tower"),
+        ModelClaim("Abstract", "the effects of these nonlinear terms on the wind turbine and "
+                   "generator rotational speeds are studied", "rotation"),
+        ModelClaim("Abstract; §4 Conclusions", "a complex nonlinear model for a "
+                   "six-degree-of-freedom (DOF) single-mesh helical gear train ... including ... "
+                   "axial vibrations", "six-dof-results"),
+        ModelClaim("§4 Conclusions", "this can be solved at higher damping, torsional and axial "
+                   "stiffness", "axial-dof"),
+        ModelClaim("§4 Conclusions", "not favorable for quality current generation ... improving "
+                   "the quality of generated current", "electrical"),
+        ModelClaim("§4 Conclusions", "big helical angles will generally induce heavy nonlinear "
+                   "vibrations, which might lead to tooth separation at the gear stage",
+                   "backlash-given"),
+        ModelClaim("Abstract; §3 (Figs. 7–8)", "Big helical angles will generally induce heavy "
+                   "nonlinear vibrations in the turbine and generator", "helix-only"),
+        ModelClaim("§2.6", "the gear wheels do not slip during the axial vibration; hence, only "
+                   "rotation is allowed", "no-axial-motion"),
+    )

@@ -11,7 +11,16 @@ import sympy as sp
 
 from . import text
 from .equations import printed_coefficients, printed_equations
-from .records import Claim, FigureTable, FigureValue, Scaling, Statement, TableEntry
+from .records import (
+    Claim,
+    FigureTable,
+    FigureValue,
+    ModelClaim,
+    RunSetting,
+    Scaling,
+    Statement,
+    TableEntry,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +48,12 @@ class Transcription:
         place-specific readings ``(place, printed name) → binding referent`` where the name map
         does not apply (eq. 7's ``x1, x2`` are the binding ``x2, x3``; eq. 2's ``w_i`` is
         ``2π f_e``; §3's ``w_i`` is the gust frequency ``f_i``).
+    run_settings
+        what a reader needs to rerun the figures besides the parameter values, and what the
+        paper says about each (:class:`RunSetting`).
+    model_claims
+        claims of the abstract, introduction and conclusions about what the model does
+        (:class:`ModelClaim`).
     """
 
     equations: dict[str, sp.Eq]
@@ -53,6 +68,8 @@ class Transcription:
     claims: tuple[Claim, ...]
     name_map: dict[str, str | None]
     readings: dict[tuple[str, str], str] = field(default_factory=dict)
+    run_settings: tuple[RunSetting, ...] = ()
+    model_claims: tuple[ModelClaim, ...] = ()
 
     def with_changes(self, **changes: object) -> Transcription:
         """A copy with some fields replaced (``dataclasses.replace``)."""
@@ -106,4 +123,6 @@ def transcription() -> Transcription:
         claims=text.claims(),
         name_map=dict(text.NAME_MAP),
         readings=dict(text.READINGS),
+        run_settings=text.run_settings(),
+        model_claims=text.model_claims(),
     )
