@@ -110,9 +110,9 @@ def _audit_job(_: object = None) -> dict[str, bytes]:
 
     from . import audit
 
-    findings = audit.run_audit()
+    result = audit.audit_result()
     with tempfile.TemporaryDirectory() as d:
-        audit.write_reports(findings, d)
+        audit.write_reports(result, d)
         return {p.name: p.read_bytes() for p in sorted(Path(d).iterdir()) if p.is_file()}
 
 

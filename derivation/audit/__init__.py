@@ -28,24 +28,39 @@ Every finding (:class:`Finding`, :mod:`.finding`) is the outcome of a check that
   rows whose quantity has another dimension, caption values vs tables, claims of the text
   (averages, frequencies, dependences, rankings) vs the equations.
 
+* **conventions** (:mod:`.conventions`) — eq. (15) read both ways (x3 = ±r3 θ3) and the two
+  senses of the generator angle, each derived, with its consequences; the modelling choices
+  the derived forms contain.
+* **plausibility** (:mod:`.plausibility`) — can bodies of the tables' masses, radii, inertias and
+  stiffnesses exist?
+* **support** (:mod:`.support`) — the claims of the abstract, introduction and conclusions
+  against what the printed model can do; what a reader needs to rerun the figures.
+
+Every finding has a **root cause** (:mod:`.causes`: a table from each cause to the checks
+whose findings follow from it, with each finding's severity); duplicates are folded into their
+parents, checks that pass are set apart, and the causes are ranked by consequence.
+
 The checks share a :class:`Context` (:mod:`.context`). :func:`run_audit` (:mod:`.run`) returns
-the findings; :func:`write_reports` (:mod:`.report`) writes ``AUDIT.md`` and ``audit.json``
+the findings, :func:`audit_result` also the passed checks and the ranked causes;
+:func:`write_reports` (:mod:`.report`) writes ``AUDIT.md`` and ``audit.json``
 deterministically.
 """
 
+from .causes import CAUSES, FOLD, RootCause
 from .compare import Cmp, classify
 from .context import Context
 from .context import build_context as _context  # noqa: F401 (the tests use it)
-from .finding import KINDS, SEVERITIES, Finding
+from .finding import KINDS, SEVERITIES, VERIFIED, Finding
 from .formatting import num, plain
 from .forms import Row, assign_coordinates, lagrange_rows, printed_row, procedure_rows
 from .physics import steady_power_flow
 from .report import audit_markdown, findings_json, write_reports
-from .run import _audit, run_audit  # noqa: F401 (_audit: its cache_clear, for the tests)
+from .run import AuditResult, _audit, audit_result, run_audit  # noqa: F401 (_audit: cache_clear)
 from .system import printed_model_symbols
 
 __all__ = [
-    "KINDS", "SEVERITIES", "Cmp", "Context", "Finding", "Row", "assign_coordinates",
+    "CAUSES", "FOLD", "KINDS", "SEVERITIES", "VERIFIED", "AuditResult", "Cmp", "Context",
+    "Finding", "RootCause", "Row", "assign_coordinates", "audit_result",
     "audit_markdown", "classify", "findings_json", "lagrange_rows", "num", "plain",
     "printed_model_symbols", "printed_row", "procedure_rows", "run_audit", "steady_power_flow",
     "write_reports",

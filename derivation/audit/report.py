@@ -1,5 +1,5 @@
-"""The reports: ``AUDIT.md`` (summary, method, one section per finding) and ``audit.json``,
-both deterministic."""
+"""The reports: ``AUDIT.md`` (root causes, conventions, summary, method, one section per
+finding) and ``audit.json``, both deterministic."""
 
 from __future__ import annotations
 
@@ -7,7 +7,10 @@ import json
 from collections.abc import Iterable
 from pathlib import Path
 
-from .finding import SEVERITIES, Finding
+from . import causes as cz
+from .conventions import GEAR4_READING, READINGS, choices_of, choices_table
+from .finding import SEVERITIES, SEVERITY_MEANING, VERIFIED, Finding
+from .run import AuditResult
 
 
 def findings_json(findings: Iterable[Finding]) -> str:
@@ -36,18 +39,24 @@ force $K_m(t) f(u) + C_m h(u)\\dot u$) becomes one symbol $F$, the loads are the
 $T_m(t)$, and each equation reads $J\\,\\ddot q = \\sum_a N_a\\,a$ over the atoms $a$ (states,
 $F$, $T_t$, $T_m$). $J$ is the effective inertia (for eqs. 16–19 the common denominator of the
 printed coefficients) and $[a]$ denotes the coefficient $N_a$. Each mesh coefficient is split into
-its β-free factor and its helix factor. Eq. (7)'s sign convention is binding (docs/ARCHITECTURE.md).
+its β-free factor and its helix factor. Eq. (7)'s sign convention is kept (docs/ARCHITECTURE.md);
+where a result depends on a convention, both are derived (section *Conventions*).
 
 Every sum of every printed equation is also checked for dimensional homogeneity
 (`derivation/dimensions.py`, SI dimensions from `sympy.physics.units`, angles dimensionless),
 with $f'(u)$ read both as the derivative $df/du$ and as the rate $d f(u)/dt$. Physics checks
 (steady power flow, rigid-body mode, the constraint's effect on the bearings, symmetry of the
-mesh stiffness) and consistency checks of the text, glossary, tables and captions complete the
-audit. Every finding below is produced by a check that runs on the transcription; the tests
-perturb the transcription and see findings appear and disappear.
+mesh stiffness, the plausibility of the tables' values) and consistency checks of the text,
+glossary, tables and captions (including the claims of the abstract, introduction and
+conclusions, and what a reader needs to rerun the figures) complete the audit. Every finding
+below is produced by a check that runs on the transcription; the tests perturb the
+transcription and see findings appear and disappear.
 
-The *switch* column names the `gear4-paper` switch (`err_*`, 1 = as printed, 0 = repaired) whose
-repair removes the finding; `gear4-paper` with every switch at 0 is `gear4`.
+Each finding belongs to one root cause (`derivation/audit/causes.py`: a table from each cause to
+the checks whose findings follow from it, and the severity of each). A finding that only
+restates another one is folded into it as evidence (`folded` in `audit.json`). The *switch*
+column names the `gear4-paper` switch (`err_*`, 1 = as printed, 0 = repaired) whose repair
+removes the finding; `gear4-paper` with every switch at 0 is `gear4`.
 """
 
 
@@ -59,30 +68,101 @@ def _md_escape(s: str) -> str:
     return s.replace("|", r"\|")
 
 
-def audit_markdown(findings: list[Finding]) -> str:
-    """AUDIT.md: summary table, method, one section per finding (deterministic)."""
+def _causes_section(ranked: list[cz.RankedCause]) -> list[str]:
+    out = ["## Root causes", "",
+           "Ranked by consequence: what invalidates the model, then what changes results, then "
+           "what is inconsistent or ambiguous, then notation (a cause is as severe as its most "
+           "severe finding).", "",
+           "| rank | root cause | severity | what is wrong | why it matters | findings |",
+           "|---|---|---|---|---|---|"]
+    for r in ranked:
+        c = r.cause
+        out.append(f"| {r.rank} | **{_md_escape(c.title)}** (`{c.id}`) | "
+                   f"{SEVERITY_MEANING[r.severity]} | {_md_escape(c.what)} | "
+                   f"{_md_escape(c.why)} | "
+                   + ", ".join(f"[`{i}`](#{i})" for i in r.findings) + " |")
+    return out + [""]
+
+
+def _conventions_section(ids: set[str]) -> list[str]:
+    out = ["## Conventions: choices, shown both ways", ""]
+    links = [f"[`{i}`](#{i})" for i in ("eq15-eq18-reading", "generator-sign-convention")
+             if i in ids]
+    if links:
+        out += ["Two of the printed equations' contradictions are conventions, not errors of "
+                "one equation: each reading is derived and its consequences computed in "
+                + " and ".join(links) + ".", ""]
+    out += [f"- **Eq. (15)**: gearsym's `gear4` uses the `{GEAR4_READING}` reading, "
+            f"{READINGS[GEAR4_READING]}: eqs. (14)–(15) are the paper's stated assumption, so "
+            "the equation derived from them (18) is the one checked. The other reading is the "
+            "option `constraint="
+            + next(k for k in READINGS if k != GEAR4_READING) + "` of `gear4`; "
+            "`gear4-torsional` (x2 = x3 = 0) needs neither.",
+            "- **Generator torque**: gearsym keeps eq. (7)'s angle convention (θ3, θ4 run "
+            "negative) and therefore +T_m on θ4, as eq. (19).",
+            "", "Modelling choices that the *derived* forms below contain (not forced by the "
+            "derivation; each derived form names those it contains):", "", choices_table(), ""]
+    return out
+
+
+def _verified_section(verified: list[Finding]) -> list[str]:
+    if not verified:
+        return []
+    out = ["### Checks that pass (not findings)", ""]
+    for f in verified:
+        out += [f'<a id="{f.id}"></a>', f"#### `{f.id}` — {f.title}", "",
+                f"*{_where_label(f.equation)} · {f.kind}*", ""]
+        if f.evidence:
+            out += [f.evidence, ""]
+        if f.consequence:
+            out += [f.consequence, ""]
+    return out
+
+
+def audit_markdown(result: AuditResult | list[Finding]) -> str:
+    """AUDIT.md: root causes, conventions, summary, method, one section per finding."""
+    if isinstance(result, AuditResult):
+        findings, verified = list(result.findings), list(result.verified)
+        ranked = list(result.causes)
+    else:
+        findings = [f for f in result if f.severity != VERIFIED]
+        verified = [f for f in result if f.severity == VERIFIED]
+        ranked = cz.rank(findings)
     n = {s: sum(1 for f in findings if f.severity == s) for s in SEVERITIES}
+    folded = sum(len(f.folded) for f in findings)
     out = ["# Audit of the printed equations", "",
            "Arreyndip, Dikande, Joseph, *Nonlinear Multi-Frequency Dynamics of Wind Turbine "
            "Components with a Single-Mesh Helical Gear Train*, Math. Comput. Appl. 23(1):12, 2018.",
            "",
            "Generated by `gearsym derive` from `derivation/audit/`; do not edit. "
-           f"{len(findings)} findings: {n['error']} errors, {n['warning']} warnings, "
-           f"{n['info']} notes.", "",
-           "## Summary", "",
-           "| id | eq. | kind | severity | switch | finding |", "|---|---|---|---|---|---|"]
+           f"{len(ranked)} root causes, {len(findings)} findings ("
+           + ", ".join(f"{n[s]} {SEVERITY_MEANING[s]}" for s in SEVERITIES)
+           + f"; {folded} restating findings folded into their parents), {len(verified)} "
+           "checks that pass.", ""]
+    out += _causes_section(ranked)
+    out += _conventions_section({f.id for f in findings})
+    cause_rank = {r.cause.id: r.rank for r in ranked}
+    out += ["## Summary", "",
+            "| id | eq. | root cause | severity | switch | finding |", "|---|---|---|---|---|---|"]
     for f in findings:
-        out.append(f"| [`{f.id}`](#{f.id}) | {_md_escape(f.equation)} | {f.kind} | {f.severity} | "
+        out.append(f"| [`{f.id}`](#{f.id}) | {_md_escape(f.equation)} | "
+                   f"{cause_rank.get(f.root_cause, '')} `{f.root_cause}` | {f.severity} | "
                    f"{'`' + f.switch + '`' if f.switch else ''} | {_md_escape(f.title)} |")
-    out += ["", _METHOD, "## Findings", ""]
+    legend = "; ".join(f"`{s}`: {SEVERITY_MEANING[s]}" for s in SEVERITIES)
+    out += ["", _METHOD, f"Severities (the field `severity`): {legend}.", ""]
+    out += _verified_section(verified)
+    out += ["## Findings", ""]
     for f in findings:
         out += [f'<a id="{f.id}"></a>', f"### `{f.id}` — {f.title}", "",
-                f"*{_where_label(f.equation)} · {f.kind} · {f.severity}"
-                + (f" · switch `{f.switch}`" if f.switch else "") + "*", ""]
+                f"*{_where_label(f.equation)} · {f.kind} · {f.severity} · root cause "
+                f"`{f.root_cause}`" + (f" · switch `{f.switch}`" if f.switch else "") + "*", ""]
         if f.printed:
             out += ["**Printed**", "", f"$$\n{f.printed}\n$$", ""]
         if f.derived:
-            out += ["**Derived**", "", f"$$\n{f.derived}\n$$", ""]
+            ch = choices_of(f)
+            out += ["**Derived**" + (" (modelling choices in this form: "
+                                     + ", ".join(f"`{c}`" for c in ch) + ")" if ch else ""),
+                    "", f"$$\n{f.derived}\n$$", ""]
         if f.evidence:
             out += ["**Evidence**", "", f.evidence, ""]
         if f.consequence:
@@ -90,11 +170,12 @@ def audit_markdown(findings: list[Finding]) -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
-def write_reports(findings: list[Finding], outdir: str | Path) -> list[Path]:
+def write_reports(result: AuditResult | list[Finding], outdir: str | Path) -> list[Path]:
     """Write ``AUDIT.md`` and ``audit.json`` into ``outdir``; return the paths written."""
     d = Path(outdir)
     d.mkdir(parents=True, exist_ok=True)
     md, js = d / "AUDIT.md", d / "audit.json"
-    md.write_text(audit_markdown(list(findings)), encoding="utf-8")
+    findings = result.findings if isinstance(result, AuditResult) else result
+    md.write_text(audit_markdown(result), encoding="utf-8")
     js.write_text(findings_json(findings), encoding="utf-8")
     return [md, js]
