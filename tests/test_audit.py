@@ -91,8 +91,14 @@ def printed() -> dict[str, A.Finding]:
     return {f.id: f for f in A.run_audit()}
 
 
+@pytest.fixture(scope="module")
+def every_id() -> set[str]:
+    """Findings, the duplicates folded into them and the checks that pass."""
+    return A.audit_result().all_ids()
+
+
 def ids(tr: pp.Transcription) -> set[str]:
-    return {f.id for f in A.run_audit(tr, link_switches=False)}
+    return A.audit_result(tr, link_switches=False).all_ids()
 
 
 REQUIRED = {
@@ -109,8 +115,8 @@ REQUIRED = {
 }
 
 
-def test_required_findings(printed: dict[str, A.Finding]) -> None:
-    assert REQUIRED <= set(printed), sorted(REQUIRED - set(printed))
+def test_required_findings(every_id: set[str]) -> None:
+    assert REQUIRED <= every_id, sorted(REQUIRED - every_id)
 
 
 def test_finding_fields(printed: dict[str, A.Finding]) -> None:
@@ -118,9 +124,11 @@ def test_finding_fields(printed: dict[str, A.Finding]) -> None:
         assert f.kind in A.KINDS and f.severity in A.SEVERITIES
         assert f.title and f.evidence and f.consequence and f.equation, f.id
         assert f.id == f.id.strip() and " " not in f.id
-    assert printed["captions-tables"].severity == "info"
+    verified = {f.id: f for f in A.audit_result().verified}
+    assert verified["captions-tables"].severity == A.VERIFIED
+    assert "captions-tables" not in printed  # a check that passed is not a finding
     assert printed["effective-inertia"].kind == "symbolic"
-    assert printed["dim-i3-m3r3"].kind == "dimension"
+    assert "dim-i3-m3r3" in printed["effective-inertia"].folded  # the dimension finding
     assert printed["eq11-generator-torque"].kind == "physics"
     assert printed["meaning-x2"].kind == "consistency"
 
@@ -131,9 +139,10 @@ def test_every_repair_removes_its_finding(printed: dict[str, A.Finding]) -> None
         assert printed[r.id].switch == r.switch
     r = pp.REPAIRS[0]  # and once explicitly
     assert r.id not in ids(r.apply(TR, sp.Integer(0)))
-    # dimension findings are linked by the same computation
-    assert printed["dim-i3-m3r3"].switch == "err_mr"
-    assert printed["dim-k3r3-kh"].switch == "err_kr"
+    # the folded dimension findings go with their parent's repair
+    by = {rep.switch: rep for rep in pp.REPAIRS}
+    assert not {"dim-i3-m3r3", "dim-i2-m2r2"} & ids(by["err_mr"].apply(TR, sp.Integer(0)))
+    assert "dim-k3r3-kh" not in ids(by["err_kr"].apply(TR, sp.Integer(0)))
     assert printed["eq18-mesh-nonconservative"].switch == "err_helix18"
     assert printed["axial-mesh-radius"].switch is None  # eqs. 12-13 are not in gear4-paper
 
@@ -248,13 +257,13 @@ PERTURBATIONS = {
         set(), {"effective-inertia", "dim-i2-m2r2", "dim-i3-m3r3"}),
     "eq18: cos − sin": (_eq("18", lambda r: r.xreplace({sp.cos(b) + sp.sin(b):
                                                         sp.cos(b) - sp.sin(b)})),
-                        set(), {"eq18-helix", "eq18-mesh-nonconservative"}),
+                        set(), {"eq18-helix", "eq18-mesh-nonconservative", "eq15-eq18-reading"}),
     "eq19: theta4_ddot": (_eq("19", lambda r: r, lhs=S["theta4_ddot"]), set(), {"eq19-lhs"}),
     "eq19: D_g theta4_dot": (_eq("19", lambda r: r.xreplace({S["theta1_dot"]: S["theta4_dot"]})),
                              set(), {"eq19-ground-damping"}),
     "eq11: D_g and +T_m": (_eq("11", lambda r: r.xreplace({p["D_t"]: p["D_g"]}) + 2 * pp.T_m(t)),
                            set(), {"eq11-ground-damping", "eq11-generator-torque",
-                                   "where-eq8-11"}),
+                                   "where-eq8-11", "generator-sign-convention"}),
     "eqs 12-13 without r": (
         lambda tr: _eq("13", lambda r: r - p["r3"] * G * sp.sin(b) + G * sp.sin(b))(
             _eq("12", lambda r: r + p["r2"] * G * sp.sin(b) - G * sp.sin(b))(tr)),
@@ -273,9 +282,9 @@ PERTURBATIONS = {
 
 
 @pytest.mark.parametrize("name", list(PERTURBATIONS))
-def test_perturbation(name: str, printed: dict[str, A.Finding]) -> None:
+def test_perturbation(name: str, every_id: set[str]) -> None:
     change, appear, disappear = PERTURBATIONS[name]
-    base = set(printed)
+    base = set(every_id)
     assert not appear & base and disappear <= base
     after = ids(change(TR))
     assert appear <= after, sorted(appear - after)
@@ -287,7 +296,8 @@ def test_perturbation(name: str, printed: dict[str, A.Finding]) -> None:
 def test_given_value_leaves_the_never_given_list() -> None:
     tr = TR.with_changes(tables=(*TR.tables, pp.TableEntry("Table 1", "Damping", "K_0",
                                                            sp.Float(1.0))))
-    (f,) = [x for x in A.run_audit(tr, link_switches=False) if x.id == "used-never-given"]
+    (f,) = [x for x in A.run_audit(tr, link_switches=False) if x.id == "rerun-missing"]
+    assert "used-never-given" in f.folded  # folded into what a reader needs to rerun
     assert "`K_0`" not in f.evidence and "`sigma`" in f.evidence
 
 
@@ -296,14 +306,14 @@ def test_given_value_leaves_the_never_given_list() -> None:
 # ---------------------------------------------------------------------------------------------
 def test_reports_are_deterministic(tmp_path, printed: dict[str, A.Finding]) -> None:
     findings = A.run_audit()
-    a = A.write_reports(findings, tmp_path / "a")
+    a = A.write_reports(A.audit_result(), tmp_path / "a")
     A._audit.cache_clear()  # recompute
-    b_ = A.write_reports(A.run_audit(), tmp_path / "b")
+    b_ = A.write_reports(A.audit_result(), tmp_path / "b")
     for x, y in zip(a, b_, strict=True):
         assert x.read_bytes() == y.read_bytes()
     data = json.loads((tmp_path / "a" / "audit.json").read_text())
     keys = {"id", "equation", "kind", "severity", "title", "printed", "derived", "evidence",
-            "consequence", "switch"}
+            "consequence", "switch", "root_cause", "folded"}
     assert [d["id"] for d in data] == [f.id for f in findings]
     assert all(set(d) == keys for d in data)
     md = (tmp_path / "a" / "AUDIT.md").read_text()
@@ -323,9 +333,10 @@ def test_cli(capsys: pytest.CaptureFixture[str]) -> None:
     assert cmd.run(_cli()) == 0
     out = capsys.readouterr().out
     assert "eq18-helix" in out and "err_helix18" in out
-    assert cmd.run(_cli("--json", "--severity", "error")) == 0
+    assert cmd.run(_cli("--json", "--severity", "invalidates")) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data and all(d["severity"] == "error" for d in data)
+    assert data and all(d["severity"] == "invalidates" for d in data)
+    assert {d["id"] for d in data} == {"constraint-bearing-springs", "rigid-body-mode"}
     assert cmd.run(_cli("--show", "eq18-helix")) == 0
     assert "consequence:" in capsys.readouterr().out
     with pytest.raises(InputError, match="eq18-helix"):

@@ -217,7 +217,7 @@ def generator_sign_findings(ctx: Context) -> list[Finding]:
     cv = sense_conventions(ctx)
     tm11 = printed_row(ctx.tr, "11").N.get("T_m", sp.Integer(0))
     tm19 = printed_row(ctx.tr, "19", ctx.assign["19"][0]).acc().get("T_m", sp.Integer(0))
-    if same(sp.sign(tm11), sp.sign(tm19)):
+    if ctx.v(tm11) * ctx.v(tm19) > 0:  # the same sign: nothing to choose
         return []
     vals = ctx.values["Table 1"]
     lines = ["| convention | steady θ̇4/θ̇1 | T_m on θ4 that absorbs power (Lagrange) | printed "

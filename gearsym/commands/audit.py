@@ -16,7 +16,8 @@ import textwrap
 
 from ..errors import InputError
 
-_SEVERITIES = ("error", "warning", "info")
+#: the audit's severities, most consequential first (derivation/audit/finding.py)
+_SEVERITIES = ("invalidates", "changes-results", "inconsistent", "notation")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,6 +40,7 @@ def _full(f: object) -> str:
     d = f.to_dict()  # type: ignore[attr-defined]
     out = [f"{d['id']} — {d['title']}",
            f"equation: {d['equation']}   kind: {d['kind']}   severity: {d['severity']}"
+           f"   root cause: {d['root_cause']}"
            + (f"   switch: {d['switch']}" if d["switch"] else "")]
     for key in ("printed", "derived", "evidence", "consequence"):
         if d[key]:
@@ -70,12 +72,13 @@ def run(args: argparse.Namespace) -> int:
     if args.show is not None:
         print(_full(findings[0]))
         return 0
-    rows = [["id", "eq.", "severity", "switch", "finding"]]
-    rows += [[f.id, f.equation, f.severity, f.switch or "", f.title] for f in findings]
+    rows = [["id", "eq.", "severity", "root cause", "switch", "finding"]]
+    rows += [[f.id, f.equation, f.severity, f.root_cause, f.switch or "", f.title]
+             for f in findings]
     counts = {s: sum(1 for f in findings if f.severity == s) for s in _SEVERITIES}
     print(_table(rows))
-    print(f"\n{len(findings)} findings ({counts['error']} errors, {counts['warning']} warnings, "
-          f"{counts['info']} notes); 'gearsym audit --show ID' prints one in full.")
+    print(f"\n{len(findings)} findings (" + ", ".join(f"{counts[s]} {s}" for s in _SEVERITIES)
+          + "); 'gearsym audit --show ID' prints one in full.")
     return 0
 
 
