@@ -212,6 +212,16 @@ def sense_conventions(ctx: Context) -> list[SenseConvention]:
     return out
 
 
+_SIGN_ATOMS = ("u", "F", "T_m")
+
+
+def _sign_agree(c: SenseConvention) -> list[str]:
+    """Printed equations whose sign-carrying terms (u, F, T_m) agree with convention ``c``."""
+    labs = ["7", "10", "11", "19"]
+    bad = {lab for lab, atom in c.disagree if atom in _SIGN_ATOMS}
+    return [lab for lab in labs if lab not in bad]
+
+
 def generator_sign_findings(ctx: Context) -> list[Finding]:
     """The sign of T_m on θ4 in both angle conventions (which printed equations agree)."""
     cv = sense_conventions(ctx)
@@ -240,8 +250,11 @@ def generator_sign_findings(ctx: Context) -> list[Finding]:
         r"\text{Lagrange, eq. 7's convention: } " + L(eq7.tm_coefficient) + r"\,T_m",
         "Lagrange's gear6 (eqs. 7–13) and gear4 (eq. 19) written in both conventions (the "
         "second by θ3 → −θ3', θ4 → −θ4'), compared with the printed equations term by term:\n\n"
-        + "\n".join(lines) + "\n\nIn either convention the generator absorbs power; the printed "
-        "set mixes them: eqs. (7), (10), (19) use θ1's sense, eq. (11)'s −T_m the generator's own.",
+        + "\n".join(lines) + "\n\nIn either convention the generator absorbs power. The printed "
+        "set mixes them: the sign-carrying terms (u, F, T_m) of "
+        + "; ".join(f"eq{'s' if len(v) > 1 else ''}. ({', '.join(v)}) follow "
+                    f"{c.description}" for c, v in
+                    ((c, _sign_agree(c)) for c in cv) if v) + ".",
         "gearsym keeps eq. (7)'s convention (it fixes the mesh deflection, the one equation every "
         "other one is derived from) and therefore +T_m on θ4 (`Drivetrain.generator_sign = +1`, "
         "eq. 19): with eq. (11)'s −T_m in that convention the generator motors "

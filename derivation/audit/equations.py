@@ -246,7 +246,8 @@ def _helix_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
         f"At β = π/6 (Table 1): printed {num(a1)} vs {num(a2)} — the mesh torque on gear wheel 2 "
         f"is {num(a1 / a2)}× too large. The printed mesh torque is no longer the virtual work of "
         "one mesh force, so the mesh stiffness matrix becomes non-symmetric (see "
-        "`eq18-mesh-nonconservative`).")
+        "`eq18-mesh-nonconservative`). This holds for eq. (15) as printed; with x3 = −r3 θ3 "
+        "this factor is right and eq. (15) is the misprint (`eq15-eq18-reading`).")
 
 
 def _ground_damping_finding(ctx: Context, gid: str, cs: list[Cmp]) -> Finding:
