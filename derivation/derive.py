@@ -3,7 +3,9 @@
 ``build_artifacts()`` returns every generated file as bytes (file name → content): per model
 ``<prefix>.h``, ``<prefix>.c``, ``<prefix>.casadi``; ``AUDIT.md`` and ``audit.json``; and
 ``manifest.json`` (names, orders, options, hashes of the derivation sources and of every
-artifact, and the versions of the generators). ``write`` puts them in a directory and removes
+artifact, the versions of the generators, the C ABI of every variant (``c_abi``), the model
+option schema (``options``) and the units of every state, parameter and output
+(``signals``)). ``write`` puts them in a directory and removes
 stale generated files; ``check`` compares without writing and lists what differs.
 
 Determinism: no timestamps, sorted keys, canonical CSE order, and the command line runs this
@@ -22,6 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from .physics import Options, option_schema
+from .symbols import COORDS6
 
 SOURCE_DIR = Path(__file__).resolve().parent
 MANAGED_SUFFIXES = (".c", ".h", ".casadi", ".json", ".md")
@@ -73,10 +76,11 @@ def _model_job(args: tuple[str, dict[str, str]]) -> tuple[str, dict, dict[str, b
     versions = _versions()
     stamp = _stamp(_combined(source_hashes()), versions)
     outputs = list(lo.outputs)
-    units = {n: symbols.unit_string(symbols.DIMENSION[n]) for n in symbols.ALL_PARAMS}
-    desc = dict(symbols.DESCRIPTION)
+    # engineering units ("N m/rad"), printed once, and the descriptions without them
+    units = {n: u["unit"] for n, u in symbols.signal_table(spec.state_names, spec.param_names,
+                                                           outputs).items()}
+    desc = {n: symbols.plain_description(n) for n in symbols.ALL_PARAMS}
     for s in spec.switches:
-        units[s.name] = "1"
         desc[s.name] = f"switch: 1 = as printed, 0 = repaired ({s.description})"
     header, source = cgen.generate(lo, stamp, units, desc, outputs)
     files = {
@@ -165,11 +169,16 @@ def build_artifacts(parallel: int | None = None,
         "sources": source_hashes(),
         "sources_sha256": _combined(source_hashes()),
         "parameters": symbols.parameter_table(),
-        "options": option_schema(),
         "variants": dict(sorted(variants.items())),
         "default_models": {v: v for v in VARIANTS},
         "audit": {k: hashlib.sha256(v).hexdigest() for k, v in sorted(audit_files.items())},
         "c_abi": cgen.abi.manifest_table(),
+        "options": option_schema(),
+        "signals": symbols.signal_table(
+            list(COORDS6.state_names),
+            list(symbols.ALL_PARAMS) + sorted({s["name"] for e in variants.values()
+                                               for s in e["switches"]}),
+            list(symbols.OUTPUT_UNIT)),
     }
     files["manifest.json"] = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode()
     return dict(sorted(files.items()))

@@ -46,7 +46,7 @@ OPTION_SCHEMA: dict[str, tuple[tuple[str, ...], str]] = {
     "mesh_damping": (MESH_DAMPING, "mesh damping force: gated = C_m d/dt f(u) = C_m h(u) u_dot, "
                      "zero inside the backlash (the paper's C_m f'(u)); always = C_m u_dot"),
     "backlash": (BACKLASH, "backlash dead zone f(u) of eq. (6): exact = piecewise; smooth = "
-                 "smoothed with width epsilon"),
+                 "smoothed with width epsilon (for gradient-based optimisation)"),
     "generator": (GENERATOR, "generator back-EMF torque ripple: time = T_j sin(w_j t) as "
                   "printed in eq. (5); position = T_j sin(w_j theta4), as the text describes it"),
     "turbine": (TURBINE, "turbine torque: constant = T_1 + T_0 sin(2 pi f_i t) (eq. 3); aero = "
@@ -71,6 +71,8 @@ def option_schema() -> dict[str, dict]:
 @dataclass(frozen=True)
 class Options:
     """Model options of the derivation (the defaults are the paper's reading).
+
+    One field per key of :data:`OPTION_SCHEMA`, whose default is the first value there.
 
     mesh_damping
         ``gated``: the mesh damping force is ``C_m d/dt f(u) = C_m h(u) u̇`` (zero inside the

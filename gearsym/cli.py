@@ -35,6 +35,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
               "compare the paper's printed equations with Lagrange's equations"),
     "simulate": ("gearsym.commands.simulate", "integrate a model in time and save the run"),
     "spectrum": ("gearsym.commands.spectrum", "frequency spectrum (FFT) of a simulated run"),
+    "fatigue": ("gearsym.commands.fatigue",
+                "rainflow cycles and damage-equivalent load of a simulated run"),
     "reproduce": ("gearsym.commands.reproduce", "re-create the paper's figures"),
     "linearize": ("gearsym.commands.linearize",
                   "linearize a model about an operating point (A, B, C, D)"),
@@ -43,6 +45,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "campbell": ("gearsym.commands.campbell", "Campbell diagram: modes over a swept parameter"),
     "frf": ("gearsym.commands.frf", "frequency response functions of the linearized model"),
     "floquet": ("gearsym.commands.floquet", "Floquet stability of the time-varying mesh"),
+    "sweep": ("gearsym.commands.sweep",
+              "metrics over a parameter grid or sample, on Dask, checkpointed"),
     "bench": ("gearsym.commands.bench", "benchmark the model backends"),
 }
 
@@ -51,7 +55,7 @@ PROG = "gearsym"
 #: verbs that write files (``--out``/``--plot``) or can be asked for more than fits: they
 #: take ``--force``
 WRITERS = ("simulate", "spectrum", "reproduce", "modes", "mac", "campbell", "frf", "floquet",
-           "bench")
+           "sweep", "bench")
 
 
 class UsageError(Exception):
