@@ -141,3 +141,29 @@ def test_options_that_do_not_apply_are_refused():
         build_spec("gear6", Options(constraint="mirrored"))
     with pytest.raises(ValueError, match="does not apply to gear4-paper"):
         build_spec("gear4-paper", Options(mesh="rotation"))
+
+
+@pytest.mark.parametrize("variant", ["gear4-torsional", "gear6"])
+def test_rotating_mesh_energy_balance(variant, table1):
+    """dE/dt along the flow (central difference) = P_ext − P_diss + P_explicit: the work of the
+    rotation-dependent stiffness is in P_explicit (the mesh force is not a potential force)."""
+    m = gearsym.load_model(variant, options={"mesh": "rotation"})
+    p = m.pack(table1.replace(K_0=4e3, e_0=5e-3, z2=7.0))
+    iy = {n: i for i, n in enumerate(m.output_names)}
+    rng = np.random.default_rng(11)
+    n = m.nx // 2
+
+    def energy(t, x):
+        y = m.out(t, x, p)
+        return y[iy["E_kin"]] + y[iy["E_pot"]]
+
+    for _ in range(10):
+        x = rng.normal(size=m.nx) * 0.05
+        x[1] = rng.uniform(0.05, 1.0)  # θ2 large enough for drive-side contact
+        x[n + 1] = rng.uniform(0.5, 2.0)
+        t, h = rng.uniform(0.0, 10.0), 1e-6
+        f = m.rhs(t, x, p)
+        de = (energy(t + h, x + h * f) - energy(t - h, x - h * f)) / (2 * h)
+        y = m.out(t, x, p)
+        power = y[iy["P_ext"]] - y[iy["P_diss"]] + y[iy["P_explicit"]]
+        assert de == pytest.approx(power, rel=1e-5, abs=1e-6 * (1 + abs(power)))
