@@ -279,14 +279,14 @@ class Choice:
 CHOICES: tuple[Choice, ...] = (
     Choice("generator-sign", "+T_m on θ4 (eq. 19)", "−T_m (eq. 11) with θ3, θ4 in their own sense",
            "follows from eq. (7)'s convention (see `generator-sign-convention`)",
-           lambda f: "T_{m}" in f.derived or "T_m" in f.derived),
+           lambda f: f.root_cause == "generator-torque-sign"),
     Choice("transmission-error-sign", "u = … − e(t)", "u = … + e(t)",
            "the paper never uses e(t); its sign only shifts the phase of a harmonic input",
            lambda f: "e_{0}" in f.derived),
     Choice("mesh-damping", "C_m h(u) u̇ (gated: zero in the backlash)", "C_m u̇ (option "
            "mesh_damping='always')", "the paper's C_m f'(u) is homogeneous only as a rate "
-           "(`dim-mesh-fprime`); gated is its literal reading", lambda f: r"h{\left(" in f.derived
-           or "\\dot{u}" in f.derived),
+           "(`dim-mesh-fprime`); gated is its literal reading",
+           lambda f: f.id == "dim-mesh-fprime" or r"h{\left(" in f.derived),
     Choice("frequencies-in-hz", "sin(2π f t), every f_* in Hz", "sin(w t), w in rad/s",
            "eqs. (1), (3) print 2π f, eqs. (2), (5) print w t; the text gives 'Hz'",
            lambda f: r"2 \pi f" in f.derived),

@@ -79,7 +79,7 @@ def _backlash(ctx: Context) -> tuple[bool, str]:
     given = [tab for tab in ("Table 1", "Table 2") if "sigma" in ctx.tr.binding_values(tab)]
     given += [f.figure for f in ctx.tr.figures if ctx.tr.name_map.get(f.name, f.name) == "sigma"]
     return bool(given), ("a value of the backlash σ (tables, captions, text): "
-                         + (", ".join(given) if given else "none (`used-never-given`): no "
+                         + (", ".join(given) if given else "none (`rerun-missing`): no "
                             "separation can be located"))
 
 
@@ -171,6 +171,6 @@ def rerun_findings(ctx: Context) -> list[Finding]:
         "| setting | where it belongs | the paper says |\n|---|---|---|\n" + "\n".join(lines)
         + "\n\nThe parameter values that are used and never given are listed under "
         "`used-never-given` (folded in below).",
-        "gearsym's reproduction has to choose every one of these (its parameter sets mark the "
-        "values 'assumed'; the reproduction states its step, duration, initial state, transient "
-        "and window): a figure of the paper can be compared only qualitatively.")]
+        "A reproduction has to choose every one of these (gearsym's parameter sets mark the "
+        "values they choose 'assumed'): a figure of the paper can be compared with a rerun only "
+        "qualitatively.")]
