@@ -75,6 +75,9 @@ def test_reading_consequences(ctx: A.Context) -> None:
     assert prt.singular == (sp.pi / 4,) and mir.singular == ()
     assert prt.printed_mesh_asym != 0 and mir.printed_mesh_asym == 0  # conservative if mirrored
     assert ("18", "F") in prt.disagree and ("18", "F") not in mir.disagree
+    # rolling (u̇ = 0): ẋ3/ẋ2 = (x3/θ3)(θ̇3/θ̇2)/(x2/θ2): −(c + s)/(c − s) as printed, +1 mirrored
+    assert _zero(prt.axial_ratio + (sp.cos(b) + sp.sin(b)) / (sp.cos(b) - sp.sin(b)))
+    assert mir.axial_ratio == 1
     f = {x.id: x for x in A.run_audit()}["eq15-eq18-reading"]
     assert f.root_cause == "helix-sign-convention"
     assert "-18.66" in f.evidence and "| -5 |" in f.evidence  # 5·1.366/0.366 and r2/r3 = 5

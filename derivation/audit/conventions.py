@@ -47,6 +47,7 @@ class Reading:
     printed_mesh_asym: sp.Expr  # K23 − K32 of the printed eqs. 17-18 mesh stiffness
     disagree: tuple[tuple[str, str], ...]  # (printed eq., atom) that differ from Lagrange
     helix18: sp.Expr  # Lagrange's helix factor of the θ3 mesh term
+    axial_ratio: sp.Expr  # ẋ3/ẋ2 in rolling (u̇ = 0): > 0 the wheels move axially in one sense
 
 
 @functools.lru_cache(maxsize=4)
@@ -82,7 +83,9 @@ def reading_consequences(ctx: Context, reading: str) -> Reading:
             if not c.agrees:
                 dis.append((lab, c.atom))
     _, h18 = helix_split(rows["theta3"].acc().get("F", sp.Integer(0)))
-    return Reading(reading, u, ratio, sing, asym, tuple(dis), h18)
+    s3 = 1 if reading == "printed" else -1  # x3 = s3 r3 θ3 (x2 = r2 θ2)
+    axial = sp.factor(s3 * P["r3"] * ratio / P["r2"])
+    return Reading(reading, u, ratio, sing, asym, tuple(dis), h18, axial)
 
 
 def _disagree_text(r: Reading) -> str:
@@ -131,11 +134,15 @@ def eq15_reading_findings(ctx: Context) -> list[Finding]:
             for k, r in rs.items()) + r"\end{aligned}",
         "gear4 derived under each reading of eq. (15) (`lagrange.gear4(Options(constraint=…))`), "
         "eq. (7)'s sign convention kept:\n\n" + "\n".join(lines) + "\n\n"
-        f"Under `printed` the wheels move axially in opposite senses (x3 = r3 θ3 with "
-        f"θ̇3/θ̇2 < 0) and eq. (18) is the printed error; under `{other[0]}` they move in the same "
-        f"sense, eq. (18)'s helix factor {'equals' if ok else 'differs from'} Lagrange's, and "
-        "eq. (15) is the printed error. Eq. (11)'s −T_m (the generator angle counted in its own "
-        "sense, see `generator-sign-convention`) points the same way as the mirrored reading.",
+        + " ".join(
+            f"Under `{k}` the wheels move axially in "
+            + ("the same sense" if ctx.v(r.axial_ratio) > 0 else "opposite senses")
+            + f" (ẋ3/ẋ2 = ${L(r.axial_ratio)}$ = {num(ctx.v(r.axial_ratio))} when they roll) and "
+            + ("eq. (18) is the printed error." if _helix_disagrees(r) else
+               f"eq. (18)'s helix factor {'equals' if ok else 'differs from'} Lagrange's: eq. "
+               "(15) is the printed error.") for k, r in rs.items())
+        + " Eq. (11)'s −T_m (the generator angle counted in its own sense, see "
+        "`generator-sign-convention`) points the same way as the mirrored reading.",
         f"gearsym's `gear4` uses the `{GEAR4_READING}` reading (`Options().constraint`): eqs. "
         "(14)–(15) are the paper's stated modelling assumption, and the audit reads an "
         "assumption as printed and an equation derived from it as the thing to check. With it "
