@@ -250,3 +250,27 @@ def test_two_processes_build_the_same_model_in_an_empty_cache(tmp_path):
 def test_huge_sweeps_and_charts_are_refused_before_work(args):
     rc, _, err = run_cli(*args)
     assert_one_line_error(rc, err, "points", "--force")
+
+
+def test_a_floquet_point_whose_orbit_leaves_contact_is_invalid_not_stable(tmp_path):
+    """gear4, Table 1 at f_m = 8 Hz (the mesh mode driven at resonance) with K_0 = 5000 N/m:
+    the periodic orbit leaves contact, so the linearisation about it says nothing."""
+    rc, out, err = run_cli("floquet", "--set", "f_m=8", "--set", "K_0=5000", "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert d["verdict"] == "invalid" and d["in_contact"] is False
+
+
+def test_failed_chart_points_keep_their_reason(tmp_path):
+    from gearsym.floquet import load_chart
+
+    out = tmp_path / "chart.npz"
+    rc, stdout, err = run_cli("floquet", "--chart", "f_m=8:16:2,K_0=200:5000:2",
+                              "--no-progress", "--json", "--out", str(out))
+    assert rc == 0, err
+    d = json.loads(stdout)
+    failed = d["failed_points"] if "failed_points" in d else d["chart"]["failed_points"]
+    reasons = {(p["f_m"], p["K_0"]): p["reason"] for p in failed}
+    assert "leaves contact" in reasons[(8.0, 5000.0)]
+    saved = load_chart(out).failed_points()
+    assert {(p["f_m"], p["K_0"]): p["reason"] for p in saved} == reasons
