@@ -17,7 +17,11 @@ def generated_dir() -> Path:
     ``$GEARSYM_GENERATED`` wins; otherwise a source checkout's ``generated/`` (editable
     install), otherwise the copy installed as the package ``gearsym.generated``.
     """
-    env = os.environ.get("GEARSYM_GENERATED")
+    return _generated_dir(os.environ.get("GEARSYM_GENERATED") or "")
+
+
+@functools.lru_cache(maxsize=8)
+def _generated_dir(env: str) -> Path:
     if env:
         return Path(env)
     here = Path(__file__).resolve().parent

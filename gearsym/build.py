@@ -143,6 +143,11 @@ def library_path(source: Path, header: Path, cc: list[str] | None = None) -> tup
     return cache_dir() / f"{source.stem}-{key}.so", fl
 
 
+#: libraries verified (or built) by this process: (source, header, compiler, flags, cache,
+#: modification times) -> library path
+_VERIFIED: dict[tuple, Path] = {}
+
+
 def _valid(lib: Path) -> bool:
     side = lib.with_suffix(".sha256")
     if not (lib.is_file() and side.is_file()):
@@ -167,8 +172,17 @@ def build(source: str | os.PathLike, header: str | os.PathLike | None = None,
     source = Path(source)
     header = Path(header) if header is not None else source.with_suffix(".h")
     cc = compiler()
+    try:  # a library built or verified by this process is not hashed again
+        memo = (str(source), str(header), tuple(cc), tuple(extra_flags()), str(cache_dir()),
+                *(os.stat(f).st_mtime_ns for f in (source, header)))
+    except OSError:
+        memo = None
+    if not force and memo in _VERIFIED and _VERIFIED[memo].is_file():
+        return _VERIFIED[memo]
     lib, fl = library_path(source, header, cc)
     if not force and _valid(lib):
+        if memo is not None:
+            _VERIFIED[memo] = lib
         return lib
     d = lib.parent
     fd, tmp = tempfile.mkstemp(prefix=f".{lib.stem}.", suffix=".so", dir=d)
@@ -192,4 +206,6 @@ def build(source: str | os.PathLike, header: str | os.PathLike | None = None,
     os.chmod(tmp, 0o700)
     os.replace(tmp, lib)
     os.replace(tmps, lib.with_suffix(".sha256"))
+    if memo is not None:
+        _VERIFIED[memo] = lib
     return lib
