@@ -27,6 +27,7 @@ import scipy.linalg
 
 import gearsym
 from gearsym import _manifest, linear
+from gearsym.errors import InputError
 from gearsym.mac import mac_matrix
 
 
@@ -377,3 +378,30 @@ def test_cli_bad_sweep_is_one_line_error():
     assert proc.stderr.count("\n") == 1 and "NAME=START:STOP:N" in proc.stderr
     proc = _cli("campbell", "--sweep", "betta=0.1:0.2:3")
     assert proc.returncode == 2 and "cannot sweep 'betta'" in proc.stderr
+
+
+def test_campbell_over_rotor_speed_overlays_the_mesh_orders(table1):
+    """gear4-torsional with the mesh following the rotation: the x axis is each step's
+    steady speed (monotone in the mean torque), the mesh orders are k z2 |Ω|/π, and the
+    mesh mode crosses mesh order 1 where z2 |Ω|/π equals its frequency."""
+    m = gearsym.load_model("gear4-torsional", options={"mesh": "rotation"})
+    # the steady speed is zero where T_1 balances the generator torque through the gear
+    # ratio (T_1 = 25 N m at Table 1): a torque sweep just above it spans the mesh resonance
+    p = table1
+    cb = linear.campbell(m, p, ("T_1", 25.1, 25.6, 11), against="speed", progress=False)
+    assert cb.parameter == "theta1_dot"
+    assert np.all(np.diff(np.abs(cb.values)) > 0)
+    z2 = p["z2"]
+    np.testing.assert_allclose(cb.excitations["mesh order 1"], z2 * np.abs(cb.values) / np.pi)
+    np.testing.assert_allclose(cb.excitations["mesh order 2"], 2 * cb.excitations["mesh order 1"])
+    f_mesh = np.nanmax(cb.frequencies_hz, axis=1)
+    hits = [c for c in cb.crossings() if c["excitation"] == "mesh order 1"
+            and np.allclose(cb.frequencies_hz[:, c["mode"]], f_mesh, equal_nan=True)]
+    assert len(hits) == 1
+    # the crossing interpolates linearly between steps: within a step of the exact speed
+    exact = np.pi * np.nanmean(f_mesh) / z2
+    step = np.max(np.abs(np.diff(cb.values)))
+    assert abs(abs(hits[0]["value"]) - exact) < step
+    with pytest.raises(InputError, match="rotates"):
+        linear.campbell(gearsym.load_model("gear4"), table1, ("T_1", 40, 60, 2),
+                        against="speed", progress=False)

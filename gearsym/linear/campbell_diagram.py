@@ -60,7 +60,9 @@ class Campbell:
     params: Params | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"model": self.model.to_dict(), "params": None if self.params is None else self.params.to_dict(), "parameter": self.parameter, "values": self.values.tolist(),
+        return {"model": self.model.to_dict(),
+                "params": None if self.params is None else self.params.to_dict(),
+                "parameter": self.parameter, "values": self.values.tolist(),
                 "frequencies_hz": self.frequencies_hz.tolist(),
                 "damping_ratios": self.damping_ratios.tolist(),
                 "tracking_mac": self.tracking_mac.tolist(),
@@ -149,8 +151,25 @@ class Campbell:
 _POINT_S = 4e-3
 
 
+def _speed_lines(model: Model, p: np.ndarray, omega: float) -> dict[str, float]:
+    """Excitation frequencies [Hz] of a drivetrain turning at ``omega`` [rad/s]: the rotor
+    order Ω/2π and, with the mesh following the rotation (``mesh = rotation``: K_m varies as
+    sin²(z2 θ2), twice per tooth), the mesh orders k z2 Ω/π; with the time-driven mesh its
+    lines do not depend on the speed (f_m, 2 f_m)."""
+    omega = abs(omega)  # a frequency: the sense of rotation does not matter
+    out = {"1x rotor": omega / (2 * np.pi)}
+    if model.options.get("mesh") == "rotation":
+        z2 = float(p[model.param_names.index("z2")])
+        out.update({"mesh order 1": z2 * omega / np.pi, "mesh order 2": 2 * z2 * omega / np.pi})
+    else:
+        f_m = _excitation_lines(model, p)
+        out.update({"f_m": f_m["f_m"], "2 f_m": f_m["2 f_m"]})
+    return out
+
+
 def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float, float, int],
-             *, progress: bool = True, force: bool = False) -> Campbell:
+             *, progress: bool = True, force: bool = False,
+             against: str = "parameter") -> Campbell:
     """Campbell-style diagram: modes of the linearisation over a swept parameter.
 
     Parameters
@@ -166,6 +185,12 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
     force
         run a sweep whose estimated memory or time exceeds the limits of
         :mod:`gearsym.limits`.
+    against
+        ``"parameter"``: the diagram over the swept parameter, with the parameters'
+        excitation lines (f_m, f_i, …); ``"speed"``: a true Campbell diagram over the steady
+        rotor speed of each step's operating point (sweep e.g. the mean torque ``T_1`` of a
+        model that rotates: ``gear6``, ``gear4-torsional``), with the rotor order and — with
+        the option ``mesh = rotation`` — the mesh orders k z2 Ω/π overlaid.
 
     Returns
     -------
@@ -186,6 +211,8 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
     nsteps = int(nsteps)
     if nsteps < 2:
         raise InputError(f"a sweep needs at least 2 points, got {nsteps}")
+    if against not in ("parameter", "speed"):
+        raise InputError(f"against must be 'parameter' or 'speed', got {against!r}")
     what = f"a Campbell sweep of {nsteps:,} points"
     # per point: frequencies, damping ratios and complex shapes of every mode
     limits.check_memory(nsteps * model.nx * (24 + 16 * model.nx) * 2, what,
@@ -200,10 +227,11 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
     base = dict(params.items()) if not hasattr(params, "replace") else params
     for v in (values[0], values[-1]):  # bad switches or values fail here, before the bar
         model.pack(_with(base, **{name: float(v)}))
-    for v in tqdm(values, disable=not progress, file=sys.stderr, desc=f"Campbell {name}"):
+    speeds = np.full(nsteps, np.nan)
+    for k_step, v in enumerate(tqdm(values, disable=not progress, file=sys.stderr,
+                                    desc=f"Campbell {name}")):
         step_params = _with(base, **{name: float(v)})
-        for k, val in _excitation_lines(model, model.pack(step_params)).items():
-            lines.setdefault(k, []).append(val)
+        pv = model.pack(step_params)
         try:
             md = modes(model, step_params)
         except (ModelError, SimulationError, np.linalg.LinAlgError) as err:
@@ -211,6 +239,20 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
             freqs.append(None)
             zetas.append(None)
             shapes.append(None)
+            md = None
+        if against == "speed":
+            omega = np.nan if md is None else md.operating_point.turbine_speed
+            if md is not None and not md.operating_point.is_rotating:
+                raise InputError(f"a Campbell diagram over the rotor speed needs a model that "
+                                 f"rotates ({model.ref} has a static equilibrium): use gear6 "
+                                 "or gear4-torsional")
+            speeds[k_step] = omega
+            ex = _speed_lines(model, pv, omega)
+        else:
+            ex = _excitation_lines(model, pv)
+        for k, val in ex.items():
+            lines.setdefault(k, []).append(val)
+        if md is None:
             continue
         freqs.append(md.frequencies_hz)
         zetas.append(md.damping_ratios)
@@ -226,7 +268,10 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
         F[k, ok] = freqs[k][row[ok]]  # type: ignore[index]
         Z[k, ok] = zetas[k][row[ok]]  # type: ignore[index]
     tm = tracking_mac(shapes, orders)
-    return Campbell(model=model.ref, params=model.as_params(base), parameter=name, values=values, frequencies_hz=F,
-                    damping_ratios=Z, tracking_mac=tm,
+    if against == "speed":
+        failures = [{**f, "swept": f"{name} = {f['value']:.6g}"} for f in failures]
+        name, values = "theta1_dot", speeds
+    return Campbell(model=model.ref, params=model.as_params(base), parameter=name,
+                    values=values, frequencies_hz=F, damping_ratios=Z, tracking_mac=tm,
                     excitations={k: np.asarray(v) for k, v in lines.items()},
                     failures=failures)
