@@ -24,7 +24,7 @@ VARIANTS = ("gear6", "gear4", "gear4-paper")
 
 #: option sets generated and committed in generated/ besides each variant's defaults
 SHIPPED_OPTIONS: dict[str, list[Options]] = {
-    "gear6": [Options()],
+    "gear6": [Options(), Options(backlash="smooth")],
     "gear4": [Options(), Options(backlash="smooth")],
     "gear4-paper": [Options()],
 }

@@ -154,6 +154,12 @@ def _output_index(model: Model, name: str) -> int:
                          f"(outputs: {', '.join(model.output_names)})") from None
 
 
+def _pack(model: Model, params: Mapping[str, float] | np.ndarray,
+          switches: Mapping[str, float] | None) -> np.ndarray:
+    """``params`` packed for ``model`` with the printed-error ``switches`` applied."""
+    return (model.with_switches(**switches) if switches else model).pack(params)
+
+
 def averaged_parameters(model: Model, params: Mapping[str, float] | np.ndarray, *,
                         switches: Mapping[str, float] | None = None) -> np.ndarray:
     """Parameter vector of the averaged, autonomous system.
@@ -174,7 +180,7 @@ def averaged_parameters(model: Model, params: Mapping[str, float] | np.ndarray, 
     -------
     ndarray, shape (model.np,)
     """
-    p = model.pack(params, switches).copy()
+    p = _pack(model, params, switches).copy()
     ik0, ikm = _param_index(model, "K_0"), _param_index(model, "K_m0")
     p[ikm] += 0.5 * p[ik0]
     p[ik0] = 0.0
@@ -191,7 +197,7 @@ def periodic_parameters(model: Model, params: Mapping[str, float] | np.ndarray, 
     As :func:`averaged_parameters` but with the mesh stiffness fluctuation kept
     (``K_m0``, ``K_0`` as given): only ``T_0 = e_0 = T_j = 0``.
     """
-    p = model.pack(params, switches).copy()
+    p = _pack(model, params, switches).copy()
     for name in EXCITATION_AMPLITUDES:
         if name in model.param_names:
             p[model.param_names.index(name)] = 0.0
@@ -1392,10 +1398,10 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
     failures = []
     base = dict(params.items()) if not hasattr(params, "replace") else params
     for v in (values[0], values[-1]):  # bad switches or values fail here, before the bar
-        model.pack(_with(base, **{name: float(v)}), switches)
+        _pack(model, _with(base, **{name: float(v)}), switches)
     for v in tqdm(values, disable=not progress, file=sys.stderr, desc=f"Campbell {name}"):
         step_params = _with(base, **{name: float(v)})
-        for k, val in _excitation_lines(model, model.pack(step_params, switches)).items():
+        for k, val in _excitation_lines(model, _pack(model, step_params, switches)).items():
             lines.setdefault(k, []).append(val)
         try:
             md = modes(model, step_params, switches=switches)
