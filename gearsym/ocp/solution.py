@@ -1,0 +1,162 @@
+"""The result of an optimal-control solve, with its verification on the exact model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .problem import Problem
+from .replay import Replay
+
+__all__ = ["Solution", "Verification"]
+
+
+@dataclass
+class Verification:
+    """The prediction (smooth model) against the replay (exact model, C).
+
+    Attributes
+    ----------
+    max_state_difference : float
+        largest |x_pred − x_replay| over the interval boundaries and states (own units).
+    worst_state : str
+        the state where it occurs.
+    state_differences : dict
+        per state, the largest difference relative to the state's range on the replay
+        (its deviation from the reference motion for the angles).
+    replay_cost, replay_cost_terms : float, dict
+        the objective on the replay.
+    constant_torque_cost : float
+        the objective on the replay of constant ``T_m = u_prev``.
+    min_contact_margin : float
+        ``min(u) − σ`` on the replay [m].
+    separations : int
+        drive-side tooth separations on the replay.
+    constraints_kept : bool
+        torque bounds, rate limit and (rattle-free) ``u ≥ σ + margin`` at every RK4 step of
+        the replay.
+    holds_on_exact_model : bool
+        the constraints hold on the replay (False: it holds on the smooth model only).
+    message : str
+    """
+
+    max_state_difference: float
+    worst_state: str
+    state_differences: dict[str, float]
+    replay_cost: float
+    replay_cost_terms: dict[str, float]
+    constant_torque_cost: float
+    min_contact_margin: float
+    separations: int
+    constraints_kept: bool
+    holds_on_exact_model: bool
+    message: str
+    replay: Replay | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {k: v for k, v in self.__dict__.items() if k != "replay"}
+        if self.replay is not None:
+            d["replay"] = self.replay.to_dict()
+        return d
+
+
+@dataclass
+class Solution:
+    """An optimum (or the solver's last iterate) of a :class:`~gearsym.ocp.problem.Problem`.
+
+    Attributes
+    ----------
+    problem : Problem
+    success : bool
+        IPOPT reports an optimum (``Solve_Succeeded`` or ``Solved_To_Acceptable_Level``).
+    status, message : str
+        IPOPT's return status and a readable summary (infeasible: which constraint binds).
+    t : ndarray (N+1,)
+        interval boundaries.
+    u : ndarray (N,)
+        generator torque per interval [N m].
+    x : ndarray (N+1, nx)
+        predicted states at the boundaries (smooth model).
+    cost, cost_terms : float, dict
+        the objective and its terms (``speed``, ``mesh``, ``effort``, ``rate``).
+    stats : dict
+        iterations, wall time, compiled or interpreted, variables and constraints.
+    verification : Verification or None
+    state_names : tuple of str
+    """
+
+    problem: Problem
+    success: bool
+    status: str
+    message: str
+    t: np.ndarray
+    u: np.ndarray
+    x: np.ndarray
+    cost: float
+    cost_terms: dict[str, float]
+    stats: dict[str, Any]
+    state_names: tuple[str, ...]
+    verification: Verification | None = None
+    raw: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def summary(self) -> str:
+        """A few readable lines."""
+        pr = self.problem
+        lines = [f"{pr.model}, {pr.transcription}, {pr.intervals} intervals over "
+                 f"{pr.horizon:g} s{' (rattle-free)' if pr.rattle_free else ''}: {self.status}"
+                 f" — {self.message}",
+                 f"cost {self.cost:.6g} = " + " + ".join(f"{k} {v:.4g}"
+                                                       for k, v in self.cost_terms.items()),
+                 f"{self.stats.get('iterations')} iterations, "
+                 f"{self.stats.get('solve_s', 0.0):.3g} s "
+                 f"({'compiled' if self.stats.get('compiled') else 'interpreted'})"]
+        v = self.verification
+        if v is not None:
+            lines.append(f"exact-model replay: cost {v.replay_cost:.6g} (constant torque "
+                         f"{v.constant_torque_cost:.6g}), max state difference "
+                         f"{v.max_state_difference:.3g} ({v.worst_state}), "
+                         f"min contact margin {v.min_contact_margin:.3g} m, "
+                         f"{v.separations} separations — {v.message}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the problem, the solution and the replay."""
+        return {"kind": "gearsym-ocp-solution",
+                "problem": {**self.problem.to_dict(), "state_names": list(self.state_names)},
+                "solution": {"success": self.success, "status": self.status,
+                             "message": self.message, "cost": self.cost,
+                             "cost_terms": dict(self.cost_terms),
+                             "t": self.t.tolist(), "u": self.u.tolist(),
+                             "x": self.x.tolist(), "stats": dict(self.stats)},
+                "verification": None if self.verification is None
+                else self.verification.to_dict()}
+
+    def plot(self, path: str | None = None) -> Any:
+        """Control, generator speed, mesh force and mesh deflection (prediction and replay)."""
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+        ax[0].step(self.t[:-1], self.u, where="post", label="optimal T_m")
+        ax[0].set_ylabel("T_m [N m]")
+        iw = self.state_names.index("theta4_dot")
+        ax[1].plot(self.t, -self.x[:, iw], "o", ms=3, label="prediction (smooth)")
+        rep = self.verification.replay if self.verification else None
+        if rep is not None:
+            ax[1].plot(rep.t, rep.omega_g, lw=0.8, label="replay (exact, C)")
+            ax[2].plot(rep.t, rep.mesh_force, lw=0.8)
+            ax[3].plot(rep.t, rep.u_mesh * 1e3, lw=0.8)
+            ax[3].axhline(rep.sigma * 1e3, color="k", ls="--", lw=0.8, label="σ")
+            ax[3].legend(loc="best")
+        ax[1].set_ylabel("ω_g [rad/s]")
+        ax[1].legend(loc="best")
+        ax[2].set_ylabel("mesh force [N]")
+        ax[3].set_ylabel("u [mm]")
+        ax[3].set_xlabel("t [s]")
+        ax[0].set_title(f"{self.problem.model}: {self.status}")
+        fig.tight_layout()
+        if path:
+            fig.savefig(path, dpi=120)
+            plt.close(fig)
+        return fig
