@@ -107,14 +107,16 @@ class OCPSolver:
         status = raw["status"]
         success = status in SUCCESS
         message = "optimal" if success else f"no optimum ({status})"
+        extra: dict[str, Any] = {}
         if not success and pr.rattle_free:
-            message = self._infeasibility(raw, P)
+            message, extra["max_feasible_margin"] = self._infeasibility(raw, P)
         sol = Solution(problem=pr, success=success, status=status, message=message,
                        t=pr.boundaries(), u=U.ravel(), x=X.T.copy(), cost=raw["f"],
                        cost_terms=terms,
                        stats={"iterations": raw["iterations"], "solve_s": raw["wall_s"],
                               "build_s": self.build_s, "n_variables": tr.n_vars,
-                              "n_constraints": int(len(tr.lbg)), **self.compile_info},
+                              "n_constraints": int(len(tr.lbg)), **self.compile_info,
+                              **extra},
                        state_names=tuple(ctx.exact.state_names),
                        raw={"guess": {"x0": raw["x"], "lam_x0": raw["lam_x"],
                                       "lam_g0": raw["lam_g"]}})
@@ -127,7 +129,7 @@ class OCPSolver:
         interpreted solver, so warm starts pass the previous iterate and multipliers."""
         return None
 
-    def _infeasibility(self, raw: dict[str, Any], P: np.ndarray) -> str:
+    def _infeasibility(self, raw: dict[str, Any], P: np.ndarray) -> tuple[str, float | None]:
         """Which constraint binds: the largest feasible contact margin (a max-margin NLP)."""
         import casadi as ca
 
@@ -141,13 +143,16 @@ class OCPSolver:
         g = np.asarray(res["g"]).ravel()[probe.path_index]
         k = int(np.argmin(g))
         when = float(probe.path_times[k]) + pr.t0
+        U = np.asarray(probe.unpack(res["x"], P)[1]).ravel()
+        at_max = int(np.count_nonzero(U >= self.ctx.T_max * (1 - 1e-6)))
+        at_min = int(np.count_nonzero(U <= pr.T_min + 1e-6 * self.ctx.T_max))
         if not ok:
             return (f"infeasible ({raw['status']}); the max-margin problem did not converge "
-                    f"either ({s.stats().get('return_status')})")
-        return (f"infeasible: the contact constraint u >= sigma + margin binds — margin "
-                f"{pr.margin:.4g} m requested, at most {best:.4g} m is feasible (the mesh "
-                f"deflection is smallest at t = {when:.4g} s with the torque bounds and rate "
-                f"limit active there)")
+                    f"either ({s.stats().get('return_status')})"), None
+        return (f"infeasible: the contact constraint u >= sigma + margin cannot hold — margin "
+                f"{pr.margin:.4g} m requested, at most {best:.4g} m is feasible (max-margin "
+                f"problem: the smallest mesh deflection at t = {when:.4g} s; {at_max} of "
+                f"{len(U)} intervals at T_max, {at_min} at T_min)"), best
 
 
 def verify_solution(ctx: Context, sol: Solution) -> Verification:
