@@ -52,8 +52,9 @@ class OCPSolver:
         self.tr: Transcription = transcribe(self.ctx)
         opts = dict(IPOPT_OPTIONS) if plugin == "ipopt" else {
             "qpsol": "qrqp", "print_header": False, "print_iteration": False,
-            "print_time": False, "qpsol_options": {"print_iter": False, "print_header": False,
-                                                   "error_on_fail": False},
+            "print_time": False, "print_status": False,
+            "qpsol_options": {"print_iter": False, "print_header": False,
+                              "error_on_fail": False},
             "error_on_fail": False}
         opts.update(options or {})
         self.build_s = time.perf_counter() - t

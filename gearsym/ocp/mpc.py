@@ -1,0 +1,206 @@
+"""Receding-horizon NMPC of the generator torque: controller on the smooth model, plant the
+exact model integrated in C one control interval at a time.
+
+The parametric NLP (``P = [t, x, u_prev]``) is built once and re-solved each control
+interval, warm-started from the previous solution shifted by one interval. Two modes:
+
+``ipopt``   a full IPOPT solve per interval;
+``rti``     real-time iteration: one SQP step per interval (CasADi ``sqpmethod``,
+            ``max_iter = 1``, QP solver ``qrqp`` shipped with casadi), after one full IPOPT
+            solve at the first interval.
+
+:func:`compare` runs the NMPC and the reference controllers (constant torque, ``kw2``,
+``pi``) on the same gust and the same plant and reports tooth separations, mesh-force RMS
+and peak, speed RMS, mean generator power, control effort, and the per-interval solve times.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..inputs.controllers import make_controller
+from .problem import Problem
+from .replay import Replay, advance, replay
+from .solver import OCPSolver
+from .transcription import Context
+
+__all__ = ["ClosedLoop", "compare", "reference_controllers", "run_mpc", "run_reference"]
+
+
+@dataclass
+class ClosedLoop:
+    """A closed-loop run on the exact plant.
+
+    Attributes
+    ----------
+    name : str
+        ``nmpc``, ``nmpc-rti``, ``constant``, ``kw2``, ``pi``.
+    t : ndarray (n,)
+        control-interval starts.
+    u : ndarray (n,)
+        the applied torque per interval.
+    trajectory : Replay
+        the exact plant at every RK4 step.
+    metrics : dict
+        see :meth:`Replay.metrics`.
+    solve_times : ndarray (n,)
+        controller time per interval [s] (zero for the reference laws).
+    stats : dict
+    """
+
+    name: str
+    t: np.ndarray
+    u: np.ndarray
+    trajectory: Replay
+    metrics: dict[str, float]
+    solve_times: np.ndarray
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def timing(self, control_interval: float) -> dict[str, float]:
+        st = self.solve_times
+        return {"median_s": float(np.median(st)), "p95_s": float(np.percentile(st, 95)),
+                "max_s": float(np.max(st)), "control_interval_s": control_interval,
+                "real_time_factor": float(control_interval / max(np.median(st), 1e-12))}
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "t": self.t.tolist(), "u": self.u.tolist(),
+                "metrics": dict(self.metrics), "solve_times_s": self.solve_times.tolist(),
+                "stats": dict(self.stats), "replay": self.trajectory.to_dict()}
+
+
+def _progress(j: int, n: int, label: str, on: bool) -> None:
+    if on:
+        w = 30
+        k = int(w * (j + 1) / n)
+        sys.stderr.write(f"\r{label} [{'#' * k}{'.' * (w - k)}] {j + 1}/{n}")
+        if j + 1 == n:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _closed_loop(ctx: Context, name: str, t_end: float, controls: list[float], times: list[float],
+                 solve_times: list[float], stats: dict[str, Any]) -> ClosedLoop:
+    pr = ctx.problem
+    rep = replay(ctx.exact, ctx.p_exact, ctx.x0, pr.t0, pr.control_interval, pr.substeps,
+                 np.array(controls), weights=pr.weights, scales=pr.scales,
+                 omega_op=ctx.omega_op, F_op=ctx.F_op, Tm_op=ctx.Tm_op, u_prev=ctx.u_prev,
+                 sigma=ctx.sigma)
+    return ClosedLoop(name=name, t=np.array(times), u=np.array(controls), trajectory=rep,
+                      metrics=rep.metrics(ctx.omega_op, ctx.F_op, ctx.Tm_op),
+                      solve_times=np.array(solve_times), stats=stats)
+
+
+def _n_intervals(pr: Problem, t_end: float) -> int:
+    n = round((t_end - pr.t0) / pr.control_interval)
+    if n < 1 or abs(n * pr.control_interval - (t_end - pr.t0)) > 1e-9 * max(1.0, t_end):
+        raise InputError(f"t_end - t0 = {t_end - pr.t0:g} s must be a whole number (>= 1) of "
+                         f"control intervals ({pr.control_interval:g} s)")
+    return n
+
+
+def _shift(v: np.ndarray, N: int, nx: int, offset: np.ndarray) -> np.ndarray:
+    """The previous variables shifted by one control interval (state deviations re-referred
+    to the new start by ``offset``, the last interval repeated)."""
+    nU = N
+    X = v[:-nU].reshape(-1, nx).T                    # nx × M columns
+    m = X.shape[1] // N
+    Xs = np.concatenate([X[:, m:], X[:, -m:]], axis=1) + offset[:, None]
+    U = v[-nU:]
+    return np.concatenate([Xs.T.ravel(), U[1:], U[-1:]])
+
+
+def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool = False,
+            progress: bool = False) -> ClosedLoop:
+    """NMPC from ``problem.t0`` to ``t_end`` (the problem's horizon and intervals are the
+    controller's prediction; its control interval is the loop's)."""
+    ctx = Context(problem)
+    pr = problem
+    n = _n_intervals(pr, t_end)
+    full = OCPSolver(pr, compiled=compiled, context=ctx)
+    step = OCPSolver(pr, compiled=compiled, plugin="sqpmethod", context=ctx,
+                     options={"max_iter": 1, "hessian_approximation": "exact"}) if rti else None
+    H, nx = pr.control_interval, ctx.exact.nx
+    x, t, u_prev = ctx.x0.copy(), pr.t0, ctx.u_prev
+    guess: dict[str, Any] | None = None
+    controls, times, solve_times, iters, statuses = [], [], [], [], []
+    x_old = x.copy()
+    for j in range(n):
+        P = ctx.parameters(t, x, u_prev)
+        if guess is not None:
+            guess["x0"] = _shift(guess["x0"], pr.intervals, nx, x_old + H * ctx.vel - x)
+        solver = step if (step is not None and j > 0) else full
+        # the SQP step starts from the shifted iterate with zero multipliers (the Hessian of
+        # the Lagrangian is then the objective's: a Gauss-Newton-like step)
+        g = {"x0": guess["x0"]} if guess else None
+        raw = solver.solve_raw(P, g)
+        solve_times.append(raw["wall_s"])
+        iters.append(raw["iterations"])
+        statuses.append(raw["status"])
+        U = np.asarray(full.tr.unpack(raw["x"], P)[1]).ravel()
+        uk = float(np.clip(U[0], pr.T_min, ctx.T_max))
+        guess = {"x0": raw["x"], "lam_x0": raw["lam_x"], "lam_g0": raw["lam_g"]}
+        controls.append(uk)
+        times.append(t)
+        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, pr.substeps, uk)
+        x_old, x = x, X[-1].copy()
+        t = pr.t0 + (j + 1) * H
+        u_prev = uk
+        _progress(j, n, "nmpc-rti" if rti else "nmpc", progress)
+    stats = {"mode": "rti" if rti else "ipopt", "iterations": iters,
+             "statuses": sorted(set(statuses)), "compiled": full.compile_info["compiled"],
+             "horizon": pr.horizon, "intervals": pr.intervals}
+    return _closed_loop(ctx, "nmpc-rti" if rti else "nmpc", t_end, controls, times,
+                        solve_times, stats)
+
+
+def reference_controllers(ctx: Context) -> dict[str, dict[str, Any]]:
+    """The reference laws tuned to the operating point: ``kw2`` with ``k = T_m0/ω_op²`` (it
+    holds the operating point; rotating models only) and ``pi`` on ω_g with
+    ``kp = ki = 0.5`` (illustrative gains), both clamped to the problem's torque bounds."""
+    pr = ctx.problem
+    out: dict[str, dict[str, Any]] = {}
+    base = {"dt": pr.control_interval, "T_min": pr.T_min, "T_max": ctx.T_max}
+    if ctx.omega_op > 0:
+        out["kw2"] = {"type": "kw2", "k": ctx.Tm_op / ctx.omega_op ** 2, **base}
+        out["pi"] = {"type": "pi", "omega_ref": ctx.omega_op, "kp": 0.5, "ki": 0.5,
+                     "T_init": ctx.Tm_op, **base}
+    return out
+
+
+def run_reference(problem: Problem, t_end: float, name: str,
+                  spec: dict[str, Any] | None = None, ctx: Context | None = None) -> ClosedLoop:
+    """A reference law (``constant`` or a controller mapping) on the exact plant."""
+    ctx = ctx or Context(problem)
+    pr = problem
+    n = _n_intervals(pr, t_end)
+    H = pr.control_interval
+    law = None if spec is None else make_controller(spec)
+    x, controls, times = ctx.x0.copy(), [], []
+    i_w4 = ctx.exact.state_names.index("theta4_dot")
+    for j in range(n):
+        t = pr.t0 + j * H
+        uk = ctx.u_prev if law is None else float(law(t, {"theta4_dot": x[i_w4]})["T_m"])
+        controls.append(uk)
+        times.append(t)
+        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, pr.substeps, uk)
+        x = X[-1].copy()
+    return _closed_loop(ctx, name, t_end, controls, times, [0.0] * n,
+                        {"controller": spec or {"type": "constant", "T_m": ctx.u_prev}})
+
+
+def compare(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool = False,
+            progress: bool = False) -> dict[str, ClosedLoop]:
+    """NMPC and the reference laws on the same gust and plant (name -> :class:`ClosedLoop`)."""
+    ctx = Context(problem)
+    runs = {"nmpc-rti" if rti else "nmpc": run_mpc(problem, t_end, rti=rti, compiled=compiled,
+                                                   progress=progress)}
+    runs["constant"] = run_reference(problem, t_end, "constant", None, ctx)
+    for name, spec in reference_controllers(ctx).items():
+        runs[name] = run_reference(problem, t_end, name, spec, ctx)
+    return runs
+
