@@ -46,6 +46,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "frf": ("gearsym.commands.frf", "frequency response functions of the linearized model"),
     "floquet": ("gearsym.commands.floquet", "Floquet stability of the time-varying mesh"),
     "bench": ("gearsym.commands.bench", "benchmark the model backends"),
+    "ocp": ("gearsym.commands.ocp", "optimal generator torque through a gust, verified exactly"),
+    "mpc": ("gearsym.commands.mpc", "NMPC of the generator torque against reference controllers"),
 }
 
 PROG = "gearsym"
