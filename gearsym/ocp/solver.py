@@ -99,8 +99,6 @@ class OCPSolver:
             guess = warm.raw.get("guess")
         elif isinstance(warm, dict):
             guess = warm
-        if guess is not None:
-            self.solver_warm_start(True)
         raw = self.solve_raw(P, guess)
         X, U, q, rate = (np.asarray(v) for v in tr.unpack(raw["x"], P))
         terms = dict(zip(("speed", "mesh", "effort"), q.ravel().tolist(), strict=True))
@@ -124,11 +122,6 @@ class OCPSolver:
         if verify:
             sol.verification = verify_solution(ctx, sol)
         return sol
-
-    def solver_warm_start(self, on: bool) -> None:
-        """IPOPT's warm start is an option of the solver; rebuilding is cheap for the
-        interpreted solver, so warm starts pass the previous iterate and multipliers."""
-        return None
 
     def _infeasibility(self, raw: dict[str, Any], P: np.ndarray) -> tuple[str, float | None]:
         """Which constraint binds: the largest feasible contact margin (a max-margin NLP)."""
@@ -179,7 +172,9 @@ def verify_solution(ctx: Context, sol: Solution) -> Verification:
     margin = rep.min_contact_margin()
     kept_contact = (not pr.rattle_free) or margin >= pr.margin - 1e-9 * ctx.sigma
     kept = kept_bounds and kept_rate and kept_contact
-    if kept:
+    if not sol.success:
+        msg = "no optimum: the replay is of the solver's last iterate"
+    elif kept:
         msg = "holds on the exact model"
     else:
         broken = [n for n, ok in (("torque bounds", kept_bounds), ("rate limit", kept_rate),
