@@ -193,10 +193,15 @@ def test_header_declares_the_manifest_abi(entry):
     assert [int(i) for _, i in xenum] == list(range(entry["nx"]))
     assert [n for n, _ in xenum] == [s.upper() for s in entry["states"]]
     comment = h[: h.index("*/")]
+    signals = _manifest.manifest()["signals"]
     for i, n in enumerate(entry["states"]):
-        assert f" *   {i:2d}  {n}\n" in comment, n
+        assert f" *   {i:2d}  {n} [{signals[n]['unit'] or '-'}]\n" in comment, n
+    for i, n in enumerate(entry["outputs"]):
+        assert f" *   {i:2d}  {n} [{signals[n]['unit'] or '-'}]\n" in comment, n
     for i, n in enumerate(entry["params"]):
-        assert re.search(rf"^ \*   {i:2d}  {re.escape(n)} \[[^]]*\] \S", comment, re.M), n
+        unit = re.escape(signals[n]["unit"] or "-")
+        # the engineering unit, once ("[N m/rad]", not also the SI "[kg m^2 s^-2]")
+        assert re.search(rf"^ \*   {i:2d}  {re.escape(n)} \[{unit}\] [^[]+$", comment, re.M), n
     for f in ("rhs", "jac"):  # the binding ABI
         assert (f"void {v}_{f}(double t, const double *x, const double *p, double *"
                 in h), f
@@ -231,6 +236,24 @@ def test_manifest_c_abi_is_what_every_header_declares(entry):
     assert re.search(rf"^#define {V}_ABI_VERSION {abi['version']}\b", h, re.M)
     code = re.sub(r"/\*.*?\*/", "", h, flags=re.S)
     assert "#include <stdint.h>" in code and not re.search(r"\b(long|int|short)\b", code)
+
+
+def test_c_templates_are_variant_neutral_and_fully_substituted():
+    """The hand-written C (derivation/cgen/*.c, *.h, without the note on top) names no
+    variant; in the generated files no template name (GS_FN(...), GS_*) is left."""
+    from gearsym.derivation.cgen import template
+
+    templates = sorted((REPO / "derivation" / "cgen").glob("*.[ch]"))
+    assert {p.name for p in templates} >= {"runtime.c", "runtime.h", "prelude.c"}
+    for p in templates:
+        text = template.read(p.name)
+        assert "GS_" in text or p.name == "prelude.c", p.name
+        assert not re.search(r"gear[46]", text, re.I), p.name
+    for entry in _entries():
+        for suffix in (".c", ".h"):
+            text = (GENERATED / f"{entry['prefix']}{suffix}").read_text()
+            assert not re.search(r"\bGS_", text), entry["prefix"] + suffix
+            assert "Template:" not in text
 
 
 @pytest.mark.parametrize("extra", [[], ["-fopenmp"]], ids=["plain", "openmp"])

@@ -61,7 +61,7 @@ class Context:
                                   problem.switches)
         self.p_smooth = self.smooth.pack(problem.params)
         self.p_exact = self.exact.pack(problem.params)
-        op = operating_point(self.exact, problem.params, switches=problem.switches or None)
+        op = operating_point(self.exact, problem.params)
         self.op = op
         nx = self.exact.nx
         n = nx // 2
