@@ -231,7 +231,7 @@ def transcribe(ctx: Context, probe: bool = False) -> Transcription:
         dX = ca.MX.sym("dX", nx, N)
         V = ca.vertcat(ca.vec(dX), U)
         Xb = ca.horzcat(x0, *[ref(tk[k + 1]) + dX[:, k] for k in range(N)])
-        F = _shooting_interval(ctx).map(N)
+        F = _shooting_interval(ctx).expand().map(N)
         Tk = ca.horzcat(*tk[:N])
         Xe, Q, PATH = F(Tk, Xb[:, :N], U.T)
         g.append(ca.vec(Xe - Xb[:, 1:]))
