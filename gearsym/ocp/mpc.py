@@ -114,6 +114,16 @@ def _shift(v: np.ndarray, N: int, nx: int, offset: np.ndarray) -> np.ndarray:
     return np.concatenate([Xs.T.ravel(), U[1:], U[-1:]])
 
 
+def _shift_g(lam: np.ndarray, N: int, blocks: tuple[int, ...]) -> np.ndarray:
+    """Constraint multipliers shifted by one control interval, block by block."""
+    out, a = [], 0
+    for m in blocks:
+        b = lam[a:a + m * N]
+        out.append(np.concatenate([b[m:], b[-m:]]))
+        a += m * N
+    return np.concatenate(out) if out else lam
+
+
 def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool = False,
             progress: bool = False) -> ClosedLoop:
     """NMPC from ``problem.t0`` to ``t_end`` (the problem's horizon and intervals are the
@@ -122,6 +132,12 @@ def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
     pr = problem
     n = _n_intervals(pr, t_end)
     full = OCPSolver(pr, compiled=compiled, context=ctx)
+    warm = OCPSolver(pr, compiled=compiled, context=ctx,
+                     options={"ipopt.warm_start_init_point": "yes",
+                              "ipopt.warm_start_bound_push": 1e-6,
+                              "ipopt.warm_start_mult_bound_push": 1e-6,
+                              "ipopt.mu_init": 1e-6, "ipopt.tol": 1e-6,
+                              "ipopt.acceptable_tol": 1e-4}) if not rti else None
     step = OCPSolver(pr, compiled=compiled, plugin="sqpmethod", context=ctx,
                      options={"max_iter": 1, "hessian_approximation": "exact"}) if rti else None
     H, nx = pr.control_interval, ctx.exact.nx
@@ -133,10 +149,16 @@ def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
         P = ctx.parameters(t, x, u_prev)
         if guess is not None:
             guess["x0"] = _shift(guess["x0"], pr.intervals, nx, x_old + H * ctx.vel - x)
-        solver = step if (step is not None and j > 0) else full
-        # the SQP step starts from the shifted iterate with zero multipliers (the Hessian of
-        # the Lagrangian is then the objective's: a Gauss-Newton-like step)
-        g = {"x0": guess["x0"]} if guess else None
+            guess["lam_x0"] = _shift(guess["lam_x0"], pr.intervals, nx, np.zeros(nx))
+            guess["lam_g0"] = _shift_g(guess["lam_g0"], pr.intervals, full.tr.g_blocks)
+        if j == 0:
+            solver, g = full, None
+        elif step is not None:
+            # the SQP step starts from the shifted iterate with zero multipliers (the Hessian
+            # of the Lagrangian is then the objective's: a Gauss-Newton-like step)
+            solver, g = step, {"x0": guess["x0"]}
+        else:
+            solver, g = warm, guess
         raw = solver.solve_raw(P, g)
         solve_times.append(raw["wall_s"])
         iters.append(raw["iterations"])

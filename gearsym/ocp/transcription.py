@@ -126,6 +126,7 @@ class Transcription:
     path_times: np.ndarray  # their times relative to t0
     n_vars: int
     kind: str
+    g_blocks: tuple[int, ...] = ()   # entries per control interval of each block of g
 
 
 def _rk4_step(ctx: Context, h: float) -> Any:
@@ -261,12 +262,14 @@ def transcribe(ctx: Context, probe: bool = False) -> Transcription:
         pathv = ca.vec(PATH)
         n_per = d * E
     ndyn = g[0].shape[0]
+    blocks = [ndyn // N]
     lbg.append(np.zeros(ndyn))
     ubg.append(np.zeros(ndyn))
     # rate limit
     dU = U - ca.vertcat(u_prev, U[:N - 1])
     if pr.rate_max is not None:
         g.append(dU)
+        blocks.append(1)
         lbg.append(np.full(N, -pr.rate_max * H))
         ubg.append(np.full(N, pr.rate_max * H))
     q_terms = ca.sum2(ca.reshape(Q, NQ, -1))
@@ -282,6 +285,7 @@ def transcribe(ctx: Context, probe: bool = False) -> Transcription:
         lbg.append(np.zeros(npath))
         ubg.append(np.full(npath, np.inf))
         path_index = start + np.arange(npath)
+        blocks.append(npath // N)
     if probe:
         V = ca.vertcat(V, s)
         J = -s
@@ -304,4 +308,4 @@ def transcribe(ctx: Context, probe: bool = False) -> Transcription:
     return Transcription(nlp=nlp, lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg),
                          ubg=np.concatenate(ubg), x_guess=x_guess, unpack=unpack,
                          path_index=path_index, path_times=ptimes.ravel(), n_vars=nv,
-                         kind=pr.transcription)
+                         kind=pr.transcription, g_blocks=tuple(blocks))
