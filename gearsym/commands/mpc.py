@@ -12,7 +12,7 @@ from .ocp import add_problem_options, check_paths, problem_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_problem_options(parser, horizon=0.5)
+    add_problem_options(parser, horizon=0.5, intervals=False)
     g = parser.add_argument_group("closed loop")
     g.add_argument("--t-end", type=float, default=2.0, metavar="T",
                    help="end of the closed-loop run [s] (default: 2)")

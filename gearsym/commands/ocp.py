@@ -10,14 +10,17 @@ from pathlib import Path
 from . import add_model_options, emit_json, parse_switches, resolve_params, to_jsonable
 
 
-def add_problem_options(parser: argparse.ArgumentParser, horizon: float) -> None:
-    """The problem options shared by ``ocp`` and ``mpc``."""
+def add_problem_options(parser: argparse.ArgumentParser, horizon: float,
+                        intervals: bool = True) -> None:
+    """The problem options shared by ``ocp`` and ``mpc`` (``mpc`` has no ``--intervals``:
+    its horizon is a whole number of control intervals)."""
     add_model_options(parser, default_model="gear6")
     g = parser.add_argument_group("problem")
     g.add_argument("--horizon", type=float, default=horizon, metavar="T",
                    help=f"prediction horizon [s] (default: {horizon:g})")
-    g.add_argument("--intervals", type=int, default=None, metavar="N",
-                   help="control intervals over the horizon (default: horizon / 0.05 s)")
+    if intervals:
+        g.add_argument("--intervals", type=int, default=None, metavar="N",
+                       help="control intervals over the horizon (default: horizon / 0.05 s)")
     g.add_argument("--substeps", type=int, default=25, metavar="K",
                    help="RK4 steps per control interval (prediction and exact replay; "
                         "default: 25)")

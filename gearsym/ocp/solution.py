@@ -128,6 +128,7 @@ class Solution:
                 "solution": {"success": self.success, "status": self.status,
                              "message": self.message, "cost": self.cost,
                              "cost_terms": dict(self.cost_terms),
+                             "x0": self.x[0].tolist(),
                              "t": self.t.tolist(), "u": self.u.tolist(),
                              "x": self.x.tolist(), "stats": dict(self.stats)},
                 "verification": None if self.verification is None

@@ -49,7 +49,7 @@ class OCPSolver:
         self.problem = problem
         self.ctx = context or Context(problem)
         t = time.perf_counter()
-        self.tr: Transcription = transcribe(self.ctx)
+        self.tr: Transcription = transcribe(self.ctx, expand=not compiled)
         opts = dict(IPOPT_OPTIONS) if plugin == "ipopt" else {
             "qpsol": "qrqp", "print_header": False, "print_iteration": False,
             "print_time": False, "print_status": False,

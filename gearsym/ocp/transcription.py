@@ -210,9 +210,11 @@ def _collocation_element(ctx: Context) -> Any:
     return ca.Function("element", [t, xs, Z, u], [ca.vertcat(*defects), q, ca.vertcat(*path)])
 
 
-def transcribe(ctx: Context, probe: bool = False) -> Transcription:
+def transcribe(ctx: Context, probe: bool = False, expand: bool = True) -> Transcription:
     """The NLP of ``ctx.problem``; ``probe``: maximise the contact margin instead (the largest
-    feasible margin of a rattle-free problem)."""
+    feasible margin of a rattle-free problem); ``expand``: the shooting interval as an SX
+    function (about 2x faster interpreted; for code generation keep it MX, whose calls keep
+    the generated C small)."""
     import casadi as ca
 
     ctx.functions()
@@ -232,7 +234,8 @@ def transcribe(ctx: Context, probe: bool = False) -> Transcription:
         dX = ca.MX.sym("dX", nx, N)
         V = ca.vertcat(ca.vec(dX), U)
         Xb = ca.horzcat(x0, *[ref(tk[k + 1]) + dX[:, k] for k in range(N)])
-        F = _shooting_interval(ctx).expand().map(N)
+        F = _shooting_interval(ctx)
+        F = (F.expand() if expand else F).map(N)
         Tk = ca.horzcat(*tk[:N])
         Xe, Q, PATH = F(Tk, Xb[:, :N], U.T)
         g.append(ca.vec(Xe - Xb[:, 1:]))
