@@ -218,3 +218,19 @@ def test_smooth_gate_is_the_derivative_of_the_smooth_backlash():
         fb = sp.lambdify(u, b.subs(vals))
         for s in np.linspace(-3e-3, 3e-3, 41):
             assert abs(fa(s) - fb(s)) <= 1e-9 * (1 + abs(fb(s))), name
+
+
+def test_compiled_nlp_equals_interpreted_and_is_cached(monkeypatch):
+    from gearsym.ocp import OCPSolver, compiled
+
+    # -O0 keeps the test short (the product path compiles at -O1 once per NLP)
+    monkeypatch.setattr(compiled, "OCP_CFLAGS", ["-O0", "-fPIC", "-shared"])
+    pr = gust_problem(horizon=0.1, intervals=2, substeps=2)
+    a = OCPSolver(pr).solve(verify=False)
+    first = OCPSolver(pr, compiled=True)
+    assert first.compile_info["compiled"], first.compile_info["note"]
+    b = first.solve(verify=False)
+    again = OCPSolver(pr, compiled=True)
+    assert again.compile_info["note"] == "cache hit"
+    assert abs(a.cost - b.cost) < 1e-9 * a.cost
+    assert np.allclose(a.u, b.u, rtol=0, atol=1e-8)
