@@ -50,22 +50,25 @@ def main() -> None:
               f"{r['compile_s']:.1f} | {r['solve_median_s']:.3f} | {r['iterations']} | "
               f"{r['cost']:.6g} |")
     H = 0.05
-    mp = Problem.create("gear6", "table1", horizon=0.5, intervals=10, substeps=10)
     t_end = 1.0 if args.quick else 2.0
-    print(f"\n## NMPC: gear6, Table 1, horizon 0.5 s (10 x {H * 1e3:g} ms, 10 RK4 steps each), "
-          f"closed loop {t_end:g} s on the exact plant")
-    print("| mode | functions | median ms | p95 ms | max ms | x real time (median) | "
-          "speed RMS rad/s |")
-    print("|---|---|---:|---:|---:|---:|---:|")
-    for compiled in (False, True):
-        for rti in (False, True):
-            r = run_mpc(mp, t_end, rti=rti, compiled=compiled)
-            tm = r.timing(H)
-            print(f"| {'RTI' if rti else 'IPOPT'} | {'compiled' if compiled else 'interpreted'}"
-                  f" | {tm['median_s'] * 1e3:.2f} | {tm['p95_s'] * 1e3:.2f} | "
-                  f"{tm['max_s'] * 1e3:.2f} | {tm['real_time_factor']:.2f} | "
-                  f"{r.metrics['speed_rms']:.5f} |")
-    c = run_reference(mp, t_end, "constant")
+    print(f"\n## NMPC: gear6, Table 1, control interval {H * 1e3:g} ms, closed loop {t_end:g} s "
+          f"on the exact plant (25 RK4 steps per interval)")
+    print("| horizon | controller RK4 steps / interval | mode | functions | median ms | p95 ms | "
+          "max ms | x real time (median solve) | x real time (whole loop) | speed RMS rad/s |")
+    print("|---|---:|---|---|---:|---:|---:|---:|---:|---:|")
+    for horizon, n, ss in ((0.5, 10, 10), (0.25, 5, 10), (0.25, 5, 6)):
+        mp = Problem.create("gear6", "table1", horizon=horizon, intervals=n, substeps=ss)
+        for compiled in (False, True):
+            for rti in (False, True):
+                r = run_mpc(mp, t_end, rti=rti, compiled=compiled, plant_substeps=25)
+                tm = r.timing(H)
+                print(f"| {horizon:g} s ({n}) | {ss} | {'RTI' if rti else 'IPOPT'} | "
+                      f"{'compiled' if compiled else 'interpreted'} | "
+                      f"{tm['median_s'] * 1e3:.2f} | {tm['p95_s'] * 1e3:.2f} | "
+                      f"{tm['max_s'] * 1e3:.2f} | {tm['real_time_factor']:.1f} | "
+                      f"{tm['loop_real_time_factor']:.1f} | {r.metrics['speed_rms']:.5f} |",
+                      flush=True)
+    c = run_reference(mp, t_end, "constant", plant_substeps=25)
     print(f"\nconstant torque: speed RMS {c.metrics['speed_rms']:.5f} rad/s")
 
 

@@ -19,6 +19,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--control-interval", type=float, default=0.05, metavar="H",
                    help="control interval [s] (default: 0.05); the horizon is a whole "
                         "number of them")
+    g.add_argument("--plant-substeps", type=int, default=None, metavar="K",
+                   help="RK4 steps per control interval of the exact plant (default: "
+                        "--substeps)")
     g.add_argument("--rti", action="store_true",
                    help="real-time iteration: one SQP step (qrqp) per interval")
 
@@ -34,7 +37,10 @@ def run(args: argparse.Namespace) -> int:
                          f"intervals ({args.control_interval:g} s)")
     args.intervals = n
     pr = problem_from_args(args)
-    runs = compare(pr, args.t_end, rti=args.rti, compiled=args.compiled, progress=True)
+    if args.plant_substeps is not None and args.plant_substeps < 1:
+        raise InputError("--plant-substeps must be a positive integer")
+    runs = compare(pr, args.t_end, rti=args.rti, compiled=args.compiled, progress=True,
+                   plant_substeps=args.plant_substeps)
     mpc_name = "nmpc-rti" if args.rti else "nmpc"
     result = {"problem": pr.to_dict(), "t_end": args.t_end,
               "timing": runs[mpc_name].timing(pr.control_interval),

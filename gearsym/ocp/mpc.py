@@ -17,6 +17,7 @@ and peak, speed RMS, mean generator power, control effort, and the per-interval 
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -62,10 +63,16 @@ class ClosedLoop:
     stats: dict[str, Any] = field(default_factory=dict)
 
     def timing(self, control_interval: float) -> dict[str, float]:
+        """Controller time per interval (median, 95th percentile, max), the control interval,
+        the real-time factor of the median solve and of the whole loop (solve, plant in C,
+        bookkeeping) per interval."""
         st = self.solve_times
+        loop = self.stats.get("loop_s_per_interval")
         return {"median_s": float(np.median(st)), "p95_s": float(np.percentile(st, 95)),
                 "max_s": float(np.max(st)), "control_interval_s": control_interval,
-                "real_time_factor": float(control_interval / max(np.median(st), 1e-12))}
+                "real_time_factor": float(control_interval / max(np.median(st), 1e-12)),
+                "loop_s_per_interval": loop,
+                "loop_real_time_factor": None if not loop else float(control_interval / loop)}
 
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "t": self.t.tolist(), "u": self.u.tolist(),
@@ -83,10 +90,10 @@ def _progress(j: int, n: int, label: str, on: bool) -> None:
         sys.stderr.flush()
 
 
-def _closed_loop(ctx: Context, name: str, t_end: float, controls: list[float], times: list[float],
-                 solve_times: list[float], stats: dict[str, Any]) -> ClosedLoop:
+def _closed_loop(ctx: Context, name: str, controls: list[float], times: list[float],
+                 solve_times: list[float], stats: dict[str, Any], substeps: int) -> ClosedLoop:
     pr = ctx.problem
-    rep = replay(ctx.exact, ctx.p_exact, ctx.x0, pr.t0, pr.control_interval, pr.substeps,
+    rep = replay(ctx.exact, ctx.p_exact, ctx.x0, pr.t0, pr.control_interval, substeps,
                  np.array(controls), weights=pr.weights, scales=pr.scales,
                  omega_op=ctx.omega_op, F_op=ctx.F_op, Tm_op=ctx.Tm_op, u_prev=ctx.u_prev,
                  sigma=ctx.sigma)
@@ -125,11 +132,13 @@ def _shift_g(lam: np.ndarray, N: int, blocks: tuple[int, ...]) -> np.ndarray:
 
 
 def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool = False,
-            progress: bool = False) -> ClosedLoop:
+            progress: bool = False, plant_substeps: int | None = None) -> ClosedLoop:
     """NMPC from ``problem.t0`` to ``t_end`` (the problem's horizon and intervals are the
-    controller's prediction; its control interval is the loop's)."""
+    controller's prediction; its control interval is the loop's; the plant takes
+    ``plant_substeps`` RK4 steps per interval, default the problem's ``substeps``)."""
     ctx = Context(problem)
     pr = problem
+    ns = plant_substeps or pr.substeps
     n = _n_intervals(pr, t_end)
     full = OCPSolver(pr, compiled=compiled, context=ctx)
     warm = OCPSolver(pr, compiled=compiled, context=ctx,
@@ -145,6 +154,7 @@ def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
     guess: dict[str, Any] | None = None
     controls, times, solve_times, iters, statuses = [], [], [], [], []
     x_old = x.copy()
+    t_loop = time.perf_counter()
     for j in range(n):
         P = ctx.parameters(t, x, u_prev)
         if guess is not None:
@@ -168,16 +178,17 @@ def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
         guess = {"x0": raw["x"], "lam_x0": raw["lam_x"], "lam_g0": raw["lam_g"]}
         controls.append(uk)
         times.append(t)
-        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, pr.substeps, uk)
+        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, ns, uk)
         x_old, x = x, X[-1].copy()
         t = pr.t0 + (j + 1) * H
         u_prev = uk
         _progress(j, n, "nmpc-rti" if rti else "nmpc", progress)
-    stats = {"mode": "rti" if rti else "ipopt", "iterations": iters,
+    loop_s = (time.perf_counter() - t_loop) / n
+    stats = {"mode": "rti" if rti else "ipopt", "iterations": iters, "loop_s_per_interval": loop_s,
              "statuses": sorted(set(statuses)), "compiled": full.compile_info["compiled"],
-             "horizon": pr.horizon, "intervals": pr.intervals}
-    return _closed_loop(ctx, "nmpc-rti" if rti else "nmpc", t_end, controls, times,
-                        solve_times, stats)
+             "horizon": pr.horizon, "intervals": pr.intervals, "plant_substeps": ns}
+    return _closed_loop(ctx, "nmpc-rti" if rti else "nmpc", controls, times, solve_times,
+                        stats, ns)
 
 
 def reference_controllers(ctx: Context) -> dict[str, dict[str, Any]]:
@@ -195,10 +206,12 @@ def reference_controllers(ctx: Context) -> dict[str, dict[str, Any]]:
 
 
 def run_reference(problem: Problem, t_end: float, name: str,
-                  spec: dict[str, Any] | None = None, ctx: Context | None = None) -> ClosedLoop:
+                  spec: dict[str, Any] | None = None, ctx: Context | None = None,
+                  plant_substeps: int | None = None) -> ClosedLoop:
     """A reference law (``constant`` or a controller mapping) on the exact plant."""
     ctx = ctx or Context(problem)
     pr = problem
+    ns = plant_substeps or pr.substeps
     n = _n_intervals(pr, t_end)
     H = pr.control_interval
     law = None if spec is None else make_controller(spec)
@@ -209,20 +222,22 @@ def run_reference(problem: Problem, t_end: float, name: str,
         uk = ctx.u_prev if law is None else float(law(t, {"theta4_dot": x[i_w4]})["T_m"])
         controls.append(uk)
         times.append(t)
-        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, pr.substeps, uk)
+        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, ns, uk)
         x = X[-1].copy()
-    return _closed_loop(ctx, name, t_end, controls, times, [0.0] * n,
-                        {"controller": spec or {"type": "constant", "T_m": ctx.u_prev}})
+    return _closed_loop(ctx, name, controls, times, [0.0] * n,
+                        {"controller": spec or {"type": "constant", "T_m": ctx.u_prev}}, ns)
 
 
 def compare(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool = False,
-            progress: bool = False) -> dict[str, ClosedLoop]:
+            progress: bool = False, plant_substeps: int | None = None
+            ) -> dict[str, ClosedLoop]:
     """NMPC and the reference laws on the same gust and plant (name -> :class:`ClosedLoop`)."""
     ctx = Context(problem)
+    ns = plant_substeps
     runs = {"nmpc-rti" if rti else "nmpc": run_mpc(problem, t_end, rti=rti, compiled=compiled,
-                                                   progress=progress)}
-    runs["constant"] = run_reference(problem, t_end, "constant", None, ctx)
+                                                   progress=progress, plant_substeps=ns)}
+    runs["constant"] = run_reference(problem, t_end, "constant", None, ctx, ns)
     for name, spec in reference_controllers(ctx).items():
-        runs[name] = run_reference(problem, t_end, name, spec, ctx)
+        runs[name] = run_reference(problem, t_end, name, spec, ctx, ns)
     return runs
 
