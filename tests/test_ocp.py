@@ -207,8 +207,8 @@ def test_smooth_gate_is_the_derivative_of_the_smooth_backlash():
     h_eps' = d h_eps/du, numerically at points across both kinks."""
     import sympy as sp
 
-    from derivation import backlash as bl
-    from derivation.symbols import P
+    from gearsym.derivation import backlash as bl
+    from gearsym.derivation.symbols import P
 
     u = sp.Symbol("u", real=True)
     _, f, h, hp = bl.smooth_forms(u)

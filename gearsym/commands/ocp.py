@@ -50,6 +50,7 @@ def problem_from_args(args: argparse.Namespace):  # noqa: ANN201 - Problem
     from ..errors import InputError
     from ..ocp import Problem
 
+    use_backend(args)
     weights = {}
     for item in args.weight:
         k, sep, v = item.partition("=")
@@ -67,6 +68,14 @@ def problem_from_args(args: argparse.Namespace):  # noqa: ANN201 - Problem
                           rate_max=args.rate_max or None, weights=weights,
                           rattle_free=args.rattle_free, margin=args.margin,
                           switches=parse_switches(args.switch))
+
+
+def use_backend(args: argparse.Namespace) -> None:
+    """``--backend`` for the models the OCP layer loads (through ``$GEARSYM_BACKEND``)."""
+    import os
+
+    if getattr(args, "backend", None):
+        os.environ["GEARSYM_BACKEND"] = args.backend
 
 
 def check_paths(args: argparse.Namespace) -> None:
@@ -91,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from ..ocp import Problem, solve
 
     check_paths(args)
+    use_backend(args)
     pr = Problem.load(args.problem) if args.problem else problem_from_args(args)
     print(f"gearsym: solving the OCP ({pr.transcription}, {pr.intervals} intervals)...",
           file=sys.stderr)
