@@ -50,6 +50,17 @@ def test_shooting_refinement_converges():
     assert abs(costs[2] - costs[1]) < 0.5 * abs(costs[1] - costs[0])
 
 
+def test_refining_the_control_intervals_converges():
+    """More intervals at the same RK4 step: the piecewise-constant optimal torque converges
+    to a continuous one at first order (the RMS change halves with each doubling)."""
+    us = {n: solve(gust_problem(intervals=n, substeps=96 // n), verify=False).u
+          for n in (6, 12, 24)}
+    fine = {n: np.repeat(u, 24 // n) for n, u in us.items()}
+    d1 = np.sqrt(np.mean((fine[6] - fine[12]) ** 2))
+    d2 = np.sqrt(np.mean((fine[12] - fine[24]) ** 2))
+    assert 0.35 * d1 < d2 < 0.65 * d1
+
+
 def test_replay_reproduces_prediction_and_beats_constant_torque(gust_solution):
     sol = gust_solution
     v = sol.verification

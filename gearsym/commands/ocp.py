@@ -97,14 +97,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..ocp import Problem, solve
+    from ..ocp import Problem
 
     check_paths(args)
     use_backend(args)
     pr = Problem.load(args.problem) if args.problem else problem_from_args(args)
-    print(f"gearsym: solving the OCP ({pr.transcription}, {pr.intervals} intervals)...",
-          file=sys.stderr)
-    sol = solve(pr, compiled=args.compiled)
+    from ..ocp.solver import OCPSolver, verify_solution
+
+    stages = ("build the NLP", "solve (IPOPT)", "replay on the exact model")
+
+    def bar(k: int) -> None:
+        done = "#" * (10 * k)
+        sys.stderr.write(f"\rocp [{done:<30}] {k}/3 {stages[min(k, 2)]:<28}")
+        sys.stderr.write("\n" if k == 3 else "")
+        sys.stderr.flush()
+
+    bar(0)
+    solver = OCPSolver(pr, compiled=args.compiled)
+    bar(1)
+    sol = solver.solve(verify=False)
+    bar(2)
+    sol.verification = verify_solution(solver.ctx, sol)
+    bar(3)
     if args.plot:
         sol.plot(args.plot)
     if args.out:
