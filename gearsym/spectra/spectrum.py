@@ -116,7 +116,7 @@ class Spectrum:
             ax.plot([p.freq_hz for p in peaks], [p.amplitude for p in peaks], "rv", ms=5)
         ax.set_xlabel("frequency [Hz]")
         if signal:
-            from .units import unit
+            from ..units import unit
 
             u = unit(signal)
             ax.set_ylabel(f"amplitude of {signal}" + (f" [{u}]" if u else ""))
