@@ -54,6 +54,8 @@ GROUPS: tuple[tuple[Function, ...], ...] = (
         Function("phasors", "void", ((_D, "t"), (_CP, "pp"), (_P, "ph"))),
         Function("excite", "void", ((_D, "t"), (_CP, "ph"), (_CP, "pp"), (_P, "e"))),
         Function("rhs_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "dxdt"))),
+        Function("rhs_side", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_I, "side"),
+                                      (_P, "dxdt"))),
         Function("jac_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "J"))),
         Function("out_prepared", "void", ((_CP, "x"), (_CP, "pp"), (_CP, "e"), (_P, "y"))),
     ),

@@ -1,8 +1,8 @@
 """The per-variant functions of the generated C: parameter, time and state levels.
 
 :func:`bodies` prints, once per variant, the statements of every level of a lowered model
-(prepared parameters, phasors, excitations, right-hand side, Jacobian, outputs, the mesh
-deflection); :func:`scalar_functions` wraps them into the C functions on one state vector
+(prepared parameters, phasors, excitations, right-hand side and its one-sided forms,
+Jacobian, outputs, the mesh deflection); :func:`scalar_functions` wraps them into the C functions on one state vector
 that the runtime template and the public ABI call. The ensemble kernel reuses the same
 statements (:mod:`.ensemble`).
 """
@@ -15,6 +15,7 @@ import sympy as sp
 
 from ..spec import Lowered
 from .printer import c_comment, cse_block, enum_name, macro_function, mapping, printer, state_body
+from .sides import SIDES, one_sided, sides_differ
 
 #: restrict-qualified input array (the generated bodies never alias their arguments)
 CX = "const double *restrict"
@@ -38,6 +39,10 @@ class Bodies:
     excite_rhs: list[str]
     #: indices of the excitations the right-hand side needs
     excite_rhs_index: list[int]
+    #: the right-hand side on each side of the contact (+1, -1, 0), every backlash branch fixed
+    rhs_side: dict[int, list[str]]
+    #: whether the sides differ (False: no branch, e.g. the smooth backlash)
+    switched: bool
 
 
 def _phasor_arg(pr, a: sp.Expr, b: sp.Expr) -> str:
@@ -54,6 +59,9 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
              for j, e in enumerate(row) if e != 0]
     out_t = [(f"OUT({V}_Y_{enum_name(n)})", lo.outputs[n]) for n in output_names]
     rhs = state_body(lo, rhs_t, "w", [f"d({n})/dt" for n in states])
+    rhs_side = {side: state_body(lo, [(f"OUT({i})", e) for i, e in
+                                      enumerate(one_sided(lo, lo.rhs, side))], "w")
+                for side in SIDES}
     jac = state_body(lo, jac_t, "w", [f"d(d({states[i]})/dt)/d({states[j]})"
                                       for i, row in enumerate(lo.jac)
                                       for j, e in enumerate(row) if e != 0])
@@ -102,7 +110,23 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
                             printer(lo), "q")
     return Bodies(rhs, jac, out, u, prepare, excite, phasors, rotations, prepare_rhs,
                   phasors_rhs, excite_rhs,
-                  [i for i, (s, _) in enumerate(lo.excitation) if s in used])
+                  [i for i, (s, _) in enumerate(lo.excitation) if s in used], rhs_side,
+                  sides_differ(lo))
+
+
+def _rhs_side(v: str, b: Bodies) -> list[str]:
+    """The body of ``<v>_rhs_side_core``: one block per side (+1, -1, then the gap)."""
+    if not b.switched:  # no branch: every side is the right-hand side
+        return ["    (void)side;", f"    {v}_rhs_core(x, pp, e, out);"]
+    lines = ["    (void)x; (void)pp; (void)e;"]
+    for side in SIDES:
+        head = ("if (side > 0) {" if side > 0 else "} else if (side < 0) {" if side < 0
+                else "} else {")
+        name = {1: "drive-side contact", -1: "back-side contact", 0: "the backlash gap"}[side]
+        lines.append(f"    {head}  /* {name} */")
+        lines += ["    " + ln for ln in b.rhs_side[side]]
+    lines.append("    }")
+    return lines
 
 
 def scalar_functions(v: str, nx: int, b: Bodies) -> str:
@@ -127,6 +151,10 @@ def scalar_functions(v: str, nx: int, b: Bodies) -> str:
                        "double *restrict out)", pre + b.rhs, scal),
         f"void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
+        macro_function(f"static inline void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, "
+                       "int side, double *restrict out)", _rhs_side(v, b), scal),
+        f"void {v}_rhs_side({CX} x, {CX} pp, {CX} e, int64_t side, double *restrict out)\n"
+        f"{{\n    {v}_rhs_side_core(x, pp, e, side > 0 ? 1 : side < 0 ? -1 : 0, out);\n}}\n",
         macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
                        pre + b.u, scal),
         macro_function(f"static inline void {v}_excite_rhs(double t, {CX} ph, {CX} pp, "

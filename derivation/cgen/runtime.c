@@ -155,6 +155,14 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
 }
 
 /* ------------------------------------------------ RK4 with the backlash events located */
+/* The exact dead zone splits the state space at u = +-sigma into three sides: drive-side
+   contact u > sigma (side +1), the gap |u| <= sigma (side 0: no mesh force, and with the
+   gated damping no mesh damping) and back-side contact u < -sigma (side -1), the gate on
+   |u| > sigma as in the model's right-hand side. The event RK4 integrates every substep with
+   the right-hand side of the side it is on (GS_FN(rhs_side_core): every backlash branch fixed,
+   continued smoothly beyond the boundary), ends a substep on each crossing and goes on with
+   the other side's right-hand side, so that neither the kink of f nor the jump of the gated
+   damping costs order. */
 static double GS_FN(mesh_u)(const double *x, const double *pp, const double *e)
 {
     double u[2];
@@ -172,24 +180,59 @@ static void GS_FN(mesh_u2)(const double *x, const double *pp, const double *e, d
     *du = w[1];
 }
 
-/* Does u cross the level c inside a step although both ends lie on the same side of it (a
-   contact lost and regained, or a gap crossed and left, within one step)? The test is on the
-   cubic Hermite of u through its values a, b and rates da, db (per unit s = (t - ta)/h, so
-   h du/dt) at the ends: returns the first s in (0, 1) where that cubic turns back beyond c,
-   or 0 when it does not. */
-static double GS_FN(dip)(double a, double da, double b, double db, double c)
+/* the side of the contact boundary a mesh deflection u is on */
+static int GS_FN(side_of)(double u, double sig)
 {
-    /* p(s) = a + da s + B2 s^2 + B3 s^3, p'(s) = 3 B3 s^2 + 2 B2 s + da */
+    return u > sig ? 1 : (u < -sig ? -1 : 0);
+}
+
+/* one RK4 step on one side (as GS_FN(stages), every stage with that side's right-hand side) */
+static void GS_FN(stages_on)(double *x, const double *pp, const double *e0, const double *eh,
+                          const double *e1, double h, int side)
+{
+    double k1[GS_NX], k2[GS_NX], k3[GS_NX], k4[GS_NX], xs[GS_NX];
+    const double hh = 0.5 * h, h6 = h / 6.0;
+    int i;
+    GS_FN(rhs_side_core)(x, pp, e0, side, k1);
+    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k1[i];
+    GS_FN(rhs_side_core)(xs, pp, eh, side, k2);
+    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k2[i];
+    GS_FN(rhs_side_core)(xs, pp, eh, side, k3);
+    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + h * k3[i];
+    GS_FN(rhs_side_core)(xs, pp, e1, side, k4);
+    for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+/* one RK4 substep of length h from (t, x) on one side, with exact sin/cos */
+static void GS_FN(substep_on)(double t, double h, double *x, const double *pp, int side)
+{
+    double ph[GS_NPH_], e0[GS_NE_], eh[GS_NE_], e1[GS_NE_];
+    GS_FN(phasors)(t, pp, ph);
+    GS_FN(excite)(t, ph, pp, e0);
+    GS_FN(phasors)(t + 0.5 * h, pp, ph);
+    GS_FN(excite)(t + 0.5 * h, ph, pp, eh);
+    GS_FN(phasors)(t + h, pp, ph);
+    GS_FN(excite)(t + h, ph, pp, e1);
+    GS_FN(stages_on)(x, pp, e0, eh, e1, h, side);
+}
+
+/* the cubic Hermite p(s) = a + da s + B2 s^2 + B3 s^3, s in [0, 1], through the values a, b
+   and rates da, db (per unit s) of g = +-(u - c) at the ends of a substep, g > 0 inside the
+   side. Returns the first s where p leaves the side (the first root after which p <= 0), or
+   -1 when p stays inside. A start on the boundary (a <= 0) counts as inside when p rises from
+   it (the substep that follows a crossing) and as an exit at s = 0 when p falls. */
+static double GS_FN(cubic_exit)(double a, double da, double b, double db)
+{
     const double B2 = 3.0 * (b - a) - 2.0 * da - db, B3 = da + db - 2.0 * (b - a);
     const double qa = 3.0 * B3, qb = 2.0 * B2, qc = da;
-    double r[2];
-    int nr = 0, k;
-    if ((a - c) * (b - c) <= 0.0) return 0.0;  /* not this case (or touching at an end) */
+    double kn[4], r[2];
+    int nr = 0, nk = 0, k, it;
     /* p departs from its chord a + (b - a) s by h10 (da - (b - a)) + h11 (db - (b - a)) with
-       |h10|, |h11| <= 4/27, and the chord comes closest to c at an end: when even that bound
-       cannot reach c there is no crossing (the usual case, decided without a division) */
-    if ((4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a)))
-        < fmin(fabs(a - c), fabs(b - c))) return 0.0;
+       |h10|, |h11| <= 4/27, and the chord is lowest at an end: when even that bound cannot
+       reach 0 the side is not left (the usual case, decided without a division) */
+    if (a > 0.0 && b > 0.0
+        && (4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a))) < fmin(a, b)) return -1.0;
+    /* the turning points of p in (0, 1) split [0, 1] into intervals on which p is monotone */
     if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc))) {
         if (qb != 0.0) r[nr++] = -qc / qb;
     } else {
@@ -201,151 +244,130 @@ static double GS_FN(dip)(double a, double da, double b, double db, double c)
         }
     }
     if (nr == 2 && r[1] < r[0]) { const double tmp = r[0]; r[0] = r[1]; r[1] = tmp; }
-    for (k = 0; k < nr; ++k) {
-        const double sx = r[k];
-        if (sx > 0.0 && sx < 1.0) {
-            const double px = a + sx * (da + sx * (B2 + sx * B3));
-            if ((px - c) * (a - c) < 0.0) return sx;
+    kn[nk++] = 0.0;
+    for (k = 0; k < nr; ++k) if (r[k] > 0.0 && r[k] < 1.0) kn[nk++] = r[k];
+    kn[nk++] = 1.0;
+    for (k = 0; k + 1 < nk; ++k) {
+        double lo = kn[k], hi = kn[k + 1];
+        double plo = k == 0 ? a : a + lo * (da + lo * (B2 + lo * B3));
+        double phi = k + 2 == nk ? b : a + hi * (da + hi * (B2 + hi * B3));
+        int turn = 0;
+        if (k == 0 && a <= 0.0) {
+            if (phi < a) return 0.0;  /* on the boundary and leaving */
+            continue;                 /* on the boundary and entering */
         }
-    }
-    return 0.0;
-}
-
-/* the state along a step from its cubic Hermite interpolant */
-static void GS_FN(hermite)(const double *x0, const double *f0, const double *x1, const double *f1,
-                        double h, double s, double *xs)
-{
-    const double s2 = s * s, s3 = s2 * s;
-    const double h00 = 2.0 * s3 - 3.0 * s2 + 1.0, h10 = s3 - 2.0 * s2 + s;
-    const double h01 = -2.0 * s3 + 3.0 * s2, h11 = s3 - s2;
-    int i;
-    for (i = 0; i < GS_NX; ++i)
-        xs[i] = h00 * x0[i] + h10 * h * f0[i] + h01 * x1[i] + h11 * h * f1[i];
-}
-
-/* one RK4 substep of length h from (t, x) with exact sin/cos */
-static void GS_FN(substep)(double t, double h, double *x, const double *pp)
-{
-    double ph[GS_NPH_], e0[GS_NE_], eh[GS_NE_], e1[GS_NE_];
-    GS_FN(phasors)(t, pp, ph);
-    GS_FN(excite)(t, ph, pp, e0);
-    GS_FN(phasors)(t + 0.5 * h, pp, ph);
-    GS_FN(excite)(t + 0.5 * h, ph, pp, eh);
-    GS_FN(phasors)(t + h, pp, ph);
-    GS_FN(excite)(t + h, ph, pp, e1);
-    GS_FN(stages)(x, pp, e0, eh, e1, h);
-}
-
-/* root of u(s) - c on the Hermite interpolant, s in (0, shi) with u(shi) = uhi on the other
-   side of c; returns the bracket end past the crossing, so that the substep lands just
-   beyond the threshold */
-static double GS_FN(event_root)(double ta, double hs, const double *xa, const double *fa,
-                             const double *xb, const double *fb, const double *pp,
-                             double ua, double shi, double uhi, double c)
-{
-    double ph[GS_NPH_], e[GS_NE_], xs[GS_NX];
-    double lo = 0.0, hi = shi, glo = ua - c, ghi = uhi - c;
-    int k, side = 0;
-    for (k = 0; k < 100 && (hi - lo) * hs > 1e-13 * hs + 1e-300; ++k) {
-        double s = (lo * ghi - hi * glo) / (ghi - glo), g;
-        if (!(s > lo && s < hi)) s = 0.5 * (lo + hi);
-        GS_FN(hermite)(xa, fa, xb, fb, hs, s, xs);
-        GS_FN(phasors)(ta + s * hs, pp, ph);
-        GS_FN(excite)(ta + s * hs, ph, pp, e);
-        g = GS_FN(mesh_u)(xs, pp, e) - c;
-        if (g == 0.0) return s;
-        if ((g < 0.0) == (glo < 0.0)) {
-            lo = s; glo = g;
-            if (side == -1) ghi *= 0.5;  /* Illinois */
-            side = -1;
-        } else {
-            hi = s; ghi = g;
-            if (side == +1) glo *= 0.5;
-            side = +1;
+        if (!(plo > 0.0 && phi <= 0.0)) continue;
+        /* the one root on [lo, hi]: Illinois regula falsi */
+        for (it = 0; it < 100 && hi - lo > 1e-15; ++it) {
+            double s = (lo * phi - hi * plo) / (phi - plo), ps;
+            if (!(s > lo && s < hi)) s = 0.5 * (lo + hi);
+            ps = a + s * (da + s * (B2 + s * B3));
+            if (ps > 0.0) {
+                lo = s; plo = ps;
+                if (turn == -1) phi *= 0.5;
+                turn = -1;
+            } else {
+                hi = s; phi = ps;
+                if (turn == +1) plo *= 0.5;
+                turn = +1;
+            }
         }
+        return hi;
     }
-    return hi;
+    return -1.0;
 }
 
-/* the rest of one step, from (ta, xa) to t1, split at every crossing of +-sigma (exact
-   sin/cos in the substeps); returns the number of events located */
-static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double *pp, double sig)
+/* the rest of one step, from (ta, xa) on side *side to t1, a substep ending on every crossing
+   of +-sigma (exact sin/cos in the substeps); returns the number of crossings located */
+static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double *pp, double sig,
+                                 int *side)
 {
-    double ph[GS_NPH_], e[GS_NE_];
-    double xb[GS_NX], fa[GS_NX], fb[GS_NX], xs[GS_NX];
-    const double h0 = t1 - ta;
-    double last_c = 0.0, c_ev = 0.0;
+    double ph[GS_NPH_], e[GS_NE_], xb[GS_NX], xs[GS_NX];
     int64_t nev = 0;
-    int guard, side, have_last = 0;
+    int guard;
     for (guard = 0; guard < 16 && ta < t1; ++guard) {
         const double hs = t1 - ta;
-        double ua, dua, ub, dub, s = 1.0;
-        int found = 0;
+        double ua, dua, ub, dub, s = -1.0, c = 0.0, us, dus;
+        int b, it, next = *side;
         memcpy(xb, xa, sizeof xb);
-        GS_FN(substep)(ta, hs, xb, pp);
+        GS_FN(substep_on)(ta, hs, xb, pp, *side);
         GS_FN(phasors)(ta, pp, ph); GS_FN(excite)(ta, ph, pp, e);
         GS_FN(mesh_u2)(xa, pp, e, &ua, &dua);
-        GS_FN(rhs_core)(xa, pp, e, fa);
         GS_FN(phasors)(t1, pp, ph); GS_FN(excite)(t1, ph, pp, e);
         GS_FN(mesh_u2)(xb, pp, e, &ub, &dub);
-        GS_FN(rhs_core)(xb, pp, e, fb);
-        for (side = 0; side < 2; ++side) {
-            const double c = side == 0 ? sig : -sig;
-            double shi = 1.0, uhi = ub, sr;
-            if (!((ua - c) * (ub - c) < 0.0)) {
-                /* both ends on one side: look for a crossing and return inside the step */
-                shi = GS_FN(dip)(ua, hs * dua, ub, hs * dub, c);
-                if (shi <= 0.0) continue;
-                GS_FN(hermite)(xa, fa, xb, fb, hs, shi, xs);
-                GS_FN(phasors)(ta + shi * hs, pp, ph); GS_FN(excite)(ta + shi * hs, ph, pp, e);
-                uhi = GS_FN(mesh_u)(xs, pp, e);
-                if (!((ua - c) * (uhi - c) < 0.0)) continue;  /* the cubic of u misled */
+        /* the boundaries of this side: u = sigma, u = -sigma, g = sg (u - cb) > 0 inside */
+        for (b = 0; b < 2; ++b) {
+            const double cb = b == 0 ? sig : -sig;
+            const double sg = (*side == 0) ? (b == 0 ? -1.0 : 1.0) : (double)*side;
+            double sb;
+            if (*side != 0 && (b == 0) != (*side > 0)) continue;
+            sb = GS_FN(cubic_exit)(sg * (ua - cb), sg * hs * dua, sg * (ub - cb),
+                                   sg * hs * dub);
+            if (sb >= 0.0 && (s < 0.0 || sb < s)) {
+                s = sb;
+                c = cb;
+                next = *side != 0 ? 0 : (b == 0 ? 1 : -1);
             }
-            sr = GS_FN(event_root)(ta, hs, xa, fa, xb, fb, pp, ua, shi, uhi, c);
-            if (sr < s) { s = sr; c_ev = c; }
-            found = 1;
         }
-        if (!found) {
+        if (s < 0.0) {  /* the side is not left: the substep stands */
             memcpy(xa, xb, sizeof xb);
             return nev;
         }
-        /* the substep to an event lands on the crossing of the interpolant, and the
-           recomputed state may lie a hair short of it: the same crossing found again at once
-           is stepped over (a tiny substep) but is not a new event */
-        if (!(have_last && c_ev == last_c && s * hs <= 1e-3 * h0)) ++nev;
-        if (s >= 1.0) {
-            memcpy(xa, xb, sizeof xb);
-            return nev;
+        ++nev;
+        if (s > 0.0) {
+            /* land on the crossing: Newton's method on u(s) - c along the RK4 substep of
+               length s hs (smooth in s on this side), from the root of the cubic */
+            double s_land = s;
+            for (it = 0; it < 8; ++it) {
+                double ds;
+                memcpy(xs, xa, sizeof xs);
+                GS_FN(substep_on)(ta, s * hs, xs, pp, *side);
+                GS_FN(phasors)(ta + s * hs, pp, ph); GS_FN(excite)(ta + s * hs, ph, pp, e);
+                GS_FN(mesh_u2)(xs, pp, e, &us, &dus);
+                s_land = s;
+                ds = -(us - c) / (hs * dus);
+                if (!isfinite(ds) || fabs(ds) <= 1e-13 || !(s + ds > 0.0 && s + ds <= 1.0))
+                    break;
+                s += ds;
+            }
+            memcpy(xa, xs, sizeof xs);
+            ta = ta + s_land * hs;
         }
-        GS_FN(substep)(ta, s * hs, xa, pp);
-        ta = ta + s * hs;
-        last_c = c_ev;
-        have_last = 1;
+        *side = next;
     }
-    if (ta < t1) GS_FN(substep)(ta, t1 - ta, xa, pp);  /* more than 16 substeps in one step */
+    if (ta < t1) GS_FN(substep_on)(ta, t1 - ta, xa, pp, *side);  /* over 16 in one step */
     return nev;
 }
 
 int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, double *x,
                           const double *p, double *out, int64_t *n_events)
 {
-    /* the plain RK4 loop (phasor recurrences, excitations the RHS needs) with the mesh
-       deflection checked at the end of each step; only a step in which u crosses +-sigma is
-       redone with its events located */
+    /* the RK4 loop (phasor recurrences, excitations the RHS needs) on the side the state is
+       on, the mesh deflection checked at the end of each step; only a step that leaves the
+       side is redone with its crossings located. Without a switch (sigma = 0: f(u) = u and
+       the gate 1 on both sides, no gap; or a smooth backlash) nothing is located and this is
+       GS_FN(rk4), bit for bit */
     double pp[GS_NPP_], rot[GS_NPH_], ph0[GS_NPH_], phh[GS_NPH_], ph1[GS_NPH_];
     double e0[GS_NE_], eh[GS_NE_], e1[GS_NE_], xb[GS_NX];
     const double sig = p[GS_P_sigma];
     double ua, dua, ub, dub;
     int64_t n, row = 1, nev = 0;
+    int side;
+    if (!GS_SWITCHED || !(sig > 0.0)) {
+        if (n_events) *n_events = 0;
+        return GS_FN(rk4)(t0, h, n_steps, every, x, p, out);
+    }
     if (every < 1) every = 1;
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     GS_FN(mesh_u2)(x, pp, e0, &ua, &dua);
+    side = GS_FN(side_of)(ua, sig);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
+        int leaves = 0, b;
         if (n % GS_RESYNC == 0 && n > 0) {
             GS_FN(phasors)(t, pp, ph0);
             GS_FN(excite_rhs)(t, ph0, pp, e0);
@@ -355,12 +377,17 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
         GS_FN(rotate)(phh, rot, ph1);
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         memcpy(xb, x, sizeof xb);
-        GS_FN(stages)(xb, pp, e0, eh, e1, h);
+        GS_FN(stages_on)(xb, pp, e0, eh, e1, h, side);
         GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
-        if ((ua - sig) * (ub - sig) < 0.0 || (ua + sig) * (ub + sig) < 0.0
-            || GS_FN(dip)(ua, h * dua, ub, h * dub, sig) > 0.0
-            || GS_FN(dip)(ua, h * dua, ub, h * dub, -sig) > 0.0) {
-            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, pp, sig);
+        for (b = 0; b < 2 && !leaves; ++b) {  /* does u leave the side within the step? */
+            const double cb = b == 0 ? sig : -sig;
+            const double sg = side == 0 ? (b == 0 ? -1.0 : 1.0) : (double)side;
+            if (side != 0 && (b == 0) != (side > 0)) continue;
+            leaves = GS_FN(cubic_exit)(sg * (ua - cb), sg * h * dua, sg * (ub - cb),
+                                       sg * h * dub) >= 0.0;
+        }
+        if (leaves) {
+            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, pp, sig, &side);
             GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
         } else {
             memcpy(x, xb, sizeof xb);

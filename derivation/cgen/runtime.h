@@ -27,6 +27,12 @@
  *   GS_FN(rhs_prepared)(x, pp, e, dxdt), GS_FN(jac_prepared)(x, pp, e, J),
  *   GS_FN(out_prepared)(x, pp, e, y)
  *       as GS_FN(rhs), GS_FN(jac), GS_FN(out), from the prepared values
+ *   GS_FN(rhs_side)(x, pp, e, side, dxdt)
+ *       as GS_FN(rhs_prepared) with the backlash branch chosen by side instead of by the
+ *       state: +1 drive-side contact (u > sigma), -1 back-side contact (u < -sigma), 0 the
+ *       gap (f(u) = 0 and, with the gated damping, no mesh damping); each side's right-hand
+ *       side continued beyond its boundary. GS_SWITCHED is 0 when the sides do not differ
+ *       (a smooth backlash).
  *
  * Integrators (classic fixed-step RK4):
  *   GS_FN(rk4_step)(t, h, x, p)
@@ -37,12 +43,16 @@
  *       completed: less than n_steps when the state became non-finite (x then holds that
  *       state).
  *   GS_FN(rk4_events)(t0, h, n_steps, every, x, p, out, n_events)
- *       as GS_FN(rk4), but a step in which the mesh deflection crosses +-sigma
- *       is split at the crossing (located by bisection-safeguarded secant on the step's cubic
- *       Hermite interpolant) so that accuracy does not collapse at contact loss or impact; a step
- *       whose ends lie on one side is also split when the cubic Hermite of u (values and
- *       rates at the ends) crosses and returns inside it (a brief separation or contact).
- *       *n_events (if n_events is not NULL) is the number of crossings located.
+ *       as GS_FN(rk4), but every step and substep is integrated with the right-hand side of
+ *       the side of +-sigma it is on (GS_FN(rhs_side)), and a step in which the mesh
+ *       deflection leaves that side is split at the crossing, so that neither the kink of
+ *       f nor the jump of the gated mesh damping at impact and separation costs order. A
+ *       crossing is bracketed on the cubic Hermite of u (values and rates at the substep's
+ *       ends, which also finds a separation or contact that begins and ends inside one step)
+ *       and landed on by Newton's method along the RK4 substep. *n_events (if n_events is
+ *       not NULL) is the number of crossings located. With sigma <= 0 (no gap: f(u) = u and
+ *       the gate 1 on both sides) or when GS_SWITCHED is 0 nothing switches: no event is
+ *       located and the run is GS_FN(rk4)'s, bit for bit.
  *   GS_FN(rk4_ensemble)(n_members, t0, h, n_steps, every, x, p, out, status, n_threads)
  *       n_members independent runs (x: n_members x NX, p: n_members x NP, out: n_members x
  *       rows x NX, status[m] = steps completed); blocks of BLOCK members are integrated as
@@ -52,5 +62,7 @@
  *   GS_FN(rk4_monodromy)(t0, period, n_steps, x, p, M)
  *       integrates the state and the variational equations dPhi/dt = J Phi, Phi(t0) = I,
  *       over one period with RK4; M (NX x NX, row-major) is the monodromy matrix. Returns
- *       the number of steps completed (less than n_steps: non-finite).
+ *       the number of steps completed (less than n_steps: non-finite). It locates no contact
+ *       events: the periodic orbits it is used for stay on one side of +-sigma (in contact),
+ *       where the right-hand side and its Jacobian are smooth.
  */

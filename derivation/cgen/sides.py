@@ -1,0 +1,64 @@
+"""The one-sided right-hand sides: every backlash Piecewise fixed to one side of the contact.
+
+The exact dead zone makes the right-hand side piecewise in the mesh deflection u: drive-side
+contact ``u > sigma`` (side +1), the gap ``-sigma <= u <= sigma`` (side 0, no mesh force and,
+with the gated damping, no mesh damping) and back-side contact ``u < -sigma`` (side -1). The
+event-located RK4 integrates each substep with the right-hand side of the side it is on,
+continued smoothly beyond the boundary, so that the stages of a substep that ends on the
+boundary do not mix two branches. :func:`one_sided` derives those right-hand sides from the
+lowered expressions by choosing, in every Piecewise, the branch whose condition holds on that
+side; nothing of the physics is restated here.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from ..spec import Lowered
+from ..symbols import P
+
+#: the sides, in the order the generated C tests them
+SIDES = (+1, -1, 0)
+
+#: a mesh deflection on each side, in units of sigma (any value inside the side will do)
+_U_OF_SIDE = {+1: 2, -1: -2, 0: 0}
+
+
+def _branch(pw: sp.Piecewise, side: int, values: dict[sp.Symbol, sp.Expr]) -> sp.Expr:
+    for expr, cond in pw.args:
+        held = sp.sympify(cond).xreplace(values)
+        if held not in (sp.true, sp.false):
+            raise ValueError(f"backlash condition {cond} is not decided by the side of u "
+                             f"(it reads {held})")
+        if held == sp.true:
+            return expr
+    raise ValueError(f"no branch of {pw} holds on side {side}")
+
+
+def one_sided(lo: Lowered, exprs: list[sp.Expr], side: int) -> list[sp.Expr]:
+    """``exprs`` (lowered, state level) with every Piecewise replaced by its branch on ``side``.
+
+    A condition is decided by putting sigma = 1 and every backlash argument (mesh deflection)
+    at a value inside the side; prepared symbols are first replaced by their expressions in
+    the parameters. A condition that depends on anything else raises ``ValueError``.
+    """
+    if side not in _U_OF_SIDE:
+        raise ValueError(f"side must be +1, 0 or -1, not {side!r}")
+    values: dict[sp.Symbol, sp.Expr] = {}
+    for s, e in lo.prepared:
+        values[s] = sp.sympify(e).xreplace({P["sigma"]: sp.Integer(1)})
+    values[P["sigma"]] = sp.Integer(1)
+    for s, _ in lo.intermediates:
+        values[s] = sp.Integer(_U_OF_SIDE[side])
+
+    def fix(e: sp.Expr) -> sp.Expr:
+        return e.replace(lambda a: isinstance(a, sp.Piecewise),
+                         lambda a: _branch(a, side, values))
+
+    return [fix(sp.sympify(e)) for e in exprs]
+
+
+def sides_differ(lo: Lowered) -> bool:
+    """Whether the right-hand side has a branch at all (False for the smooth backlash)."""
+    ref = one_sided(lo, lo.rhs, SIDES[0])
+    return any(one_sided(lo, lo.rhs, s) != ref for s in SIDES[1:]) or ref != list(lo.rhs)
