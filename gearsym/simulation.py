@@ -10,8 +10,9 @@
 Methods
 -------
 ``rk4``         classic RK4 in C, the whole trajectory in one call (no Python per step);
-``rk4-events``  RK4 whose steps are split where the mesh deflection crosses ±sigma (contact
-                loss, impact), located on the step's Hermite interpolant;
+``rk4-events``  RK4 on one side of ±sigma at a time (that side's right-hand side), its steps
+                split where the mesh deflection crosses ±sigma (contact loss, impact);
+                with sigma = 0 or a smooth backlash it is ``rk4``, bit for bit;
 ``dop853``, ``radau``, ``rk45``   SciPy ``solve_ivp`` with error control (Radau uses the
                 generated Jacobian);
 ``cvodes``      CasADi's CVODES integrator on the CasADi functions.

@@ -63,6 +63,7 @@
  *       integrates the state and the variational equations dPhi/dt = J Phi, Phi(t0) = I,
  *       over one period with RK4; M (NX x NX, row-major) is the monodromy matrix. Returns
  *       the number of steps completed (less than n_steps: non-finite). It locates no contact
- *       events: the periodic orbits it is used for stay on one side of +-sigma (in contact),
- *       where the right-hand side and its Jacobian are smooth.
+ *       events and needs none: the Floquet analysis uses it on periodic orbits that stay in
+ *       contact (on one side of +-sigma, where the right-hand side and its Jacobian are
+ *       smooth) and rejects an orbit that leaves contact.
  */
