@@ -112,31 +112,34 @@ def test_a_smooth_backlash_has_no_events(table1):
     assert np.array_equal(ev.x, plain.x)
 
 
-def test_one_sided_rhs_is_the_model_rhs_on_each_side(model, table1):
-    # rhs_side(side) equals the model's rhs wherever the state is on that side, and differs
-    # from it (another branch) where it is not
+def test_one_sided_rhs_is_the_model_rhs_on_each_side(model_name, table1):
+    # rhs_side(side) equals the model's rhs wherever the state is on that side and differs from
+    # it (another branch) where it is not; with the smooth backlash every side is the rhs
     from gearsym import _manifest
     from gearsym.backend.c import ptr
 
-    info = _manifest.manifest()["variants"]["gear4"]
-    p = rattling(table1, sigma=0.5)
-    pv = model.pack(p)
+    m = gearsym.load_model(model_name)
+    info = _manifest.manifest()["variants"][model_name]
+    smooth = info["options"].get("backlash") == "smooth"
+    p = m.as_params(rattling(table1, sigma=0.5))
+    pv = m.pack(p)
+    iu = m.output_names.index("u")
     pp = np.zeros(max(info["n_prepared"], 1))
     ph = np.zeros(max(2 * info["n_phasors"], 1))
     e = np.zeros(max(info["n_excitation"], 1))
-    model.cfunc("prepare")(ptr(pv), ptr(pp))
+    m.cfunc("prepare")(ptr(pv), ptr(pp))
     rng = np.random.default_rng(3)
     seen = set()
     for _ in range(60):
-        x, t = rng.normal(size=model.nx), float(rng.uniform(0, 5))
-        u = mesh_u(p, t, x)
+        x, t = rng.normal(size=m.nx), float(rng.uniform(0, 5))
+        u = m.out(t, x, pv)[iu]
         side = 1 if u > p["sigma"] else (-1 if u < -p["sigma"] else 0)
         seen.add(side)
-        model.cfunc("phasors")(t, ptr(pp), ptr(ph))
-        model.cfunc("excite")(t, ptr(ph), ptr(pp), ptr(e))
+        m.cfunc("phasors")(t, ptr(pp), ptr(ph))
+        m.cfunc("excite")(t, ptr(ph), ptr(pp), ptr(e))
         for s in (1, 0, -1):
-            out = np.zeros(model.nx)
-            model.cfunc("rhs_side")(ptr(x), ptr(pp), ptr(e), s, ptr(out))
-            same = np.allclose(out, model.rhs(t, x, pv), rtol=1e-13, atol=1e-13)
-            assert same == (s == side), (s, side, u)
+            out = np.zeros(m.nx)
+            m.cfunc("rhs_side")(ptr(x), ptr(pp), ptr(e), s, ptr(out))
+            same = np.allclose(out, m.rhs(t, x, pv), rtol=1e-13, atol=1e-13)
+            assert same == (smooth or s == side), (s, side, u)
     assert seen == {1, 0, -1}
