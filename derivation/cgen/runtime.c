@@ -277,6 +277,30 @@ static double GS_FN(cubic_exit)(double a, double da, double b, double db)
     return -1.0;
 }
 
+/* where u leaves side `side` within a substep of length hs (u, du/dt at its ends): the first
+   s in [0, 1] on the cubic Hermite of u, with the level c crossed and the side next entered;
+   -1 when u stays on the side. The boundaries: sigma above the gap and drive-side contact,
+   -sigma below the gap and back-side contact; g = sg (u - level) > 0 inside. */
+static double GS_FN(side_exit)(int side, double sig, double hs, double ua, double dua,
+                               double ub, double dub, double *c, int *next)
+{
+    double s = -1.0;
+    int b;
+    for (b = 0; b < 2; ++b) {
+        const double cb = b == 0 ? sig : -sig;
+        const double sg = side == 0 ? (b == 0 ? -1.0 : 1.0) : (double)side;
+        double sb;
+        if (side != 0 && (b == 0) != (side > 0)) continue;  /* not a boundary of this side */
+        sb = GS_FN(cubic_exit)(sg * (ua - cb), sg * hs * dua, sg * (ub - cb), sg * hs * dub);
+        if (sb >= 0.0 && (s < 0.0 || sb < s)) {
+            s = sb;
+            *c = cb;
+            *next = side != 0 ? 0 : (b == 0 ? 1 : -1);
+        }
+    }
+    return s;
+}
+
 /* the rest of one step, from (ta, xa) on side *side to t1, a substep ending on every crossing
    of +-sigma (exact sin/cos in the substeps); returns the number of crossings located */
 static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double *pp, double sig,
@@ -287,28 +311,15 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double 
     int guard;
     for (guard = 0; guard < 16 && ta < t1; ++guard) {
         const double hs = t1 - ta;
-        double ua, dua, ub, dub, s = -1.0, c = 0.0, us, dus;
-        int b, it, next = *side;
+        double ua, dua, ub, dub, s, c = 0.0, us, dus;
+        int it, next = *side;
         memcpy(xb, xa, sizeof xb);
         GS_FN(substep_on)(ta, hs, xb, pp, *side);
         GS_FN(phasors)(ta, pp, ph); GS_FN(excite)(ta, ph, pp, e);
         GS_FN(mesh_u2)(xa, pp, e, &ua, &dua);
         GS_FN(phasors)(t1, pp, ph); GS_FN(excite)(t1, ph, pp, e);
         GS_FN(mesh_u2)(xb, pp, e, &ub, &dub);
-        /* the boundaries of this side: u = sigma, u = -sigma, g = sg (u - cb) > 0 inside */
-        for (b = 0; b < 2; ++b) {
-            const double cb = b == 0 ? sig : -sig;
-            const double sg = (*side == 0) ? (b == 0 ? -1.0 : 1.0) : (double)*side;
-            double sb;
-            if (*side != 0 && (b == 0) != (*side > 0)) continue;
-            sb = GS_FN(cubic_exit)(sg * (ua - cb), sg * hs * dua, sg * (ub - cb),
-                                   sg * hs * dub);
-            if (sb >= 0.0 && (s < 0.0 || sb < s)) {
-                s = sb;
-                c = cb;
-                next = *side != 0 ? 0 : (b == 0 ? 1 : -1);
-            }
-        }
+        s = GS_FN(side_exit)(*side, sig, hs, ua, dua, ub, dub, &c, &next);
         if (s < 0.0) {  /* the side is not left: the substep stands */
             memcpy(xa, xb, sizeof xb);
             return nev;
@@ -367,7 +378,8 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
-        int leaves = 0, b;
+        double c;
+        int leaves, next;
         if (n % GS_RESYNC == 0 && n > 0) {
             GS_FN(phasors)(t, pp, ph0);
             GS_FN(excite_rhs)(t, ph0, pp, e0);
@@ -379,13 +391,7 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
         memcpy(xb, x, sizeof xb);
         GS_FN(stages_on)(xb, pp, e0, eh, e1, h, side);
         GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
-        for (b = 0; b < 2 && !leaves; ++b) {  /* does u leave the side within the step? */
-            const double cb = b == 0 ? sig : -sig;
-            const double sg = side == 0 ? (b == 0 ? -1.0 : 1.0) : (double)side;
-            if (side != 0 && (b == 0) != (side > 0)) continue;
-            leaves = GS_FN(cubic_exit)(sg * (ua - cb), sg * h * dua, sg * (ub - cb),
-                                       sg * h * dub) >= 0.0;
-        }
+        leaves = GS_FN(side_exit)(side, sig, h, ua, dua, ub, dub, &c, &next) >= 0.0;
         if (leaves) {
             nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, pp, sig, &side);
             GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
