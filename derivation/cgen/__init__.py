@@ -1,19 +1,20 @@
 """C99 code generation from a lowered model.
 
 For a model with prefix ``v`` the generated ``v.h``/``v.c`` provide (documented in the header,
-the ABI described once in :mod:`.abi`): the binding ABI ``v_rhs``/``v_jac``; the
-prepared-parameter fast path (``v_prepare``, ``v_phasors``, ``v_excite``, ``v_rhs_prepared``,
-``v_jac_prepared``, ``v_out_prepared``); derived outputs ``v_out``; a fixed-step RK4
-(``v_rk4_step``, the whole trajectory loop ``v_rk4``, its event-accurate variant and the
-ensemble ``v_rk4_ensemble``) and the variational equations ``v_rk4_monodromy`` for Floquet
-analysis.
+the ABI described once in :mod:`.abi`): the binding ABI ``v_rhs``/``v_jac``; the prepared-
+parameter fast path (``v_prepare``, ``v_phasors``, ``v_excite``, ``v_rhs_prepared``,
+``v_jac_prepared``, ``v_out_prepared``, the one-sided right-hand side ``v_rhs_side``); derived
+outputs ``v_out``; a fixed-step RK4 (``v_rk4_step``, the whole trajectory loop ``v_rk4``, its
+event-accurate variant and the ensemble ``v_rk4_ensemble``) and the variational equations
+``v_rk4_monodromy`` for Floquet analysis.
 
 Modules, by concept: :mod:`.printer` (the strict C99 printer and its CSE blocks),
-:mod:`.functions` (the per-variant bodies on one state vector), :mod:`.ensemble` (the fused
-SIMD ensemble kernel), :mod:`.header` (``v.h``), :mod:`.abi` (the exported signatures, for the
-header and the manifest), :mod:`.template` (the hand-written C, files in this package: the
-start of every source ``prelude.c``, the integrator runtime ``runtime.c``, the entry-point
-documentation ``runtime.h``).
+:mod:`.functions` (the per-variant bodies on one state vector), :mod:`.sides` (the right-hand
+side on each side of the contact), :mod:`.ensemble` (the fused SIMD ensemble kernel),
+:mod:`.header` (``v.h``), :mod:`.abi` (the exported signatures, for the header and the
+manifest), :mod:`.template` (the hand-written C, files in this package: the start of every
+source ``prelude.c``, the integrator runtime ``runtime.c``, the entry-point documentation
+``runtime.h``).
 
 The state-level code of the right-hand side is emitted once as text with access macros
 (``X(i)``, ``PP(i)``, ``E(i)``, ``OUT(i)``) and compiled twice: for one state vector, and
