@@ -1,4 +1,4 @@
-"""``gearsym reproduce --out DIR``: the paper's studies, printed vs. corrected, with a report."""
+"""``gearsym reproduce --out DIR``: the paper's studies on four models, judged, with a report."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--t-end", type=float, default=1000.0,
                         help="length of every simulated study [s] (default 1000)")
     parser.add_argument("--dt", type=float, default=0.01,
-                        help="RK4 step [s] (default 0.01, the paper's; gear6 runs at dt/5)")
+                        help="RK4 step [s] (default 0.01, the paper's; gear6 and gear4-torsional run at "
+                        "dt/5, at most 0.002 s, for their ~50 Hz mesh mode)")
     parser.add_argument("--discard", type=float, default=500.0,
                         help="start-up left out of every spectrum and verdict [s] (default 500)")
     parser.add_argument("--json", action="store_true",
@@ -31,7 +32,5 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"wrote {res.report} and {len(res.figures)} figures in {res.wall_time_s:.1f} s")
     for c in res.conclusions:
-        verdict = ", ".join(f"{v}: {'holds' if h else 'does not hold'}"
-                            for v, h in c.holds.items())
-        print(f"  {c.key:20s} {verdict}")
+        print(f"  {c.key:20s} " + ", ".join(f"{v}: {x}" for v, x in c.verdicts.items()))
     return 0
