@@ -35,6 +35,22 @@ def _plt() -> Any:
     return plt
 
 
+def _light_log(ax: Any, top: float) -> None:
+    """Few major ticks, no minor ones, 12 decades below ``top``: log axes stay cheap to draw."""
+    from matplotlib.ticker import LogLocator, NullLocator
+
+    for axis in (ax.xaxis, ax.yaxis):
+        if axis.get_scale() == "log":
+            axis.set_major_locator(LogLocator(numticks=5))
+            axis.set_minor_locator(NullLocator())
+    if top > 0:
+        ax.set_ylim(top * 1e-12, top * 3)
+
+
+def _layout(fig: Any, top: float) -> None:
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.06, top=top, hspace=0.75, wspace=0.3)
+
+
 def run_options(r: Runner) -> str:
     """The switches and options of the runs, for titles."""
     m = r.models["gear4-paper"]
@@ -61,6 +77,7 @@ def _spectrum_axes(ax: Any, r: Runner, v: str, params: Params, signal: str) -> i
         ax.loglog([p.freq_hz for p in peaks], [p.amplitude for p in peaks], "rv", ms=4,
                   label="counted peaks")
     ax.set_xlim(lo, r.s.nyquist_hz)
+    _light_log(ax, float(max(spec.amplitude[sel].max(), floor.amplitude[sel].max())))
     ax.set_xlabel(f"frequency [Hz] (band ends at Nyquist {r.s.nyquist_hz:g} Hz)", fontsize=7)
     ax.set_ylabel(f"amplitude [{unit(signal)}]", fontsize=7)
     return len(peaks)
@@ -69,6 +86,16 @@ def _spectrum_axes(ax: Any, r: Runner, v: str, params: Params, signal: str) -> i
 def study_figure(r: Runner, cases: list[tuple[str, str]], signal: str, title: str,
                  path: Path, time_series: bool = True) -> Path:
     """Each case (rows) on each model (columns): time series and spectrum of ``signal``."""
+    plt = _plt()
+    fig = build_study_figure(r, cases, signal, title, time_series)
+    save_figure(fig, path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def build_study_figure(r: Runner, cases: list[tuple[str, str]], signal: str, title: str,
+                       time_series: bool = True) -> Any:
+    """The figure of :func:`study_figure`, not saved (a matplotlib Figure)."""
     plt = _plt()
     per = 2 if time_series else 1
     rows = len(cases) * per
@@ -92,10 +119,8 @@ def study_figure(r: Runner, cases: list[tuple[str, str]], signal: str, title: st
             if i == 0 and j == 0:
                 ax.legend(fontsize=6)
     fig.suptitle(f"{title}: {SYMBOL[signal]}\n{run_options(r)}", fontsize=8)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=100)
-    plt.close(fig)
-    return path
+    _layout(fig, 1 - 0.9 / (2.4 * rows + 1.0))
+    return fig
 
 
 def excitations_figure(r: Runner, path3: Path, path4: Path) -> list[Path]:
@@ -164,6 +189,7 @@ def band_figure(r: Runner, bands: dict[str, dict[str, Any]], path: Path) -> Path
             ax.loglog([b["strongest_line_above_grid_hz"]], [b["its_amplitude"]], "rv", ms=5,
                       label=f"strongest line {b['strongest_line_above_grid_hz']:.1f} Hz")
         ax.set_xlim(2 * spec.resolution_hz, b["nyquist_step_hz"])
+        _light_log(ax, float(spec.amplitude[sel].max()))
         ax.set_xlabel("frequency [Hz]", fontsize=7)
         ax.set_ylabel("amplitude of theta4_dot [rad/s]", fontsize=7)
         ax.set_title(f"{v}: h = {b['step_s']:g} s, "

@@ -96,6 +96,7 @@ class Part:
         if missing:
             raise InputError(f"A and B must be recomputed under the same choices; "
                              f"unmatched: {sorted(missing)}")
+        self.differences  # noqa: B018 -- validates log-scale inputs now, not at first use
 
     @property
     def differences(self) -> dict[str, float]:
