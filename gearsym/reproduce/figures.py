@@ -35,8 +35,8 @@ def _plt() -> Any:
     return plt
 
 
-def _light_log(ax: Any, top: float) -> None:
-    """Few major ticks, no minor ones, 12 decades below ``top``: log axes stay cheap to draw."""
+def _light_log(ax: Any, top: float, decades: float = 12.0) -> None:
+    """Few major ticks, no minor ones, ``decades`` below ``top``: log axes stay cheap."""
     from matplotlib.ticker import LogLocator, NullLocator
 
     for axis in (ax.xaxis, ax.yaxis):
@@ -44,7 +44,7 @@ def _light_log(ax: Any, top: float) -> None:
             axis.set_major_locator(LogLocator(numticks=5))
             axis.set_minor_locator(NullLocator())
     if top > 0:
-        ax.set_ylim(top * 1e-12, top * 3)
+        ax.set_ylim(top * 10.0 ** -decades, top * 3)
 
 
 def _layout(fig: Any, top: float) -> None:
@@ -189,7 +189,7 @@ def band_figure(r: Runner, bands: dict[str, dict[str, Any]], path: Path) -> Path
             ax.loglog([b["strongest_line_above_grid_hz"]], [b["its_amplitude"]], "rv", ms=5,
                       label=f"strongest line {b['strongest_line_above_grid_hz']:.1f} Hz")
         ax.set_xlim(2 * spec.resolution_hz, b["nyquist_step_hz"])
-        _light_log(ax, float(spec.amplitude[sel].max()))
+        _light_log(ax, float(spec.amplitude[sel].max()), decades=18.0)
         ax.set_xlabel("frequency [Hz]", fontsize=7)
         ax.set_ylabel("amplitude of theta4_dot [rad/s]", fontsize=7)
         ax.set_title(f"{v}: h = {b['step_s']:g} s, "
