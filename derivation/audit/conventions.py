@@ -47,6 +47,7 @@ class Reading:
     printed_mesh_asym: sp.Expr  # K23 − K32 of the printed eqs. 17-18 mesh stiffness
     disagree: tuple[tuple[str, str], ...]  # (printed eq., atom) that differ from Lagrange
     helix18: sp.Expr  # Lagrange's helix factor of the θ3 mesh term
+    axial_ratio: sp.Expr  # ẋ3/ẋ2 in rolling (u̇ = 0): > 0 the wheels move axially in one sense
 
 
 @functools.lru_cache(maxsize=4)
@@ -82,7 +83,9 @@ def reading_consequences(ctx: Context, reading: str) -> Reading:
             if not c.agrees:
                 dis.append((lab, c.atom))
     _, h18 = helix_split(rows["theta3"].acc().get("F", sp.Integer(0)))
-    return Reading(reading, u, ratio, sing, asym, tuple(dis), h18)
+    s3 = 1 if reading == "printed" else -1  # x3 = s3 r3 θ3 (x2 = r2 θ2)
+    axial = sp.factor(s3 * P["r3"] * ratio / P["r2"])
+    return Reading(reading, u, ratio, sing, asym, tuple(dis), h18, axial)
 
 
 def _disagree_text(r: Reading) -> str:
@@ -131,11 +134,15 @@ def eq15_reading_findings(ctx: Context) -> list[Finding]:
             for k, r in rs.items()) + r"\end{aligned}",
         "gear4 derived under each reading of eq. (15) (`lagrange.gear4(Options(constraint=…))`), "
         "eq. (7)'s sign convention kept:\n\n" + "\n".join(lines) + "\n\n"
-        f"Under `printed` the wheels move axially in opposite senses (x3 = r3 θ3 with "
-        f"θ̇3/θ̇2 < 0) and eq. (18) is the printed error; under `{other[0]}` they move in the same "
-        f"sense, eq. (18)'s helix factor {'equals' if ok else 'differs from'} Lagrange's, and "
-        "eq. (15) is the printed error. Eq. (11)'s −T_m (the generator angle counted in its own "
-        "sense, see `generator-sign-convention`) points the same way as the mirrored reading.",
+        + " ".join(
+            f"Under `{k}` the wheels move axially in "
+            + ("the same sense" if ctx.v(r.axial_ratio) > 0 else "opposite senses")
+            + f" (ẋ3/ẋ2 = ${L(r.axial_ratio)}$ = {num(ctx.v(r.axial_ratio))} when they roll) and "
+            + ("eq. (18) is the printed error." if _helix_disagrees(r) else
+               f"eq. (18)'s helix factor {'equals' if ok else 'differs from'} Lagrange's: eq. "
+               "(15) is the printed error.") for k, r in rs.items())
+        + " Eq. (11)'s −T_m (the generator angle counted in its own sense, see "
+        "`generator-sign-convention`) points the same way as the mirrored reading.",
         f"gearsym's `gear4` uses the `{GEAR4_READING}` reading (`Options().constraint`): eqs. "
         "(14)–(15) are the paper's stated modelling assumption, and the audit reads an "
         "assumption as printed and an equation derived from it as the thing to check. With it "
@@ -279,14 +286,14 @@ class Choice:
 CHOICES: tuple[Choice, ...] = (
     Choice("generator-sign", "+T_m on θ4 (eq. 19)", "−T_m (eq. 11) with θ3, θ4 in their own sense",
            "follows from eq. (7)'s convention (see `generator-sign-convention`)",
-           lambda f: "T_{m}" in f.derived or "T_m" in f.derived),
+           lambda f: f.root_cause == "generator-torque-sign"),
     Choice("transmission-error-sign", "u = … − e(t)", "u = … + e(t)",
            "the paper never uses e(t); its sign only shifts the phase of a harmonic input",
            lambda f: "e_{0}" in f.derived),
     Choice("mesh-damping", "C_m h(u) u̇ (gated: zero in the backlash)", "C_m u̇ (option "
            "mesh_damping='always')", "the paper's C_m f'(u) is homogeneous only as a rate "
-           "(`dim-mesh-fprime`); gated is its literal reading", lambda f: r"h{\left(" in f.derived
-           or "\\dot{u}" in f.derived),
+           "(`dim-mesh-fprime`); gated is its literal reading",
+           lambda f: f.id == "dim-mesh-fprime" or r"h{\left(" in f.derived),
     Choice("frequencies-in-hz", "sin(2π f t), every f_* in Hz", "sin(w t), w in rad/s",
            "eqs. (1), (3) print 2π f, eqs. (2), (5) print w t; the text gives 'Hz'",
            lambda f: r"2 \pi f" in f.derived),
