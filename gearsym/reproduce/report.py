@@ -92,8 +92,8 @@ def report_text(s: Settings, concl: list[Conclusion], rotation: dict, bands: dic
                              "max amplitude above the band [rad/s]",
                              "band's broadband level [rad/s]", "aliasing-free"]))
     L.append("\n'–': no line above the band stands out of the spectrum (find_peaks, same "
-             "threshold): the mesh mode of the rotating models is not excited measurably in "
-             "θ̇4, whose spectrum keeps falling towards the step's Nyquist frequency.\n")
+             "threshold): in θ̇4 no mesh-mode line of the rotating models rises out of a "
+             "spectrum that keeps falling towards the step's Nyquist frequency.\n")
     L.append("\n## How a verdict is reached\n")
     L.append(_rule_text() + "\n")
     L.append("Recomputations: " + "; ".join(c.name for c in ch[1:]) + ". Measured floors: "
