@@ -247,3 +247,18 @@ def test_cli_refuses_non_empty_out(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.startswith("gearsym: error:")
     assert "--force" in r.stderr
+
+
+def test_step_rule_against_the_modes_and_rk4_stability(small):
+    # each model's step keeps its highest mode inside RK4's stability interval (|omega h| <
+    # 2 sqrt 2) and below the step's Nyquist frequency, which the band check reaches
+    for v, b in small.bands.items():
+        assert b["omega_h"] < 2 * math.sqrt(2), v
+        assert b["highest_mode_hz"] < b["nyquist_step_hz"], v
+    # the rule is needed: at the undivided step the rotating models' mesh mode diverges
+    from gearsym import load_params, simulate_ensemble
+
+    for v in ("gear4-torsional", "gear6"):
+        assert 2 * math.pi * small.bands[v]["highest_mode_hz"] * 0.01 > 2 * math.sqrt(2)
+        ens = simulate_ensemble(v, [load_params("table1")], t_end=100.0, dt=0.01, every=10)
+        assert ens.status[0] < ens.stats["n_steps"] or not np.all(np.isfinite(ens.x))

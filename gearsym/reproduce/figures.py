@@ -185,6 +185,8 @@ def band_figure(r: Runner, bands: dict[str, dict[str, Any]], path: Path) -> Path
         ax.loglog(spec.freq_hz[sel], np.maximum(spec.amplitude[sel], np.finfo(float).tiny),
                   lw=0.6)
         ax.axvline(r.s.nyquist_hz, color="k", ls="--", lw=0.8, label="output-grid Nyquist")
+        ax.axvline(b["highest_mode_hz"], color="g", ls=":", lw=1.0,
+                   label=f"highest mode {b['highest_mode_hz']:.1f} Hz")
         if b["strongest_line_above_grid_hz"] is not None:
             ax.loglog([b["strongest_line_above_grid_hz"]], [b["its_amplitude"]], "rv", ms=5,
                       label=f"strongest line {b['strongest_line_above_grid_hz']:.1f} Hz")

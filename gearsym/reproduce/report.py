@@ -68,7 +68,9 @@ def report_text(s: Settings, concl: list[Conclusion], rotation: dict, bands: dic
     L.append("**Step rule.** Each model integrates at dt / k with the smallest k that keeps "
              "the step at most " + ", ".join(f"{MAX_STEP[v]:g} s ({v})" for v in VARIANTS)
              + f": the rotating models have a mesh mode near 50 Hz, beyond RK4's stability "
-             f"limit at {s.dt:g} s; every model is sampled on the same output grid. The "
+             f"limit at {s.dt:g} s (ω h = 3.1 > 2.83); the constrained ones' highest mode "
+             "(≈16 Hz) gives ω h ≈ 1 at 0.01 s. The table below gives each model's highest "
+             "mode and ω h, computed. Every model is sampled on the same output grid. The "
              "recomputation 'dt/2' halves every step; what it changes is in each verdict's "
              "spread.\n")
     L.append("## Do the models rotate? (Table 1, after the transient)\n")
@@ -84,10 +86,11 @@ def report_text(s: Settings, concl: list[Conclusion], rotation: dict, bands: dic
              "step (`band_theta4.png`, up to the step's Nyquist frequency). The band is called "
              "aliasing-free when the largest amplitude above it — which sampling on the grid "
              "folds into it — is below the grid spectrum's broadband level.\n")
-    rows = [[v, b["step_s"], b["nyquist_step_hz"], b["strongest_line_above_grid_hz"],
+    rows = [[v, b["highest_mode_hz"], b["step_s"], b["omega_h"], b["nyquist_step_hz"], b["strongest_line_above_grid_hz"],
              b["its_amplitude"], b["max_amplitude_above_grid"], b["grid_broadband_level"],
              b["aliasing_free"]] for v, b in bands.items()]
-    L.append(md_table(rows, ["model", "step [s]", "step Nyquist [Hz]",
+    L.append(md_table(rows, ["model", "highest mode [Hz]", "step h [s]", "ω h (RK4 stable "
+                             "< 2.83)", "step Nyquist [Hz]",
                              "strongest line above the band [Hz]", "its amplitude [rad/s]",
                              "max amplitude above the band [rad/s]",
                              "band's broadband level [rad/s]", "aliasing-free"]))

@@ -217,14 +217,21 @@ def rotation(r: Runner) -> dict[str, dict[str, float]]:
 
 
 def band_check(r: Runner) -> dict[str, dict[str, Any]]:
-    """Each model's theta4_dot sampled at every integration step (Table 1): the spectrum up
-    to the integration step's Nyquist frequency, which shows the mesh mode, and whether the
+    """Each model's highest natural frequency (linearisation, Tables 1 and 2) against its step
+    (``omega h``, RK4 is stable below 2.83), and its theta4_dot sampled at every integration
+    step (Table 1): the spectrum up to the step's Nyquist frequency, beyond the highest mode
+    (the mesh mode of the rotating models), and whether the
     output grid's band (up to its Nyquist frequency) is free of aliasing: the largest line
     above that band, folded into it, stays below the band's broadband level."""
+    from ..linear import modes
+
     out = {}
     p = load_params("table1")
     for v in VARIANTS:
         h, _ = r.step(v)
+        # the stiffest mode (linearisation at the operating point, Tables 1 and 2)
+        f_top = max(float(np.max(modes(r.models[v], load_params(n)).frequencies_hz))
+                    for n in ("table1", "table2"))
         run = simulate(r.models[v], p, t_end=r.s.t_end, dt=h, every=1)
         y = run.signal("theta4_dot")
         dense = amplitude_spectrum(y, h, discard=r.s.discard, window=r.s.window,
@@ -236,7 +243,8 @@ def band_check(r: Runner) -> dict[str, dict[str, Any]]:
         top = max(peaks_hi, key=lambda pk: pk.amplitude, default=None)
         a_hi = float(dense.amplitude[hi].max())
         level = broadband_level(coarse)
-        out[v] = {"step_s": h, "nyquist_step_hz": 0.5 / h, "nyquist_grid_hz": r.s.nyquist_hz,
+        out[v] = {"highest_mode_hz": f_top, "omega_h": 2 * np.pi * f_top * h,
+                  "step_s": h, "nyquist_step_hz": 0.5 / h, "nyquist_grid_hz": r.s.nyquist_hz,
                   "strongest_line_above_grid_hz": None if top is None else top.freq_hz,
                   "its_amplitude": None if top is None else top.amplitude,
                   "max_amplitude_above_grid": a_hi, "grid_broadband_level": level,
