@@ -183,7 +183,11 @@ def conclusions(r: Runner) -> list[Conclusion]:
                    "stiffness variation and back-EMF (abstract, section 4)",
                    "one-at-a-time ablation on Table 2: variance of theta1_dot (after the "
                    "transient, detrended) with only that excitation on; floor: the variance "
-                   "with none on")
+                   "with none on. The paper says 'influence on the nonlinearity'; no measure "
+                   "of nonlinearity applies to the four excitations alike (the mesh-stiffness "
+                   "variation acts parametrically: its response has almost no line at its own "
+                   "frequency, so a harmonic distortion at that frequency is not comparable), "
+                   "so the influence is judged on the response itself")
     for v in VARIANTS:
         def var(cc: Choice, p: Params, v: str = v) -> float:
             return r.variance(v, p, "theta1_dot", cc)
