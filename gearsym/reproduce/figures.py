@@ -47,8 +47,9 @@ def _light_log(ax: Any, top: float, decades: float = 12.0) -> None:
         ax.set_ylim(top * 10.0 ** -decades, top * 3)
 
 
-def _layout(fig: Any, top: float) -> None:
-    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.06, top=top, hspace=0.75, wspace=0.3)
+def _layout(fig: Any, height_in: float, top_in: float = 0.9) -> None:
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.5 / height_in,
+                        top=1 - top_in / height_in, hspace=0.75, wspace=0.3)
 
 
 def run_options(r: Runner) -> str:
@@ -73,11 +74,14 @@ def _spectrum_axes(ax: Any, r: Runner, v: str, params: Params, signal: str) -> i
     ax.loglog(floor.freq_hz[sel], np.maximum(floor.amplitude[sel], tiny), color="0.6", lw=0.6,
               label="no excitation (floor)")
     ax.loglog(spec.freq_hz[sel], np.maximum(spec.amplitude[sel], tiny), lw=0.7, label="run")
+    top = float(spec.amplitude[sel].max())
+    ax.axhline(ch.rel_height * float(spec.amplitude.max()), color="r", ls=":", lw=0.6,
+               label=f"peak threshold ({ch.rel_height:g} of the largest line)")
     if peaks:
         ax.loglog([p.freq_hz for p in peaks], [p.amplitude for p in peaks], "rv", ms=4,
-                  label="counted peaks")
+                  label="counted peaks (also 10x above the floor)")
     ax.set_xlim(lo, r.s.nyquist_hz)
-    _light_log(ax, float(max(spec.amplitude[sel].max(), floor.amplitude[sel].max())))
+    _light_log(ax, max(top, float(floor.amplitude[sel].max())))
     ax.set_xlabel(f"frequency [Hz] (band ends at Nyquist {r.s.nyquist_hz:g} Hz)", fontsize=7)
     ax.set_ylabel(f"amplitude [{unit(signal)}]", fontsize=7)
     return len(peaks)
@@ -117,9 +121,9 @@ def build_study_figure(r: Runner, cases: list[tuple[str, str]], signal: str, tit
             n = _spectrum_axes(ax, r, v, params, signal)
             ax.set_title(f"{v}: {label} — {n} peaks", fontsize=8)
             if i == 0 and j == 0:
-                ax.legend(fontsize=6)
+                ax.legend(fontsize=6, loc="lower left")
     fig.suptitle(f"{title}: {SYMBOL[signal]}\n{run_options(r)}", fontsize=8)
-    _layout(fig, 1 - 0.9 / (2.4 * rows + 1.0))
+    _layout(fig, 2.4 * rows + 1.0)
     return fig
 
 
