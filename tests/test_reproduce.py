@@ -116,6 +116,13 @@ SMALL = dict(t_end=120.0, dt=0.01, every=5, discard=40.0)
 
 
 @pytest.fixture(scope="module")
+def runner():
+    from gearsym.reproduce.runner import Runner
+
+    return Runner(Settings(**SMALL))
+
+
+@pytest.fixture(scope="module")
 def small(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro")
     return reproduce(out, Settings(**SMALL), progress=False)
@@ -158,11 +165,10 @@ def test_models_that_rotate_rotate(small):
         assert rot[v]["mean theta4_dot [rad/s]"] < 0
 
 
-def test_verdict_on_equal_inputs_through_the_pipeline():
-    from gearsym.reproduce.runner import Runner
+def test_verdict_on_equal_inputs_through_the_pipeline(runner):
     from gearsym.reproduce.studies import _level_part, _peaks_part
 
-    r = Runner(Settings(**SMALL))
+    r = runner
     ch = r.s.choices()
     for v in ("gear4", "gear6"):
         assert _peaks_part(r, v, ch, "theta1_dot", "fig5-low", "fig5-low", "x").verdict \
@@ -171,17 +177,16 @@ def test_verdict_on_equal_inputs_through_the_pipeline():
             == INCONCLUSIVE
 
 
-def test_figure_axes_have_units():
+def test_figure_axes_have_units(runner):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from gearsym.reproduce.figures import build_study_figure
-    from gearsym.reproduce.runner import Runner
     from gearsym.reproduce.studies import CASES
 
-    r = Runner(Settings(**SMALL))
+    r = runner
     fig = build_study_figure(r, CASES["damping"], "theta4_dot", "Fig. 6")
     axes = fig.axes
     assert len(axes) == 4 * len(VARIANTS)
@@ -196,11 +201,10 @@ def test_figure_axes_have_units():
     plt.close(fig)
 
 
-def test_peak_markers_sit_on_local_maxima(small):
+def test_peak_markers_sit_on_local_maxima(runner):
     from gearsym.params import load_params
-    from gearsym.reproduce.runner import Runner
 
-    r = Runner(Settings(**SMALL))
+    r = runner
     ch = r.s.choices()[0]
     p = load_params("fig5-low")
     spec = r.spectrum("gear6", p, "theta1_dot", ch)
