@@ -122,6 +122,8 @@ def report_text(s: Settings, concl: list[Conclusion], rotation: dict, bands: dic
                     "no frequency or amplitude, so only the words above can be compared.")
                  + "\n")
         L.append(f"**What gearsym measures.** {c.measure}.\n")
+        for note in c.notes:
+            L.append(note + "\n")
         rows = []
         for v in VARIANTS:
             for p in c.parts[v]:

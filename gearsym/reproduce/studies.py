@@ -41,6 +41,7 @@ class Conclusion:
     claim: str
     measure: str
     parts: dict[str, list[Part]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
     @property
     def verdicts(self) -> dict[str, str]:
@@ -51,7 +52,8 @@ class Conclusion:
         """JSON-ready dictionary."""
         return {"key": self.key, "claim": self.claim, "measure": self.measure,
                 "paper": paper_claim(self.key).to_dict(), "verdicts": self.verdicts,
-                "parts": {v: [p.to_dict() for p in ps] for v, ps in self.parts.items()}}
+                "parts": {v: [p.to_dict() for p in ps] for v, ps in self.parts.items()},
+                "notes": self.notes}
 
 
 def ablation_params() -> dict[str, Params]:
@@ -96,6 +98,18 @@ def _level_part(r: Runner, v: str, ch: list[Choice], signal: str, a: str, b: str
                    lambda c: r.level(v, pa, signal, c, quiet_run=True)),
                 _m(ch, lambda c: r.level(v, pb, signal, c),
                    lambda c: r.level(v, pb, signal, c, quiet_run=True)), scale="log")
+
+
+def _depth_note(r: Runner, signal: str, names: tuple[str, ...]) -> str:
+    """How far below the strongest line of its spectrum each broadband level lies."""
+    c0 = r.s.choices()[0]
+    depth = [float(np.log10(r.spectrum(v, load_params(n), signal, c0).amplitude.max()
+                            / r.level(v, load_params(n), signal, c0)))
+             for v in VARIANTS for n in names]
+    return (f"The broadband levels of {signal} lie {min(depth):.1f}-{max(depth):.1f} decades "
+            "below the strongest line of the same spectrum (all models and cases): what is "
+            "compared is the skirt of a deterministic response's lines, not a noise of the "
+            "order of the lines.")
 
 
 def _log_change(r: Runner, v: str, c: Choice, signal: str, a: Params, b: Params) -> float:
@@ -149,6 +163,7 @@ def conclusions(r: Runner) -> list[Conclusion]:
     for v in VARIANTS:
         c.parts[v] = [_level_part(r, v, ch, "theta4_dot", "fig7-beta-pi12", "fig7-beta-pi6",
                                   "generator: higher broadband level at beta = pi/12")]
+    c.notes.append(_depth_note(r, "theta4_dot", ("fig7-beta-pi6", "fig7-beta-pi12")))
     out.append(c)
 
     f05, f5 = load_params("fig9-fm-0.05"), load_params("fig9-fm-0.5")
@@ -165,6 +180,7 @@ def conclusions(r: Runner) -> list[Conclusion]:
                  "|log10 change| of the generator level", "|log10 change| of the turbine level",
                  _m(ch, lambda cc, v=v: _log_change(r, v, cc, "theta4_dot", f05, f5)),
                  _m(ch, lambda cc, v=v: _log_change(r, v, cc, "theta1_dot", f05, f5)))]
+    c.notes.append(_depth_note(r, "theta4_dot", ("fig9-fm-0.05", "fig9-fm-0.5")))
     out.append(c)
 
     c = Conclusion("external-frequency", "a higher external (gust) frequency makes the turbine "
