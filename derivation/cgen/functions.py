@@ -75,8 +75,9 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one p
     win = state_body(lo, [(f"OUT({V}_W_{enum_name(n)})", e)
                           for n, e in zip(inputs, lo.builtin, strict=True)], "wb",
                      [f"{n}, built in" for n in inputs])
+    # each side of the contact with the inputs w, fed the built-in ones (as the right-hand side)
     rhs_side = {side: state_body(lo, [(f"OUT({i})", e) for i, e in
-                                      enumerate(one_sided(lo, lo.rhs, side))], "w")
+                                      enumerate(one_sided(lo, lo.rhs_in, side))], "w")
                 for side in SIDES}
     jac = dense(lo.jac, states)
     out = state_body(lo, out_t, "w")
@@ -134,11 +135,13 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one p
                   sides_differ(lo))
 
 
-def _rhs_side(v: str, b: Bodies) -> list[str]:
-    """The body of ``<v>_rhs_side_core``: one block per side (+1, -1, then the gap)."""
+def _rhs_side(v: str, nw: int, b: Bodies) -> list[str]:
+    """The body of ``<v>_rhs_side_core``: one block per side (+1, -1, then the gap), each fed
+    the built-in inputs."""
     if not b.switched:  # no branch: every side is the right-hand side
         return ["    (void)side;", f"    {v}_rhs_core(x, pp, e, out);"]
-    lines = ["    (void)x; (void)pp; (void)e;"]
+    lines = [f"    double w[{nw}];", "    (void)x; (void)pp; (void)e;",
+             f"    {v}_w_core(x, pp, e, w);"]
     for side in SIDES:
         head = ("if (side > 0) {" if side > 0 else "} else if (side < 0) {" if side < 0
                 else "} else {")
@@ -180,7 +183,7 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
         f"void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
         macro_function(f"static inline void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, "
-                       "int side, double *restrict out)", _rhs_side(v, b), scal),
+                       "int side, double *restrict out)", _rhs_side(v, nw, b), scal_w),
         f"void {v}_rhs_side({CX} x, {CX} pp, {CX} e, int64_t side, double *restrict out)\n"
         f"{{\n    {v}_rhs_side_core(x, pp, e, side > 0 ? 1 : side < 0 ? -1 : 0, out);\n}}\n",
         macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
