@@ -1,0 +1,205 @@
+"""Assemble, compile and zip an FMI 2.0 FMU of a gearsym model.
+
+The archive::
+
+    modelDescription.xml
+    sources/            <prefix>.c, <prefix>.h (the generated model), fmi2.c (the wrapper),
+                        gearsym_fmu_model.h (sizes, start values, GUID), the FMI 2.0 headers
+                        and their licence
+    binaries/<platform>/<prefix>.so   (linux64; darwin64 .dylib)
+    documentation/licenses/fmi2-headers.txt
+
+The binary is compiled from exactly the shipped sources with the C compiler gearsym uses
+(``$CC``, else ``cc``), portable flags (no ``-march=native``: an FMU travels) and no FP
+contraction, like the runtime.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .. import _manifest, build
+from ..errors import BuildError, InputError, ModelError
+from .description import REPLACED_BY_INPUT, Layout, model_description
+
+__all__ = ["build_fmu", "KINDS"]
+
+#: FMU kinds: Model Exchange, Co-Simulation
+KINDS = ("me", "cs")
+_HERE = Path(__file__).resolve().parent
+_FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+_CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared")
+
+
+def _platform() -> tuple[str, str]:
+    system, bits = platform.system(), 64 if platform.architecture()[0] == "64bit" else 32
+    if system == "Linux" and bits == 64:
+        return "linux64", ".so"
+    if system == "Darwin" and bits == 64:
+        return "darwin64", ".dylib"
+    raise BuildError(f"gearsym builds FMU binaries on 64-bit Linux and macOS, not on "
+                     f"{system} ({bits} bit)")
+
+
+def _model_inputs(model: Any) -> list[str]:
+    names = [str(w["name"]) for w in model.info.get("inputs", [])]
+    if not names:
+        raise ModelError(f"{model.name}: the generated C has no model inputs (manifest entry "
+                         f"without 'inputs'); re-derive with a gearsym that generates them")
+    unknown = [w for w in names if w not in REPLACED_BY_INPUT]
+    if unknown:
+        raise ModelError(f"{model.name}: no FMU mapping for input(s) {', '.join(unknown)}")
+    return names
+
+
+def _c_array(values: Sequence[float] | Sequence[int], ctype: str, name: str) -> str:
+    items = ", ".join(repr(float(v)) if ctype == "double" else str(int(v)) for v in values)
+    return f"static const {ctype} {name}[{len(values)}] = {{{items}}};\n"
+
+
+def _config_header(model: Any, layout: Layout, p: Sequence[float], guid: str,
+                   kinds: Sequence[str], step: float) -> str:
+    P, pre = model.prefix.upper(), model.prefix
+    y = list(model.output_names)
+    return (
+        "/* gearsym_fmu_model.h — written by `gearsym fmu`: binds fmi2.c to the model. */\n"
+        f"#ifndef GEARSYM_FMU_MODEL_H\n#define GEARSYM_FMU_MODEL_H\n#include \"{pre}.h\"\n"
+        f"#define GS_NX {P}_NX\n#define GS_NP {P}_NP\n#define GS_NW {P}_NW\n"
+        f"#define GS_NY {P}_NY\n#define GS_RHS_IN {pre}_rhs_in\n#define GS_OUT_IN {pre}_out_in\n"
+        f"#define GS_INPUTS_BUILTIN {pre}_inputs_builtin\n"
+        f"#define GS_Y_U {y.index('u')}\n#define GS_Y_U_DOT {y.index('u_dot')}\n"
+        f"#define GS_P_SIGMA {model.param_names.index('sigma')}\n"
+        f"#define GS_GUID \"{guid}\"\n"
+        f"#define GS_HAS_ME {int('me' in kinds)}\n#define GS_HAS_CS {int('cs' in kinds)}\n"
+        + _c_array(p, "double", "gs_p_start")
+        + _c_array(layout.access(), "int", "gs_p_access")
+        + f"static const double gs_h_default = {float(step)!r};\n#endif\n"
+    )
+
+
+def _compile(src: Path, files: Sequence[str], lib: Path) -> None:
+    cc = build.compiler()
+    cmd = [*cc, *_CFLAGS, f"-I{src}", *(str(src / f) for f in files if f.endswith(".c")),
+           "-o", str(lib), "-lm"]
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    except (OSError, subprocess.SubprocessError) as err:
+        raise build.CompilerUnavailable(f"C compiler {cc[0]!r} does not run: {err}") from None
+    if r.returncode != 0:
+        raise BuildError(f"compiling the FMU failed: {' '.join(cmd)}\n{r.stderr.strip()}")
+
+
+def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
+              kinds: Sequence[str] = KINDS, step: float = 1e-3, stop_time: float = 10.0
+              ) -> Path:
+    """Write an FMI 2.0 FMU (Model Exchange and/or Co-Simulation) of ``model``.
+
+    Parameters
+    ----------
+    model
+        a :class:`~gearsym.model.Model` (its options and printed-error switches are built
+        in).
+    params
+        the parameter set whose values become the start values (anything
+        :meth:`~gearsym.model.Model.pack` takes; a :class:`~gearsym.params.Params` keeps its
+        provenance in the variable descriptions).
+    out
+        the ``.fmu`` file (written atomically).
+    kinds
+        ``("me", "cs")``, ``("me",)`` or ``("cs",)``.
+    step
+        the default internal RK4 step of Co-Simulation [s] (the ``rk4_step`` parameter;
+        0: one RK4 step per communication step).
+    stop_time
+        the stop time of the default experiment [s].
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    from .. import __version__, units
+
+    kinds = tuple(dict.fromkeys(kinds))
+    if not kinds or any(k not in KINDS for k in kinds):
+        raise InputError(f"FMU kinds must be among {', '.join(KINDS)}, got {kinds!r}")
+    if not (step >= 0.0) or step != step or step == float("inf"):
+        raise InputError(f"the internal step must be >= 0 s, got {step!r}")
+    if not stop_time > 0.0:
+        raise InputError(f"the stop time must be > 0 s, got {stop_time!r}")
+    if model.backend.name != "c" and not (model.directory / f"{model.prefix}.c").is_file():
+        raise ModelError(f"{model.name}: no generated C source")
+    out = Path(out)
+    if out.suffix.lower() != ".fmu":
+        raise InputError(f"{out}: an FMU file name ends in .fmu")
+    plat, ext = _platform()
+    ps = model.as_params(params) if not hasattr(params, "shape") else None
+    p = [float(v) for v in model.pack(params)]
+    layout = Layout(tuple(model.state_names), tuple(model.param_names),
+                    tuple(_model_inputs(model)), tuple(model.output_names),
+                    tuple(model.switch_names))
+    values = dict(zip(model.param_names, p, strict=True))
+    provenance = dict(ps.provenance) if ps is not None else {}
+    info = {e["name"]: str(e.get("description", "")) for e in _manifest.parameter_table()}
+    names = [*layout.states, *layout.params, *layout.inputs, *layout.outputs]
+    unit_of = {n: units.unit(n) for n in names}
+    for n in layout.params:
+        if n == "beta" or n not in info:
+            continue
+        info[n] = info[n].rsplit(" [", 1)[0] if info[n].endswith("]") else info[n]
+
+    model_files = [f"{model.prefix}.c", f"{model.prefix}.h"]
+    files = [*model_files, "fmi2.c", "gearsym_fmu_model.h", *_FMI2_HEADERS]
+    h = hashlib.sha256()
+    for f in model_files:
+        h.update((model.directory / f).read_bytes())
+    h.update((_HERE / "fmi2.c").read_bytes())
+    h.update(repr((p, layout, kinds, step)).encode())
+    guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
+    xml = model_description(
+        layout=layout, model_identifier=model.prefix, guid=guid, model_name=model.variant,
+        description=f"gearsym {model.ref.label()}: {model.info.get('description', '')}",
+        version=__version__, kinds=kinds, param_values=values, provenance=provenance,
+        param_info=info, units=unit_of, source_files=[f for f in files if f.endswith(".c")],
+        step=step, stop_time=stop_time)
+
+    with tempfile.TemporaryDirectory(prefix="gearsym-fmu-") as tmp:
+        root = Path(tmp)
+        src = root / "sources"
+        src.mkdir()
+        for f in model_files:
+            shutil.copyfile(model.directory / f, src / f)
+        shutil.copyfile(_HERE / "fmi2.c", src / "fmi2.c")
+        for f in _FMI2_HEADERS:
+            shutil.copyfile(_HERE / "fmi2" / f, src / f)
+        (src / "gearsym_fmu_model.h").write_text(
+            _config_header(model, layout, p, guid, kinds, step))
+        lic = root / "documentation" / "licenses"
+        lic.mkdir(parents=True)
+        shutil.copyfile(_HERE / "fmi2" / "LICENSE.txt", lic / "fmi2-headers.txt")
+        bindir = root / "binaries" / plat
+        bindir.mkdir(parents=True)
+        _compile(src, files, bindir / f"{model.prefix}{ext}")
+        (root / "modelDescription.xml").write_text(xml, encoding="utf-8")
+        fd, tmpzip = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent or ".")
+        os.close(fd)
+        try:
+            with zipfile.ZipFile(tmpzip, "w", zipfile.ZIP_DEFLATED) as z:
+                for path in sorted(root.rglob("*")):
+                    if path.is_file():
+                        z.write(path, path.relative_to(root).as_posix())
+            os.replace(tmpzip, out)
+        except BaseException:
+            Path(tmpzip).unlink(missing_ok=True)
+            raise
+    return out
