@@ -46,6 +46,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "frf": ("gearsym.commands.frf", "frequency response functions of the linearized model"),
     "floquet": ("gearsym.commands.floquet", "Floquet stability of the time-varying mesh"),
     "bench": ("gearsym.commands.bench", "benchmark the model backends"),
+    "fmu": ("gearsym.commands.fmu", "export a model as an FMI 2.0 FMU (Model Exchange, Co-Simulation)"),
 }
 
 PROG = "gearsym"

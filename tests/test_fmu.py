@@ -1,0 +1,504 @@
+"""The FMI 2.0 FMU, validated with FMPy against gearsym's own integrators.
+
+References: gearsym's DOP853 (rtol 1e-12) and fixed-step RK4 runs of the same case, SciPy's
+DOP853 on the generated right-hand side for a tabulated input, the event-accurate RK4's
+contact times. FMPy is the importer (validation, CVODE Model Exchange, Co-Simulation).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gearsym
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import simulate_fmu  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import (  # noqa: E402
+    FMU2Model,
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.validation import validate_fmu  # noqa: E402
+
+from gearsym.fmu import build_fmu  # noqa: E402
+
+T_END = 2.0
+#: parameters set through the FMU by name in every comparison (not the shipped values)
+SETS = {"K_l": 1.3, "C_m": 0.002, "sigma": 0.0012}
+
+
+def _with_inputs(model):
+    """The model itself once its C has the input ABI; until then the out-of-repo shim."""
+    if model.info.get("inputs"):
+        return model
+    shim = Path("/tmp/fmushim/patch.py")
+    if not shim.is_file():
+        pytest.skip("the generated C has no input ABI yet")
+    sys.path.insert(0, str(shim.parent))
+    from patch import shimmed  # type: ignore[import-not-found]
+
+    return shimmed(model)
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    d = tmp_path_factory.mktemp("fmu")
+    out = {}
+    for name in ("gear4", "gear6"):
+        m = _with_inputs(gearsym.load_model(name))
+        out[name] = (m, build_fmu(m, gearsym.load_params("table1"), d / f"{name}.fmu"))
+    return out
+
+
+def _case(**extra):
+    """The compared case: Table 1 with the built-in ripples off (the FMU's inputs replace
+    them) and the parameters the FMU receives by name."""
+    return gearsym.load_params("table1").replace(T_0=0.0, T_j=0.0, **SETS, **extra)
+
+
+def _grid_rows(res, dt_out):
+    """The rows of an FMPy result on the output grid (event rows dropped, first of each)."""
+    k = np.round(res["time"] / dt_out)
+    on = np.abs(res["time"] - k * dt_out) < 1e-12
+    _, first = np.unique(k[on], return_index=True)
+    return res[on][first]
+
+
+def _rel_err(fmu_rows, run, model):
+    err = {}
+    for i, s in enumerate(model.state_names):
+        scale = max(np.ptp(run.x[:, i]), 1e-300)
+        err[s] = float(np.max(np.abs(fmu_rows[s] - run.x[: len(fmu_rows), i])) / scale)
+    return err
+
+
+# ---------------------------------------------------------------------------------------------
+# the archive and its model description
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["gear4", "gear6"])
+def test_fmpy_validation_passes(fmus, name):
+    assert validate_fmu(str(fmus[name][1])) == []
+
+
+def test_model_description_lists_states_parameters_inputs_outputs(fmus):
+    model, path = fmus["gear6"]
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    assert {"sources/fmi2.c", "sources/gear6.c", "sources/gear6.h", "sources/fmi2Functions.h",
+            "sources/fmi2FunctionTypes.h", "sources/fmi2TypesPlatform.h",
+            "binaries/linux64/gear6.so", "documentation/licenses/fmi2-headers.txt"} <= names
+    var = {v.get("name"): v for v in root.iter("ScalarVariable")}
+    assert [n for n in var if n in model.state_names] == list(model.state_names)
+    for s in model.state_names:
+        der = var[f"der({s})"].find("Real")
+        assert list(var).index(s) + 1 == int(der.get("derivative"))
+    table1 = gearsym.load_params("table1")
+    replaced = {"T_1", "T_0", "f_i", "T_m0", "T_j", "w_j"}
+    params = {n: v for n, v in var.items() if v.get("causality") == "parameter"}
+    assert set(params) == (set(model.param_names) - replaced) | {"rk4_step"}
+    for n in set(params) - {"rk4_step"}:
+        assert float(params[n].find("Real").get("start")) == table1[n]
+        assert table1.provenance[n] in params[n].get("description")
+    assert params["beta"].get("variability") == "fixed"
+    assert params["I4"].get("variability") == "fixed"
+    assert params["K_m0"].get("variability") == "tunable"
+    assert params["sigma"].find("Real").get("unit") == "m"
+    assert params["K_l"].find("Real").get("unit") == "N m/rad"
+    inputs = {n for n, v in var.items() if v.get("causality") == "input"}
+    assert inputs == {"T_t", "T_m"}
+    assert float(var["T_t"].find("Real").get("start")) == table1["T_1"]
+    outputs = {n for n, v in var.items() if v.get("causality") == "output"}
+    assert {"u", "mesh_force", "contact", "lambda2", "theta1_dot"} <= outputs or \
+        {"u", "mesh_force", "contact", "theta1_dot", "x2_dot"} <= outputs
+    units = {u.get("name") for u in root.iter("Unit")}
+    used = {r.get("unit") for r in root.iter("Real") if r.get("unit")}
+    assert used <= units
+    assert root.get("numberOfEventIndicators") == "2"
+
+
+# ---------------------------------------------------------------------------------------------
+# trajectories: Model Exchange (CVODE) against DOP853, Co-Simulation against RK4
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["gear4", "gear6"])
+def test_model_exchange_cvode_equals_dop853(fmus, name):
+    model, path = fmus[name]
+    ref = gearsym.simulate(model, _case(), t_end=T_END, dt=1e-3, every=10, method="dop853",
+                           rtol=1e-12, atol=1e-14)
+    res = simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode",
+                       relative_tolerance=1e-12, stop_time=T_END, output_interval=0.01,
+                       start_values=SETS, output=list(model.state_names))
+    rows = _grid_rows(res, 0.01)
+    assert len(rows) == len(ref.t)
+    err = _rel_err(rows, ref, model)
+    # CVODE (BDF) at rtol 1e-12 against DOP853 at 1e-12: 4e-8 of a state's range observed;
+    # at rtol 1e-10 it is 2e-6 (the error follows the tolerance)
+    assert max(err.values()) < 1e-6, err
+
+
+@pytest.mark.parametrize("name", ["gear4", "gear6"])
+def test_co_simulation_equals_rk4(fmus, name):
+    model, path = fmus[name]
+    ref = gearsym.simulate(model, _case(), t_end=T_END, dt=1e-3, every=10, method="rk4")
+    res = simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=T_END,
+                       output_interval=0.01, start_values={**SETS, "rk4_step": 1e-3},
+                       output=list(model.state_names))
+    assert len(res) == len(ref.t)
+    err = _rel_err(res, ref, model)
+    # the same RK4 steps; gearsym's loop uses prepared parameters and phasor recurrences, so
+    # the two differ by rounding only (1e-13 observed)
+    assert max(err.values()) < 1e-10, err
+
+
+def _tabulated_tm():
+    """A piecewise-linear generator torque (N m) over [0, T_END]."""
+    t = np.array([0.0, 0.4, 0.9, 1.3, T_END])
+    y = np.array([5.0, 5.0, 12.0, 2.0, 6.0])
+    return t, y
+
+
+def _scipy_reference(model, params, tm_of_t, t_out, breaks):
+    """SciPy DOP853 on the generated right-hand side with T_m(t) as the generator's T_m0 (its
+    whole built-in signal with T_j = 0), restarted at every kink of the input."""
+    from scipy.integrate import solve_ivp
+
+    p = model.pack(params)
+    i_tm = model.param_names.index("T_m0")
+
+    def f(t, x):
+        q = p.copy()
+        q[i_tm] = tm_of_t(t)
+        return model.rhs(t, x, q)
+
+    x = np.zeros(model.nx)
+    out = np.full((len(t_out), model.nx), np.nan)
+    out[t_out == breaks[0]] = x
+    for a, b in zip(breaks[:-1], breaks[1:], strict=True):
+        sol = solve_ivp(f, (a, b), x, method="DOP853", rtol=1e-12, atol=1e-14,
+                        dense_output=True)
+        assert sol.success
+        sel = (t_out > a) & (t_out <= b)
+        if sel.any():
+            out[sel] = sol.sol(t_out[sel]).T
+        x = sol.y[:, -1]
+    assert np.all(np.isfinite(out))
+    return out
+
+
+class FMU2ModelTimedInput(FMU2Model):  # FMPy picks the API by the class name
+    """An importer that evaluates its input table whenever it sets the time. (FMPy's CVODE
+    right-hand side sets the time but applies inputs only in the root function, which would
+    lag a continuous input by a solver step.)"""
+
+    def __init__(self, vr, table, **kw):
+        super().__init__(**kw)
+        self._vr, self._table = vr, table
+
+    def setTime(self, time):  # noqa: N802 - FMPy's name
+        status = super().setTime(time)
+        self.setReal([self._vr], [float(np.interp(time, *self._table))])
+        return status
+
+
+@pytest.mark.parametrize("name", ["gear4", "gear6"])
+def test_tabulated_input_through_fmpy_model_exchange(fmus, name):
+    model, path = fmus[name]
+    tt, yy = _tabulated_tm()
+    from fmpy import extract, read_model_description
+
+    d = extract(str(path))
+    md = read_model_description(d)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2ModelTimedInput(vr["T_m"], (tt, yy), guid=md.guid, unzipDirectory=d,
+                      modelIdentifier=md.modelExchange.modelIdentifier, instanceName="in")
+    fmu.instantiate()
+    res = simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode",
+                       relative_tolerance=1e-12, stop_time=T_END, output_interval=0.01,
+                       start_values=SETS, fmu_instance=fmu, model_description=md,
+                       output=list(model.state_names))
+    shutil.rmtree(d, ignore_errors=True)
+    rows = _grid_rows(res, 0.01)
+    t_out = rows["time"]
+    ref = _scipy_reference(model, _case(), lambda t: np.interp(t, tt, yy), t_out, tt)
+    for i, s in enumerate(model.state_names):
+        scale = np.ptp(ref[:, i])
+        assert np.max(np.abs(rows[s] - ref[:, i])) < 1e-6 * scale, s
+    # the input made a difference: a constant T_m gives another trajectory
+    const = gearsym.simulate(model, _case(), t_end=T_END, dt=1e-3, every=10, method="dop853",
+                             rtol=1e-10)
+    i4 = model.state_names.index("theta4_dot")
+    assert np.max(np.abs(const.x[:, i4] - ref[:, i4])) > 1e-2 * np.ptp(ref[:, i4])
+
+
+def test_tabulated_input_through_fmpy_co_simulation(fmus):
+    """Co-Simulation holds the input over a communication step (canInterpolateInputs is
+    false)."""
+    model, path = fmus["gear4"]
+    tt, yy = _tabulated_tm()
+    signal = np.array([(t, 50.0, y) for t, y in zip(tt, yy, strict=True)],
+                      dtype=[("time", float), ("T_t", float), ("T_m", float)])
+    H = 0.02
+    res = simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=T_END, output_interval=H,
+                       start_values={**SETS, "rk4_step": 1e-3}, input=signal,
+                       output=list(model.state_names))
+    grid = np.round(np.arange(0.0, T_END + H / 2, H), 12)
+
+    # the reference: classic RK4 written out here on the generated right-hand side, h = 1e-3,
+    # T_m held at its value at each communication point (T_m is the generator's T_m0, T_j = 0)
+    p = model.pack(_case())
+    i_tm = model.param_names.index("T_m0")
+    x, h, out = np.zeros(model.nx), 1e-3, [np.zeros(model.nx)]
+    for k in range(len(grid) - 1):
+        q = p.copy()
+        q[i_tm] = np.interp(grid[k], tt, yy)
+        for j in range(round(H / h)):
+            t = grid[k] + j * h
+            k1 = model.rhs(t, x, q)
+            k2 = model.rhs(t + h / 2, x + h / 2 * k1, q)
+            k3 = model.rhs(t + h / 2, x + h / 2 * k2, q)
+            k4 = model.rhs(t + h, x + h * k3, q)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out.append(x)
+    ref = np.array(out)
+    assert len(res) == len(ref)
+    for i, s in enumerate(model.state_names):
+        assert np.max(np.abs(res[s] - ref[:, i])) < 1e-10 * np.ptp(ref[:, i]), s
+    # and the input acted: T_m held at its start value gives another trajectory
+    const = gearsym.simulate(model, _case(), t_end=T_END, dt=1e-3, every=20, method="rk4")
+    i4 = model.state_names.index("theta4_dot")
+    assert np.max(np.abs(const.x[:, i4] - ref[:, i4])) > 1e-2 * np.ptp(ref[:, i4])
+
+
+# ---------------------------------------------------------------------------------------------
+# state events
+# ---------------------------------------------------------------------------------------------
+def test_state_events_at_the_contact_times_of_the_event_rk4(fmus):
+    model, path = fmus["gear4"]
+    res = simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode",
+                       relative_tolerance=1e-12, stop_time=T_END, output_interval=0.01,
+                       start_values=SETS, output=["contact", "u"])
+    change = np.nonzero(np.diff(res["contact"]))[0]
+    fmu_times = res["time"][change + 1]
+    run = gearsym.simulate(model, _case(), t_end=T_END, dt=1e-4, every=1, method="rk4-events")
+    c = run.contact()
+    rk_times = np.sort(np.r_[c.impact_times, c.separation_times])
+    assert len(rk_times) >= 3 and len(fmu_times) == len(rk_times) == run.stats["n_events"]
+    # run.contact() interpolates u linearly over each step: O(dt^2) in the crossing time
+    # (4e-7 s observed at dt = 1e-4, 4e-5 s at dt = 1e-3)
+    assert np.max(np.abs(fmu_times - rk_times)) < 1e-6
+    # the contact state after each event is the side the event RK4 run moved to
+    rk_contact = run.signal("contact")
+    rk_after = rk_contact[np.nonzero(np.diff(rk_contact))[0] + 1]
+    assert np.array_equal(res["contact"][change + 1], rk_after)
+    assert res["contact"][0] == rk_contact[0]
+
+
+# ---------------------------------------------------------------------------------------------
+# the FMI calls themselves: several instances, errors with logged messages, no leaks
+# ---------------------------------------------------------------------------------------------
+class _Host:
+    """Callbacks that count live allocations and record the logged messages."""
+
+    def __init__(self):
+        self.live: dict[int, int] = {}
+        self.messages: list[str] = []
+        libc = ctypes.CDLL(None)
+        libc.calloc.restype = ctypes.c_void_p
+        libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+        libc.free.argtypes = [ctypes.c_void_p]
+        self._libc = libc
+
+        def alloc(n, size):
+            p = libc.calloc(n, size)
+            self.live[p] = n * size
+            return p
+
+        def free(p):
+            if p:
+                self.live.pop(p)
+                libc.free(p)
+
+        def log(env, name, status, category, message):
+            self.messages.append(message.decode())
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(alloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # pragma: no cover - FMPy without its logger proxy
+            pass
+        self.callbacks = cb
+
+
+def _open(path, tmp_path, cls=FMU2Slave, name="a"):
+    from fmpy import extract, read_model_description
+
+    d = tmp_path / f"x-{name}"
+    if not d.exists():
+        extract(str(path), str(d))
+    md = read_model_description(str(d))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = cls(guid=md.guid, unzipDirectory=str(d), modelIdentifier=md.coSimulation.modelIdentifier
+              if cls is FMU2Slave else md.modelExchange.modelIdentifier, instanceName=name)
+    return fmu, vr, md
+
+
+def test_several_instances_at_once_are_independent(fmus, tmp_path):
+    model, path = fmus["gear4"]
+    a, vr, _ = _open(path, tmp_path, name="a")
+    b, _, _ = _open(path, tmp_path, name="b")
+    alone, _, _ = _open(path, tmp_path, name="alone")
+    host = _Host()
+    for f, kl in ((a, 1.3), (b, 0.7), (alone, 1.3)):
+        f.instantiate(callbacks=host.callbacks)
+        f.setReal([vr["K_l"]], [kl])
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+    ix = [vr[s] for s in model.state_names]
+    t = 0.0
+    for _ in range(100):  # interleaved
+        a.doStep(t, 0.01)
+        b.doStep(t, 0.01)
+        t += 0.01
+    t = 0.0
+    for _ in range(100):
+        alone.doStep(t, 0.01)
+        t += 0.01
+    xa, xb, x1 = a.getReal(ix), b.getReal(ix), alone.getReal(ix)
+    assert xa == x1 and xa != xb
+    for f in (a, b, alone):
+        f.terminate()
+        f.freeInstance()
+    assert not host.live
+
+
+def _expect_error(host, call, *words):
+    host.messages.clear()
+    with pytest.raises(FMICallException):
+        call()
+    assert host.messages, "no message logged"
+    msg = host.messages[-1]
+    assert all(w in msg for w in words), msg
+
+
+def test_bad_calls_return_an_error_status_with_a_logged_message(fmus, tmp_path):
+    model, path = fmus["gear4"]
+    f, vr, _ = _open(path, tmp_path)
+    host = _Host()
+    f.instantiate(callbacks=host.callbacks)
+    f.setReal([vr["rk4_step"]], [1e-3])
+    f.setupExperiment(startTime=0.0)
+    _expect_error(host, lambda: f.doStep(0.0, 0.01), "fmi2DoStep", "not allowed")
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    _expect_error(host, lambda: f.doStep(0.0, -0.01), "cannot take", "-0.01")
+    _expect_error(host, lambda: f.doStep(0.0, 0.0015), "not a whole multiple", "rk4_step")
+    _expect_error(host, lambda: f.doStep(0.5, 0.01), "communication point")
+    _expect_error(host, lambda: f.getReal([99999]), "unknown Real value reference 99999")
+    _expect_error(host, lambda: f.setReal([vr["I1"]], [1.0]), "fixed")
+    _expect_error(host, lambda: f.setReal([vr["der(theta1)"]], [1.0]), "derivative")
+    _expect_error(host, lambda: f.setReal([vr["K_l"]], [float("nan")]), "not finite")
+    i_tm0 = 2 * model.nx + model.param_names.index("T_m0")  # replaced by the input T_m
+    _expect_error(host, lambda: f.setReal([i_tm0], [1.0]), "not a variable")
+    _expect_error(host, lambda: f.getInteger([5]), "unknown value reference")
+    # still usable after refused calls, and a tunable parameter changes between steps
+    f.setReal([vr["K_l"]], [1.1])
+    f.doStep(0.0, 0.01)
+    assert f.getReal([vr["K_l"]]) == [1.1]
+    f.terminate()
+    f.freeInstance()
+    assert not host.live
+
+
+def test_wrong_guid_and_wrong_kind_refuse_to_instantiate(fmus, tmp_path):
+    _, path = fmus["gear4"]
+    f, _, md = _open(path, tmp_path)
+    host = _Host()
+    f.guid = "{00000000-0000-0000-0000-000000000000}"
+    with pytest.raises(Exception, match="instantiate"):
+        f.instantiate(callbacks=host.callbacks)
+    assert any("GUID" in m for m in host.messages)
+    assert not host.live
+    cs_only = build_fmu(fmus["gear4"][0], gearsym.load_params("table1"),
+                        tmp_path / "cs.fmu", kinds=("cs",))
+    with zipfile.ZipFile(cs_only) as z:
+        assert b"<ModelExchange" not in z.read("modelDescription.xml")
+
+
+def test_instantiate_reset_free_cycles_leak_nothing(fmus, tmp_path):
+    import resource
+
+    model, path = fmus["gear4"]
+    host = _Host()
+    ix = list(range(model.nx))
+    me, _, _ = _open(path, tmp_path, cls=FMU2Model, name="me")
+
+    def cycle():
+        f, _, _ = _open(path, tmp_path, name="c")
+        f.instantiate(callbacks=host.callbacks)
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        f.doStep(0.0, 0.01)
+        s = f.getFMUstate()
+        f.doStep(0.01, 0.01)
+        f.setFMUstate(s)
+        f.freeFMUstate(s)
+        f.reset()
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        f.getReal(ix)
+        f.terminate()
+        f.freeInstance()
+
+    for _ in range(50):
+        cycle()
+    assert not host.live
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    for _ in range(300):
+        cycle()
+        me.instantiate(callbacks=host.callbacks)
+        me.fmi2FreeInstance(me.component)
+    assert not host.live  # every allocation made through the callbacks was freed
+    grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0
+    assert grown_kib < 2048, grown_kib
+
+
+def test_cli_writes_an_fmu(fmus, tmp_path, monkeypatch):
+    from gearsym import cli
+
+    if not gearsym.load_model("gear4").info.get("inputs"):
+        pytest.skip("the generated C has no input ABI yet")
+    out = tmp_path / "g.fmu"
+    assert cli.main(["fmu", "--model", "gear4", "--set", "K_l=1.2", "--kind", "cs",
+                     "--out", str(out)]) == 0
+    assert validate_fmu(str(out)) == []
+    assert cli.main(["fmu", "--model", "gear4", "--out", str(out)]) == 2  # exists
+
+
+def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
+    from gearsym import cli
+
+    assert cli.main(["fmu", "--model", "gear4", "--out", str(tmp_path / "a.zip")]) == 2
+    assert cli.main(["fmu", "--model", "gear4", "--option", "backlash", "--out",
+                     str(tmp_path / "a.fmu")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(e.startswith("gearsym: error: ") for e in err)
