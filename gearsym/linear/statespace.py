@@ -24,6 +24,7 @@ from .operating import OperatingPoint, operating_point
 from .outputs import _out_jac
 
 if TYPE_CHECKING:  # pragma: no cover
+    import control
     import scipy.signal
 
     from ..model import Model
@@ -82,6 +83,24 @@ class Linearization:
         import scipy.signal
 
         return scipy.signal.StateSpace(self.A, self.B, self.C, self.D)
+
+    def to_control(self) -> control.StateSpace:
+        """The model as a python-control :class:`control.StateSpace` (continuous time) with
+        named states, inputs and outputs (``pip install 'gearsym[control]'``).
+
+        Raises
+        ------
+        ImportError
+            python-control is not installed.
+        """
+        try:
+            import control
+        except ImportError as err:
+            raise ImportError("to_control() needs python-control: pip install "
+                              "'gearsym[control]'") from err
+        return control.ss(self.A, self.B, self.C, self.D, states=list(self.state_names),
+                          inputs=list(self.input_names), outputs=list(self.output_names),
+                          name=self.model.label())
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary."""
