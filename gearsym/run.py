@@ -10,7 +10,6 @@ made it.
 
 from __future__ import annotations
 
-import csv
 import json
 import zipfile
 from collections.abc import Sequence
@@ -178,28 +177,41 @@ class Run:
             d["x"] = self.x.tolist()
         return d
 
-    def save(self, path: str | Path) -> Path:
-        """Save to ``.npz`` (everything) or ``.csv`` (t and the states, named columns)."""
+    def save(self, path: str | Path, outputs: Sequence[str] = ()) -> Path:
+        """Save to ``.npz`` (everything), ``.csv`` (t, the states and ``outputs`` as named
+        columns, the metadata in ``FILE.csv.json``) or ``.parquet`` (the same columns, the
+        metadata inside; needs pyarrow). See :mod:`gearsym.export`."""
+        from . import export
+
         path = Path(path)
-        if path.suffix not in (".npz", ".csv"):
-            raise InputError(f"cannot save to {path.name!r}: use a .npz or .csv file name")
-        meta = self.to_dict(samples=False)
-        meta["format"] = _FORMAT
+        if path.suffix not in (".npz", ".csv", ".parquet"):
+            raise InputError(f"cannot save to {path.name!r}: use a .npz, .csv or .parquet "
+                             "file name")
         steps = self.u_steps()
         nbytes = self.x.nbytes + self.t.nbytes + (0 if steps is None else steps[1].nbytes)
+        nbytes += self.t.nbytes * len(outputs)
         limits.check_disk(path, nbytes * (3 if path.suffix == ".csv" else 1), f"saving {path}")
+        if path.suffix == ".csv":
+            return export.write_csv(self, path, outputs)
+        if path.suffix == ".parquet":
+            return export.write_parquet(self, path, outputs)
+        if outputs:
+            raise InputError("a .npz run holds the states; outputs are recomputed from them "
+                             "(give outputs for .csv or .parquet)")
+        meta = self.to_dict(samples=False)
+        meta["format"] = _FORMAT
         with atomic_write(path) as tmp:
-            if path.suffix == ".npz":
-                extra = {} if steps is None else {"u_steps": steps[1]}
-                np.savez_compressed(tmp, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
-            else:
-                with open(tmp, "w", newline="") as fh:
-                    fh.write("# gearsym run " + json.dumps(meta) + "\n")
-                    w = csv.writer(fh)
-                    w.writerow(["t", *self.state_names])
-                    for ti, xi in zip(self.t, self.x, strict=True):
-                        w.writerow([repr(float(ti)), *(repr(float(v)) for v in xi)])
+            extra = {} if steps is None else {"u_steps": steps[1]}
+            np.savez_compressed(tmp, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
         return path
+
+    def to_dataframe(self, outputs: Sequence[str] = (), inputs: bool = False) -> Any:
+        """A :class:`pandas.DataFrame`: index ``t``, the states, ``outputs`` and (``inputs``)
+        the input signals as columns, units in ``df.attrs["units"]``
+        (:func:`gearsym.export.to_dataframe`)."""
+        from .export import to_dataframe
+
+        return to_dataframe(self, outputs, inputs)
 
     def plot(self, path: str | Path | None = None, signals: Sequence[str] | None = None) -> Any:
         """Time series of a few signals (default: θ̇1, θ̇4, u, mesh force)."""
@@ -249,7 +261,8 @@ def _model_from_meta(meta: dict[str, Any]) -> tuple[ModelRef, dict[str, Any]]:
 
 
 def load_run(path: str | Path) -> Run:
-    """Read a run saved by :meth:`Run.save` (``.npz`` or ``.csv``)."""
+    """Read a run saved by :meth:`Run.save` (``.npz``, ``.csv`` with its sidecar or of an
+    earlier version, ``.parquet``)."""
     path = Path(path)
     if path.is_dir():
         raise InputError(f"{path} is a directory, not a run file")
@@ -264,17 +277,14 @@ def load_run(path: str | Path) -> Run:
                 meta = json.loads(str(z["meta"]))
                 t, x = z["t"], z["x"]
                 u_steps = z["u_steps"] if "u_steps" in z.files else None
-        elif path.suffix == ".csv":
-            with open(path) as fh:
-                first = fh.readline()
-                if not first.startswith("# gearsym run "):
-                    raise InputError(f"{path} is not a gearsym run file (no header line)")
-                meta = json.loads(first[len("# gearsym run "):])
-                data = np.loadtxt(fh, delimiter=",", skiprows=1, ndmin=2)
-            t, x = data[:, 0], data[:, 1:]
+        elif path.suffix in (".csv", ".parquet"):
+            from . import export
+
+            read = export.read_csv if path.suffix == ".csv" else export.read_parquet
+            meta, t, x = read(path)
             u_steps = None
         else:
-            raise InputError(f"cannot read {path.name!r}: use a .npz or .csv file")
+            raise InputError(f"cannot read {path.name!r}: use a .npz, .csv or .parquet file")
         ref, values = _model_from_meta(meta)
         meta["params"] = values
         params = _params_from_meta(meta)

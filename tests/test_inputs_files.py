@@ -98,7 +98,7 @@ def test_csv_errors(tmp_path: Path, text: str, message: str) -> None:
 
 
 def test_csv_of_a_saved_run(tmp_path: Path) -> None:
-    """A run saved as CSV (a '# gearsym run' comment line, then t and the states) is a
+    """A run saved as CSV (a header row t and the states, the metadata in a sidecar) is a
     valid input file: a measured speed can drive another run."""
     import gearsym as gs
     from gearsym.run import Run

@@ -165,7 +165,7 @@ def test_save_load_roundtrip(gear4, table1, tmp_path, suffix):
     np.testing.assert_array_equal(back.x, r.x)  # repr() of floats round-trips exactly
     assert back.params == r.params
     if suffix == ".csv":
-        header = path.read_text().splitlines()[1]
+        header = path.read_text().splitlines()[0]  # a plain CSV; the metadata is a sidecar
         assert header.split(",") == ["t", *r.state_names]
 
 

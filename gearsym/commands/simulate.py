@@ -27,7 +27,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="leave the first T seconds (start-up) out of the contact statistics "
                         "and the summary (default 0)")
     o = parser.add_argument_group("output")
-    o.add_argument("--out", metavar="FILE.npz|FILE.csv", help="save the run")
+    o.add_argument("--out", metavar="FILE.npz|FILE.csv|FILE.parquet",
+                   help="save the run (.csv: a plain CSV with the metadata in FILE.csv.json; "
+                        ".parquet needs pyarrow)")
+    o.add_argument("--outputs", default=None, metavar="NAME,...",
+                   help="with a .csv or .parquet --out: signals written after the states, e.g. "
+                        "u,mesh_force,T_t,T_m,lambda2,contact")
     o.add_argument("--plot", metavar="FILE.png", help="plot the time series")
 
 
@@ -56,22 +61,42 @@ def parse_x0(text: str | None) -> object:
         raise InputError(f"bad --x0 {text!r}: {err}") from err
 
 
+def _outputs(args: argparse.Namespace, model: object) -> list[str]:
+    """The ``--outputs`` names, checked before the run (a typo must not cost the run)."""
+    from ..errors import InputError
+
+    if args.outputs is None:
+        return []
+    names = [s.strip() for s in args.outputs.split(",")]
+    if not all(names):
+        raise InputError(f"bad --outputs {args.outputs!r}: give names separated by commas")
+    if not args.out or not args.out.lower().endswith((".csv", ".parquet")):
+        raise InputError("--outputs needs --out FILE.csv or FILE.parquet")
+    known = (*model.output_names, "contact")  # type: ignore[attr-defined]
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise InputError(f"--outputs: unknown {', '.join(bad)} (known: {', '.join(known)}; "
+                         "the states are always written)")
+    return names
+
+
 def run(args: argparse.Namespace) -> int:
     from ..errors import SimulationError
     from ..simulation import simulate
 
     params = resolve_params(args)
     model = resolve_model(args)
+    outputs = _outputs(args, model)
     try:
         r = simulate(model, params, t_end=args.t_end, dt=args.dt, every=args.every,
                      x0=parse_x0(args.x0), method=args.method, force=args.force)
     except SimulationError as err:
         if err.result is not None and args.out:
-            err.result.save(args.out)
+            err.result.save(args.out, outputs)
             raise SimulationError(f"{err} (partial run saved to {args.out})") from err
         raise
     if args.out:
-        r.save(args.out)
+        r.save(args.out, outputs)
     if args.plot:
         r.plot(args.plot)
     if args.json:
