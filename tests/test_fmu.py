@@ -502,3 +502,32 @@ def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
                      str(tmp_path / "a.fmu")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(e.startswith("gearsym: error: ") for e in err)
+
+
+def test_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_memory(fmus, tmp_path):
+    """A C importer (tests/fmi2_cycles.c) runs 200 cycles, half Model Exchange, half
+    Co-Simulation, with calls that must be refused; valgrind reports no leak and no invalid
+    access, and every refused call logged a message."""
+    import subprocess
+
+    from fmpy import extract, read_model_description
+
+    if shutil.which("valgrind") is None or shutil.which("cc") is None:
+        pytest.skip("needs valgrind and cc")
+    model, path = fmus["gear4"]
+    d = Path(extract(str(path), str(tmp_path / "x")))
+    guid = read_model_description(str(d)).guid
+    lib = d / "binaries" / "linux64"
+    exe = tmp_path / "cycles"
+    subprocess.run(["cc", "-std=c99", "-O1", "-g", f"-I{d / 'sources'}",
+                    str(Path(__file__).with_name("fmi2_cycles.c")), str(lib / "gear4.so"),
+                    f"-Wl,-rpath,{lib}", "-o", str(exe)], check=True)
+    r = subprocess.run(["valgrind", "-q", "--leak-check=full", "--show-leak-kinds=all",
+                        "--errors-for-leak-kinds=all", "--error-exitcode=3", str(exe), guid,
+                        "200", str(model.nx)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    # refused per cycle: 3 bad getReal (a bad value reference, a NULL array, a NULL instance)
+    # plus, ME: a short derivative vector and a call in the wrong state, CS: a negative step;
+    # logged: each of them except the NULL instance (nothing to log to), plus the wrong GUID
+    refused, logged = 100 * (3 + 2) + 100 * (3 + 1), 100 * (2 + 2 + 1) + 100 * (2 + 1 + 1)
+    assert r.stdout.split() == ["refused", str(refused), "logged", str(logged)], r.stdout
