@@ -65,7 +65,7 @@ def fmus(tmp_path_factory):
 def _case(**extra):
     """The compared case: Table 1 with the built-in ripples off (the FMU's inputs replace
     them) and the parameters the FMU receives by name."""
-    return gearsym.load_params("table1").replace(T_0=0.0, T_j=0.0, **SETS, **extra)
+    return gearsym.load_params("table1").replace(**{"T_0": 0.0, "T_j": 0.0, **SETS, **extra})
 
 
 def _grid_rows(res, dt_out):
@@ -108,8 +108,9 @@ def test_model_description_lists_states_parameters_inputs_outputs(fmus):
     table1 = gearsym.load_params("table1")
     replaced = {"T_1", "T_0", "f_i", "T_m0", "T_j", "w_j"}
     params = {n: v for n, v in var.items() if v.get("causality") == "parameter"}
-    assert set(params) == (set(model.param_names) - replaced) | {"rk4_step"}
-    for n in set(params) - {"rk4_step"}:
+    assert set(params) == (set(model.param_names) - replaced) | {"rk4_step", "rk4_events"}
+    assert var["rk4_events"].find("Boolean").get("start") == "false"
+    for n in set(params) - {"rk4_step", "rk4_events"}:
         assert float(params[n].find("Real").get("start")) == table1[n]
         assert table1.provenance[n] in params[n].get("description")
     assert params["beta"].get("variability") == "fixed"
@@ -279,6 +280,81 @@ def test_tabulated_input_through_fmpy_co_simulation(fmus):
     const = gearsym.simulate(model, _case(), t_end=T_END, dt=1e-3, every=20, method="rk4")
     i4 = model.state_names.index("theta4_dot")
     assert np.max(np.abs(const.x[:, i4] - ref[:, i4])) > 1e-2 * np.ptp(ref[:, i4])
+
+
+# ---------------------------------------------------------------------------------------------
+# event-accurate Co-Simulation (rk4_events)
+# ---------------------------------------------------------------------------------------------
+IMPACTS = {"sigma": 0.01}  # from rest the mesh impacts, separates and re-impacts
+
+
+def test_co_simulation_with_rk4_events_is_the_event_rk4(fmus):
+    model, path = fmus["gear4"]
+    case = _case(**IMPACTS)
+    h, t_end = 6.25e-4, 5.0
+    ref = gearsym.simulate(model, case, t_end=t_end, dt=1e-3, every=50, method="dop853",
+                           rtol=1e-12, atol=1e-14)
+    ev = gearsym.simulate(model, case, t_end=t_end, dt=h, every=80, method="rk4-events")
+    runs = {}
+    for flag in (False, True):
+        res = simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=t_end,
+                           output_interval=0.05,
+                           start_values={**SETS, **IMPACTS, "rk4_step": h, "rk4_events": flag},
+                           output=[*model.state_names, "n_events"])
+        runs[flag] = res
+    scale = np.ptp(ref.x, axis=0)
+
+    def err(x):
+        return float(np.max(np.abs(x - ref.x) / scale))
+
+    plain = err(np.column_stack([runs[False][s] for s in model.state_names]))
+    events = err(np.column_stack([runs[True][s] for s in model.state_names]))
+    assert runs[True]["n_events"][-1] == ev.stats["n_events"] >= 50
+    assert runs[False]["n_events"][-1] == 0
+    # located events restore RK4's order: 2.4e-6 against 9.8e-4 for plain RK4 (observed)
+    assert events < plain / 100
+    # as accurate as gearsym's own event RK4 (which the FMU's rule copies; the two differ by
+    # the rounding of the prepared and the unprepared right-hand side, which the event rule
+    # can amplify to ~1e-7 when a split lands exactly on the threshold: see the next test)
+    assert events <= 1.1 * err(ev.x) + 2e-7
+
+
+def test_an_event_step_equals_the_generated_event_rk4_bit_for_bit(fmus, tmp_path):
+    from fmpy import extract, read_model_description
+
+    model, path = fmus["gear4"]
+    case = _case(**IMPACTS)
+    h = 1.25e-3
+    # the state before the first step in which the mesh closes (found by the event RK4)
+    run = gearsym.simulate(model, case, t_end=1.0, dt=h, every=1, method="rk4-events")
+    u = run.signal("u")
+    k = int(np.argmax(u > IMPACTS["sigma"]))
+    assert k > 0 and u[k - 1] < IMPACTS["sigma"]
+    x0, t0 = run.x[k - 1].copy(), float(run.t[k - 1])
+    p = model.pack(case)
+    D = ctypes.POINTER(ctypes.c_double)
+    x = np.ascontiguousarray(x0.copy())
+    n = ctypes.c_int64(0)
+    model.cfunc("rk4_events")(t0, h, 1, 1, x.ctypes.data_as(D), p.ctypes.data_as(D), None,
+                              ctypes.byref(n))
+    d = extract(str(path), str(tmp_path / "x"))
+    md = read_model_description(d)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="gear4", instanceName="e")
+    f.instantiate()
+    f.setReal([vr[k] for k in SETS] + [vr["sigma"], vr["rk4_step"]],
+              [*SETS.values(), IMPACTS["sigma"], h])
+    f.setBoolean([vr["rk4_events"]], [True])
+    f.setReal([vr[s] for s in model.state_names], list(x0))
+    f.setupExperiment(startTime=t0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    f.doStep(t0, h)
+    xf = np.array(f.getReal([vr[s] for s in model.state_names]))
+    assert n.value == 1 and f.getInteger([vr["n_events"]]) == [1]
+    assert np.array_equal(xf, x)
+    f.terminate()
+    f.freeInstance()
 
 
 # ---------------------------------------------------------------------------------------------

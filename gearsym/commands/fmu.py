@@ -21,6 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="Co-Simulation: default internal RK4 step [s] (the FMU parameter "
                         "rk4_step; a communication step must be a whole multiple of it; "
                         "0: one RK4 step per communication step; default 1e-3)")
+    g.add_argument("--events", action="store_true",
+                   help="Co-Simulation: split RK4 steps at the contact events (the FMU "
+                        "parameter rk4_events; gearsym's rk4-events rule)")
     g.add_argument("--stop-time", type=float, default=10.0, metavar="T",
                    help="stop time of the FMU's default experiment [s] (default 10)")
     g.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU file to write")
@@ -62,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
                        switches=parse_switches(args.switch))
     kinds = ("me", "cs") if args.kind == "both" else (args.kind,)
     path = build_fmu(model, params, out, kinds=kinds, step=args.step,
-                     stop_time=args.stop_time)
+                     stop_time=args.stop_time, events=args.events)
     if args.json:
         emit_json({"fmu": str(path), "model": model.ref.to_dict(), "kinds": list(kinds),
                    "fmi": args.fmi, "rk4_step": args.step})

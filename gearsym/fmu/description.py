@@ -143,7 +143,8 @@ def model_description(*, layout: Layout, model_identifier: str, guid: str, model
                       description: str, version: str, kinds: Sequence[str],
                       param_values: Mapping[str, float], provenance: Mapping[str, str],
                       param_info: Mapping[str, str], units: Mapping[str, str],
-                      source_files: Sequence[str], step: float, stop_time: float) -> str:
+                      source_files: Sequence[str], step: float, stop_time: float,
+                      events: bool = False) -> str:
     """The XML text of ``modelDescription.xml``.
 
     Parameters
@@ -161,6 +162,8 @@ def model_description(*, layout: Layout, model_identifier: str, guid: str, model
         the C files under ``sources/``.
     step, stop_time
         the default internal RK4 step (``rk4_step``) and the default experiment's stop time.
+    events
+        the start value of ``rk4_events`` (Co-Simulation steps split at the crossings of ±σ).
     """
     rows: list[str] = []  # ScalarVariable elements, in order (index = position + 1)
     used_units: set[str] = set()
@@ -214,8 +217,13 @@ def model_description(*, layout: Layout, model_identifier: str, guid: str, model
         "of it (0: one RK4 step per communication step)",
         f'<Real unit="s" start={quoteattr(_num(step))}/>')
     used_units.add("s")
+    add("rk4_events", 0, "parameter", "fixed", "exact",
+        "Co-Simulation: split each RK4 step at the crossings of +-sigma (the event-accurate "
+        "RK4 of gearsym's rk4-events)", f'<Boolean start="{str(bool(events)).lower()}"/>')
     add("contact", 0, "output", "discrete", "calculated",
         "contact state: +1 drive side, 0 gap (|u| < sigma), -1 back side", "<Integer/>")
+    add("n_events", 1, "local", "discrete", "calculated",
+        "Co-Simulation with rk4_events: number of crossings of +-sigma located", "<Integer/>")
 
     head = [
         '<?xml version="1.0" encoding="UTF-8"?>',

@@ -14,10 +14,13 @@
  *                                    a parameter of a built-in signal that an input replaces),
  *                                    1: fixed, 2: tunable
  *   gs_h_default                     the start value of the internal RK4 step
+ *   gs_events_default                the start value of rk4_events
  *
  * Value references (fmi2Real): [0, NX) states, [NX, 2 NX) derivatives, [2 NX, 2 NX + NP)
  * parameters in ABI order, then NW inputs, NY outputs, and the internal RK4 step `rk4_step`.
- * fmi2Integer 0 is the contact state (+1 drive side, 0 gap, -1 back side).
+ * fmi2Integer 0 is the contact state (+1 drive side, 0 gap, -1 back side), fmi2Integer 1 the
+ * number of contact events located by the event-accurate Co-Simulation steps; fmi2Boolean 0
+ * is rk4_events (Co-Simulation: split each RK4 step at the crossings of +-sigma).
  *
  * No global mutable state: everything lives in the instance, allocated through the
  * importer's callbacks. Every call checks its instance, its pointers, the FMI state machine
@@ -39,6 +42,8 @@
 #define VR_H ((fmi2ValueReference)(2 * GS_NX + GS_NP + GS_NW + GS_NY))
 #define VR_REAL_END (VR_H + 1u)
 #define VR_CONTACT 0u
+#define VR_N_EVENTS 1u
+#define VR_EVENTS 0u
 #define N_EVENT_INDICATORS 2
 
 /* the FMI 2.0 state machine (the states of the standard's figures) */
@@ -60,6 +65,8 @@ typedef struct {
     double p[GS_NP];
     double w[GS_NW];
     double h;               /* internal RK4 step; 0: one step per communication step */
+    int events;             /* Co-Simulation: split RK4 steps at the crossings of +-sigma */
+    long long n_events;     /* crossings located so far */
     int contact;
     int state;
     int start_set;          /* fmi2SetupExperiment was called */
@@ -155,11 +162,144 @@ static int gs_rk4(gs_data *d, double t, double h)
     return 1;
 }
 
+/* ------------------------------------------------------------------ event-accurate RK4
+ * The rule of the generated <prefix>_rk4_events, with the inputs held: a step in which u
+ * crosses +-sigma (or crosses and returns, judged on the cubic Hermite of u) is redone in
+ * substeps that end at the crossings, located on the step's cubic Hermite interpolant of the
+ * state (Illinois regula falsi). */
+
+static void gs_u2(const gs_data *d, double t, const double *x, double *u, double *du)
+{
+    double y[GS_NY];
+    GS_OUT_IN(t, x, d->w, d->p, y);
+    *u = y[GS_Y_U];
+    *du = y[GS_Y_U_DOT];
+}
+
+/* first s in (0, 1) where the cubic Hermite of u (values a, b, rates da, db per unit s) turns
+   back beyond c although both ends lie on one side of it; 0 when it does not */
+static double gs_dip(double a, double da, double b, double db, double c)
+{
+    const double B2 = 3.0 * (b - a) - 2.0 * da - db, B3 = da + db - 2.0 * (b - a);
+    const double qa = 3.0 * B3, qb = 2.0 * B2, qc = da;
+    double r[2];
+    int nr = 0, k;
+    if ((a - c) * (b - c) <= 0.0) return 0.0;
+    if ((4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a)))
+        < fmin(fabs(a - c), fabs(b - c))) return 0.0;
+    if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc))) {
+        if (qb != 0.0) r[nr++] = -qc / qb;
+    } else {
+        const double disc = qb * qb - 4.0 * qa * qc;
+        if (disc >= 0.0) {
+            const double q = -0.5 * (qb + copysign(sqrt(disc), qb));
+            r[nr++] = q / qa;
+            if (q != 0.0) r[nr++] = qc / q;
+        }
+    }
+    if (nr == 2 && r[1] < r[0]) { const double tmp = r[0]; r[0] = r[1]; r[1] = tmp; }
+    for (k = 0; k < nr; ++k) {
+        const double sx = r[k];
+        if (sx > 0.0 && sx < 1.0) {
+            const double px = a + sx * (da + sx * (B2 + sx * B3));
+            if ((px - c) * (a - c) < 0.0) return sx;
+        }
+    }
+    return 0.0;
+}
+
+static void gs_hermite(const double *x0, const double *f0, const double *x1, const double *f1,
+                       double h, double s, double *xs)
+{
+    const double s2 = s * s, s3 = s2 * s;
+    const double h00 = 2.0 * s3 - 3.0 * s2 + 1.0, h10 = s3 - 2.0 * s2 + s;
+    const double h01 = -2.0 * s3 + 3.0 * s2, h11 = s3 - s2;
+    int i;
+    for (i = 0; i < GS_NX; ++i)
+        xs[i] = h00 * x0[i] + h10 * h * f0[i] + h01 * x1[i] + h11 * h * f1[i];
+}
+
+/* root of u - c on the interpolant, s in (0, shi); the bracket end past the crossing */
+static double gs_event_root(const gs_data *d, double ta, double hs, const double *xa,
+                            const double *fa, const double *xb, const double *fb, double ua,
+                            double shi, double uhi, double c)
+{
+    double xs[GS_NX], lo = 0.0, hi = shi, glo = ua - c, ghi = uhi - c, du;
+    int k, side = 0;
+    for (k = 0; k < 100 && (hi - lo) * hs > 1e-13 * hs + 1e-300; ++k) {
+        double s = (lo * ghi - hi * glo) / (ghi - glo), g;
+        if (!(s > lo && s < hi)) s = 0.5 * (lo + hi);
+        gs_hermite(xa, fa, xb, fb, hs, s, xs);
+        gs_u2(d, ta + s * hs, xs, &g, &du);
+        g -= c;
+        if (g == 0.0) return s;
+        if ((g < 0.0) == (glo < 0.0)) {
+            lo = s; glo = g;
+            if (side == -1) ghi *= 0.5;
+            side = -1;
+        } else {
+            hi = s; ghi = g;
+            if (side == +1) glo *= 0.5;
+            side = +1;
+        }
+    }
+    return hi;
+}
+
+/* one RK4 step from (t, d->x) to t + h, split at every crossing of +-sigma */
+static int gs_rk4_events(gs_data *d, double t, double h)
+{
+    double xa[GS_NX], xb[GS_NX], fa[GS_NX], fb[GS_NX], xs[GS_NX];
+    const double sig = d->p[GS_P_SIGMA], t1 = t + h;
+    double ta = t, last_c = 0.0, c_ev = 0.0;
+    int guard, side, have_last = 0;
+    memcpy(xa, d->x, sizeof xa);
+    for (guard = 0; guard < 16 && ta < t1; ++guard) {
+        const double hs = t1 - ta;
+        double ua, dua, ub, dub, s = 1.0;
+        int found = 0;
+        memcpy(d->x, xa, sizeof xa);
+        if (!gs_rk4(d, ta, hs)) return 0;
+        memcpy(xb, d->x, sizeof xb);
+        gs_u2(d, ta, xa, &ua, &dua);
+        GS_RHS_IN(ta, xa, d->w, d->p, fa);
+        gs_u2(d, t1, xb, &ub, &dub);
+        GS_RHS_IN(t1, xb, d->w, d->p, fb);
+        for (side = 0; side < 2; ++side) {
+            const double c = side == 0 ? sig : -sig;
+            double shi = 1.0, uhi = ub, sr, du;
+            if (!((ua - c) * (ub - c) < 0.0)) {
+                shi = gs_dip(ua, hs * dua, ub, hs * dub, c);
+                if (shi <= 0.0) continue;
+                gs_hermite(xa, fa, xb, fb, hs, shi, xs);
+                gs_u2(d, ta + shi * hs, xs, &uhi, &du);
+                if (!((ua - c) * (uhi - c) < 0.0)) continue;
+            }
+            sr = gs_event_root(d, ta, hs, xa, fa, xb, fb, ua, shi, uhi, c);
+            if (sr < s) { s = sr; c_ev = c; }
+            found = 1;
+        }
+        if (!found) return 1;  /* d->x holds xb */
+        if (!(have_last && c_ev == last_c && s * hs <= 1e-3 * h)) d->n_events++;
+        if (s >= 1.0) return 1;
+        memcpy(d->x, xa, sizeof xa);
+        if (!gs_rk4(d, ta, s * hs)) return 0;
+        memcpy(xa, d->x, sizeof xa);
+        ta = ta + s * hs;
+        last_c = c_ev;
+        have_last = 1;
+    }
+    memcpy(d->x, xa, sizeof xa);
+    if (ta < t1 && !gs_rk4(d, ta, t1 - ta)) return 0;
+    return 1;
+}
+
 static void gs_defaults(gs_data *d)
 {
     memset(d, 0, sizeof *d);
     memcpy(d->p, gs_p_start, sizeof d->p);
     d->h = gs_h_default;
+    d->events = gs_events_default;
     GS_INPUTS_BUILTIN(0.0, d->x, d->p, d->w);
     d->state = S_INSTANTIATED;
 }
@@ -393,8 +533,13 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     }
     CHECK_VR_ARGS("fmi2GetInteger")
     for (i = 0; i < nvr; i++) {
-        if (vr[i] != VR_CONTACT) return gs_fail(c, "fmi2GetInteger", "unknown value reference");
-        value[i] = c->d.state & S_INIT ? gs_contact_of(&c->d) : c->d.contact;
+        if (vr[i] == VR_CONTACT) {
+            value[i] = c->d.state & S_INIT ? gs_contact_of(&c->d) : c->d.contact;
+        } else if (vr[i] == VR_N_EVENTS) {
+            value[i] = (fmi2Integer)c->d.n_events;
+        } else {
+            return gs_fail(c, "fmi2GetInteger", "unknown value reference");
+        }
     }
     return fmi2OK;
 }
@@ -405,7 +550,7 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     gs_instance *c = (gs_instance *)comp;
     if (gs_bad(c, "fmi2SetInteger", S_ANY)) return fmi2Error;
     CHECK_VR_ARGS("fmi2SetInteger")
-    if (nvr > 0) return gs_fail(c, "fmi2SetInteger", "the contact state is an output");
+    if (nvr > 0) return gs_fail(c, "fmi2SetInteger", "the Integer variables are outputs");
     return fmi2OK;
 }
 
@@ -413,9 +558,15 @@ fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], siz
                           fmi2Boolean value[])
 {
     gs_instance *c = (gs_instance *)comp;
-    if (gs_bad(c, "fmi2GetBoolean", S_ANY)) return fmi2Error;
+    size_t i;
+    if (gs_bad(c, "fmi2GetBoolean", S_INIT | S_RUNNING | S_TERMINATED | S_ERROR)) {
+        return fmi2Error;
+    }
     CHECK_VR_ARGS("fmi2GetBoolean")
-    if (nvr > 0) return gs_fail(c, "fmi2GetBoolean", "this FMU has no Boolean variables");
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] != VR_EVENTS) return gs_fail(c, "fmi2GetBoolean", "unknown value reference");
+        value[i] = c->d.events ? fmi2True : fmi2False;
+    }
     return fmi2OK;
 }
 
@@ -423,9 +574,17 @@ fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], siz
                           const fmi2Boolean value[])
 {
     gs_instance *c = (gs_instance *)comp;
-    if (gs_bad(c, "fmi2SetBoolean", S_ANY)) return fmi2Error;
+    size_t i;
+    if (gs_bad(c, "fmi2SetBoolean", S_INSTANTIATED | S_INIT | S_RUNNING)) return fmi2Error;
     CHECK_VR_ARGS("fmi2SetBoolean")
-    if (nvr > 0) return gs_fail(c, "fmi2SetBoolean", "this FMU has no Boolean variables");
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] != VR_EVENTS) return gs_fail(c, "fmi2SetBoolean", "unknown value reference");
+        if (!(c->d.state & (S_INSTANTIATED | S_INIT))) {
+            return gs_fail(c, "fmi2SetBoolean", "rk4_events is fixed: set it before "
+                           "initialisation");
+        }
+    }
+    for (i = 0; i < nvr; i++) c->d.events = value[i] != fmi2False;
     return fmi2OK;
 }
 
@@ -736,7 +895,9 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no
         h = H;
     }
     for (k = 0; k < n; k++) {
-        if (!gs_rk4(&c->d, t + (double)k * h, h)) {
+        int ok = c->d.events ? gs_rk4_events(&c->d, t + (double)k * h, h)
+                             : gs_rk4(&c->d, t + (double)k * h, h);
+        if (!ok) {
             snprintf(buf, sizeof buf, "the state became non-finite in the RK4 step at "
                      "t = %.17g s", t + (double)k * h);
             c->d.state = S_ERROR;

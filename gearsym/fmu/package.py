@@ -68,7 +68,7 @@ def _c_array(values: Sequence[float] | Sequence[int], ctype: str, name: str) -> 
 
 
 def _config_header(model: Any, layout: Layout, p: Sequence[float], guid: str,
-                   kinds: Sequence[str], step: float) -> str:
+                   kinds: Sequence[str], step: float, events: bool) -> str:
     P, pre = model.prefix.upper(), model.prefix
     y = list(model.output_names)
     return (
@@ -83,7 +83,8 @@ def _config_header(model: Any, layout: Layout, p: Sequence[float], guid: str,
         f"#define GS_HAS_ME {int('me' in kinds)}\n#define GS_HAS_CS {int('cs' in kinds)}\n"
         + _c_array(p, "double", "gs_p_start")
         + _c_array(layout.access(), "int", "gs_p_access")
-        + f"static const double gs_h_default = {float(step)!r};\n#endif\n"
+        + f"static const double gs_h_default = {float(step)!r};\n"
+        + f"static const int gs_events_default = {int(bool(events))};\n#endif\n"
     )
 
 
@@ -100,8 +101,8 @@ def _compile(src: Path, files: Sequence[str], lib: Path) -> None:
 
 
 def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
-              kinds: Sequence[str] = KINDS, step: float = 1e-3, stop_time: float = 10.0
-              ) -> Path:
+              kinds: Sequence[str] = KINDS, step: float = 1e-3, stop_time: float = 10.0,
+              events: bool = False) -> Path:
     """Write an FMI 2.0 FMU (Model Exchange and/or Co-Simulation) of ``model``.
 
     Parameters
@@ -122,6 +123,9 @@ def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
         0: one RK4 step per communication step).
     stop_time
         the stop time of the default experiment [s].
+    events
+        the start value of the Co-Simulation parameter ``rk4_events``: split each RK4 step at
+        the crossings of ±σ (gearsym's ``rk4-events`` rule) instead of stepping over them.
 
     Returns
     -------
@@ -164,14 +168,14 @@ def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
     for f in model_files:
         h.update((model.directory / f).read_bytes())
     h.update((_HERE / "fmi2.c").read_bytes())
-    h.update(repr((p, layout, kinds, step)).encode())
+    h.update(repr((p, layout, kinds, step, bool(events))).encode())
     guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
     xml = model_description(
         layout=layout, model_identifier=model.prefix, guid=guid, model_name=model.variant,
         description=f"gearsym {model.ref.label()}: {model.info.get('description', '')}",
         version=__version__, kinds=kinds, param_values=values, provenance=provenance,
         param_info=info, units=unit_of, source_files=[f for f in files if f.endswith(".c")],
-        step=step, stop_time=stop_time)
+        step=step, stop_time=stop_time, events=events)
 
     with tempfile.TemporaryDirectory(prefix="gearsym-fmu-") as tmp:
         root = Path(tmp)
@@ -183,7 +187,7 @@ def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
         for f in _FMI2_HEADERS:
             shutil.copyfile(_HERE / "fmi2" / f, src / f)
         (src / "gearsym_fmu_model.h").write_text(
-            _config_header(model, layout, p, guid, kinds, step))
+            _config_header(model, layout, p, guid, kinds, step, events))
         lic = root / "documentation" / "licenses"
         lic.mkdir(parents=True)
         shutil.copyfile(_HERE / "fmi2" / "LICENSE.txt", lic / "fmi2-headers.txt")
