@@ -65,11 +65,9 @@ def _table(run: Run, outputs: Sequence[str]) -> tuple[list[str], np.ndarray]:
 
 
 def _meta(run: Run, names: Sequence[str]) -> dict[str, Any]:
-    from .run import _FORMAT
     from .units import unit
 
-    meta = run.to_dict(samples=False)
-    meta["format"] = _FORMAT
+    meta = run.file_meta()
     meta["columns"] = list(names)
     meta["units"] = {n: ("s" if n == "t" else unit(n)) for n in names}
     return meta

@@ -177,6 +177,12 @@ class Run:
             d["x"] = self.x.tolist()
         return d
 
+    def file_meta(self) -> dict[str, Any]:
+        """What a saved run stores besides its samples (:meth:`to_dict` and the file format)."""
+        meta = self.to_dict(samples=False)
+        meta["format"] = _FORMAT
+        return meta
+
     def save(self, path: str | Path, outputs: Sequence[str] = ()) -> Path:
         """Save to ``.npz`` (everything), ``.csv`` (t, the states and ``outputs`` as named
         columns, the metadata in ``FILE.csv.json``) or ``.parquet`` (the same columns, the
@@ -198,8 +204,7 @@ class Run:
         if outputs:
             raise InputError("a .npz run holds the states; outputs are recomputed from them "
                              "(give outputs for .csv or .parquet)")
-        meta = self.to_dict(samples=False)
-        meta["format"] = _FORMAT
+        meta = self.file_meta()
         with atomic_write(path) as tmp:
             extra = {} if steps is None else {"u_steps": steps[1]}
             np.savez_compressed(tmp, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
