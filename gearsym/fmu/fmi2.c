@@ -7,6 +7,8 @@
  *   GS_NX, GS_NP, GS_NW, GS_NY       sizes (states, ABI parameters, inputs, outputs)
  *   GS_RHS_IN, GS_OUT_IN             <prefix>_rhs_in, <prefix>_out_in
  *   GS_INPUTS_BUILTIN                <prefix>_inputs_builtin
+ *   GS_RK4_IN, GS_NSRC, GS_SRC_CONST <prefix>_rk4_in (the generated RK4 loop, here with every
+ *                                    input a constant source: held over the step)
  *   GS_Y_U, GS_Y_U_DOT, GS_P_SIGMA   indices of u, u_dot in y and of sigma in p
  *   GS_GUID, GS_HAS_ME, GS_HAS_CS
  *   gs_p_start[GS_NP]                start values of the parameters (the parameter set)
@@ -28,6 +30,7 @@
  */
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -160,6 +163,20 @@ static int gs_rk4(gs_data *d, double t, double h)
     }
     memcpy(d->x, xs, sizeof xs);
     return 1;
+}
+
+/* n classic RK4 steps of length h by the generated loop, the inputs held (constant sources) */
+static int gs_rk4_n(gs_data *d, double t, double h, long long n)
+{
+    int64_t src[GS_NSRC];
+    int k;
+    for (k = 0; k < GS_NSRC; k++) src[k] = 0;
+    for (k = 0; k < GS_NW; k++) {
+        src[3 * k] = GS_SRC_CONST;
+        src[3 * k + 1] = k;
+    }
+    return GS_RK4_IN(t, h, (int64_t)n, (int64_t)n, d->x, d->p, src, d->w, NULL, NULL)
+           == (int64_t)n;
 }
 
 /* ------------------------------------------------------------------ event-accurate RK4
@@ -894,15 +911,18 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no
         n = 1;
         h = H;
     }
-    for (k = 0; k < n; k++) {
-        int ok = c->d.events ? gs_rk4_events(&c->d, t + (double)k * h, h)
-                             : gs_rk4(&c->d, t + (double)k * h, h);
-        if (!ok) {
-            snprintf(buf, sizeof buf, "the state became non-finite in the RK4 step at "
-                     "t = %.17g s", t + (double)k * h);
-            c->d.state = S_ERROR;
-            return gs_fail(c, "fmi2DoStep", buf);
+    if (c->d.events) {
+        for (k = 0; k < n; k++) {
+            if (!gs_rk4_events(&c->d, t + (double)k * h, h)) break;
         }
+    } else {
+        k = gs_rk4_n(&c->d, t, h, n) ? n : 0;
+    }
+    if (k < n) {
+        snprintf(buf, sizeof buf, "the state became non-finite in the RK4 steps from "
+                 "t = %.17g s", t + (double)k * h);
+        c->d.state = S_ERROR;
+        return gs_fail(c, "fmi2DoStep", buf);
     }
     c->d.t = t + H;
     c->d.contact = gs_contact_of(&c->d);

@@ -77,6 +77,8 @@ def _config_header(model: Any, layout: Layout, p: Sequence[float], guid: str,
         f"#define GS_NX {P}_NX\n#define GS_NP {P}_NP\n#define GS_NW {P}_NW\n"
         f"#define GS_NY {P}_NY\n#define GS_RHS_IN {pre}_rhs_in\n#define GS_OUT_IN {pre}_out_in\n"
         f"#define GS_INPUTS_BUILTIN {pre}_inputs_builtin\n"
+        f"#define GS_RK4_IN {pre}_rk4_in\n#define GS_NSRC {P}_NSRC\n"
+        f"#define GS_SRC_CONST {P}_SRC_CONST\n"
         f"#define GS_Y_U {y.index('u')}\n#define GS_Y_U_DOT {y.index('u_dot')}\n"
         f"#define GS_P_SIGMA {model.param_names.index('sigma')}\n"
         f"#define GS_GUID \"{guid}\"\n"
