@@ -163,6 +163,34 @@ def test_co_simulation_equals_rk4(fmus, name):
     assert max(err.values()) < 1e-10, err
 
 
+def test_a_tunable_parameter_changed_between_steps_acts_from_that_step_on(fmus, tmp_path):
+    """K_m0 changed between two Co-Simulation steps: the same as a gearsym run restarted from
+    the state at that time with the new value."""
+    model, path = fmus["gear6"]
+    f, vr, _ = _open(path, tmp_path)
+    f.instantiate()
+    f.setReal([vr[k] for k in SETS] + [vr["rk4_step"]], [*SETS.values(), 1e-3])
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    ix = [vr[s] for s in model.state_names]
+    for k in range(50):
+        f.doStep(k * 0.01, 0.01)
+    f.setReal([vr["K_m0"]], [5000.0])
+    for k in range(50, 100):
+        f.doStep(k * 0.01, 0.01)
+    x_fmu = np.array(f.getReal(ix))
+    f.terminate()
+    f.freeInstance()
+    first = gearsym.simulate(model, _case(), t_end=0.5, dt=1e-3, every=10)
+    second = gearsym.simulate(model, _case(K_m0=5000.0), t0=0.5, t_end=1.0, dt=1e-3,
+                              every=10, x0=first.x[-1])
+    unchanged = gearsym.simulate(model, _case(), t_end=1.0, dt=1e-3, every=10)
+    scale = np.ptp(np.vstack([first.x, second.x]), axis=0)
+    assert np.max(np.abs(x_fmu - second.x[-1]) / scale) < 1e-10
+    assert np.max(np.abs(x_fmu - unchanged.x[-1]) / scale) > 1e-3
+
+
 def _tabulated_tm():
     """A piecewise-linear generator torque (N m) over [0, T_END]."""
     t = np.array([0.0, 0.4, 0.9, 1.3, T_END])
