@@ -23,7 +23,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from .physics import OPTION_SCHEMA, Options, option_schema
+from .physics import Options, option_schema
 from .symbols import COORDS6
 
 SOURCE_DIR = Path(__file__).resolve().parent
@@ -91,7 +91,7 @@ def _model_job(args: tuple[str, dict[str, str]]) -> tuple[str, dict, dict[str, b
     entry = {
         "variant": spec.variant,
         "description": spec.description,
-        "options": {k: getattr(opts, k) for k in OPTION_SCHEMA},
+        "options": opts.as_dict(),
         "prefix": spec.prefix,
         "coordinates": list(spec.state_names[: len(spec.states) // 2]),
         "states": spec.state_names,
@@ -114,9 +114,9 @@ def _audit_job(_: object = None) -> dict[str, bytes]:
 
     from . import audit
 
-    findings = audit.run_audit()
+    result = audit.audit_result()
     with tempfile.TemporaryDirectory() as d:
-        audit.write_reports(findings, d)
+        audit.write_reports(result, d)
         return {p.name: p.read_bytes() for p in sorted(Path(d).iterdir()) if p.is_file()}
 
 
@@ -127,7 +127,7 @@ def jobs() -> list[tuple[str, dict[str, str]]]:
     out = []
     for variant, optsets in SHIPPED_OPTIONS.items():
         for o in optsets:
-            out.append((variant, {k: getattr(o, k) for k in OPTION_SCHEMA}))
+            out.append((variant, o.as_dict()))
     return out
 
 
@@ -135,6 +135,7 @@ def build_artifacts(parallel: int | None = None,
                     progress: Callable[[str], None] | None = None) -> dict[str, bytes]:
     """Every generated file, by name, as bytes."""
     from . import cgen, symbols
+    from .spec import VARIANTS
 
     js = jobs()
     workers = parallel if parallel is not None else min(len(js), os.cpu_count() or 1)
@@ -169,7 +170,7 @@ def build_artifacts(parallel: int | None = None,
         "sources_sha256": _combined(source_hashes()),
         "parameters": symbols.parameter_table(),
         "variants": dict(sorted(variants.items())),
-        "default_models": {"gear6": "gear6", "gear4": "gear4", "gear4-paper": "gear4-paper"},
+        "default_models": {v: v for v in VARIANTS},
         "audit": {k: hashlib.sha256(v).hexdigest() for k, v in sorted(audit_files.items())},
         "c_abi": cgen.abi.manifest_table(),
         "options": option_schema(),

@@ -53,6 +53,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                  "stroboscopic Poincaré section of a run, and the response class"),
     "bifurcation": ("gearsym.commands.bifurcation",
                     "bifurcation diagram: section samples against a swept parameter"),
+    "ocp": ("gearsym.commands.ocp", "optimal generator torque through a gust, verified exactly"),
+    "mpc": ("gearsym.commands.mpc", "NMPC of the generator torque against reference controllers"),
     "fmu": ("gearsym.commands.fmu", "export a model as an FMI 2.0 FMU (Model Exchange, Co-Simulation)"),
 }
 

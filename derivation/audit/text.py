@@ -43,7 +43,7 @@ def meaning_findings(ctx: Context) -> list[Finding]:
                      f"(x2, x3) gives the 4-DOF $u = {L(ctx.proc['u'])}$ that eqs. (17)–(18) "
                      "imply.")
         out.append(Finding(
-            f"meaning-{idsafe(name)}", _where_eqs(refs), "consistency", "warning",
+            f"meaning-{idsafe(name)}", _where_eqs(refs), "consistency", "inconsistent",
             f"The name {_pretty(name)} is given {len(refs)} meanings",
             "", "",
             "\n".join(parts) + extra,
@@ -128,7 +128,7 @@ def spelling_findings(ctx: Context) -> list[Finding]:
                     extra += f" Eq. (3) at t = 0 gives T_t(0) = {sp.sstr(tt0)}: read as T_t(0) it is T_1."
         out.append(Finding(
             f"spelling-{idsafe(ref)}", _table_or_eq(names), "consistency",
-            "warning" if extra else "info",
+            "inconsistent" if extra else "notation",
             f"One quantity, several names: {referent_text(ref)}",
             "", "", desc + "." + extra,
             (f"gearsym's parameter files use the binding name `{ref}` (docs/ARCHITECTURE.md) "
@@ -136,7 +136,7 @@ def spelling_findings(ctx: Context) -> list[Finding]:
              f"The transcription reads all of them as one quantity, `{ref}`.")))
     if variants:
         out.append(Finding(
-            "spelling-variants", "Tables 1, 2; Abbreviations", "consistency", "info",
+            "spelling-variants", "Tables 1, 2; Abbreviations", "consistency", "notation",
             "Names printed in two forms that differ only in case, underscores or parentheses",
             "", "", "\n".join(variants),
             "Harmless once noticed; K_2/C_2 (tables, glossary) are the equations' k2/c2."))
@@ -222,7 +222,7 @@ def where_findings(ctx: Context) -> list[Finding]:
             cons = ("The clause defines a quantity that the equations it describes do not use; "
                     "the equations use another symbol in its place (see the symbolic findings).")
         out.append(Finding(
-            f"where-eq{lab}", ", ".join(follows), "consistency", "warning",
+            f"where-eq{lab}", ", ".join(follows), "consistency", "inconsistent",
             f"The clause after eq. ({follows[-1]}) describes {', '.join(plain(n) for n in absent)}, "
             f"which eq{'s' if plural else ''}. ({', '.join(follows)}) do{'' if plural else 'es'} "
             "not contain",
@@ -243,7 +243,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
             mean = sp.Add(*[a for a in sp.Add.make_args(e) if not a.has(t)])
             if not same(mean, c.subject[0]):
                 out.append(Finding(
-                    f"eq{c.equation}-average", c.equation, "consistency", "warning",
+                    f"eq{c.equation}-average", c.equation, "consistency", "inconsistent",
                     f"Eq. ({c.equation}): the time average of {pp.printed_name(c.signal)} is "
                     f"{sp.sstr(mean)}, not {pp.printed_name(c.subject[0])}",
                     rf"\overline{{{L(c.signal)}}} = {L(c.subject[0])}\;\text{{(text)}}",
@@ -265,7 +265,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
                 fr = sorted(freqs, key=sp.default_sort_key)
                 out.append(Finding(
                     f"eq{c.equation}-frequency", c.equation, "consistency",
-                    "warning" if c.equation != "2" else "info",
+                    "inconsistent" if c.equation != "2" else "notation",
                     f"Eq. ({c.equation}): {pp.printed_name(c.signal)} oscillates at "
                     f"{', '.join(sp.sstr(f) for f in fr)}, not at the {c.kind} "
                     f"{pp.printed_name(c.subject[0])} the text names",
@@ -286,7 +286,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
             sig = defs[c.signal]
             if not sig.has(c.subject[0]):
                 out.append(Finding(
-                    f"eq{c.equation}-dependence", c.equation, "consistency", "warning",
+                    f"eq{c.equation}-dependence", c.equation, "consistency", "inconsistent",
                     f"Eq. ({c.equation}) varies with {', '.join(plain(x) for x in sorted(str(s) for s in sig.free_symbols) if x in ('t', 'theta1', 'theta2', 'theta3', 'theta4'))}, "
                     f"not with {plain(str(c.subject[0]))} as the text says",
                     rf"{L(c.signal)} = {L(sig)}",
@@ -301,7 +301,7 @@ def claim_findings(ctx: Context) -> list[Finding]:
             for s in c.subject:
                 if s not in free:
                     out.append(Finding(
-                        f"claim-influence-{s.name}", "conclusions", "consistency", "error",
+                        f"claim-influence-{s.name}", "conclusions", "consistency", "changes-results",
                         f"The conclusions rank the influence of {s.name}, which the printed model "
                         "does not contain",
                         "", "",
@@ -310,3 +310,84 @@ def claim_findings(ctx: Context) -> list[Finding]:
                         f"A simulation of the printed equations cannot show any effect of {s.name}; "
                         "the ranking cannot come from the printed model."))
     return out
+
+
+_BASE = re.compile(r"^([A-Za-z]+?)(?:_|\(|\d|$)")
+
+
+def printed_name_dimensions(tr: pp.Transcription) -> dict[str, object]:
+    """Printed name → its dimension (:class:`~gearsym.derivation.dimensions.Dim`), for every
+    parameter-like name of the equations, the coefficients and the tables (states, t and
+    inhomogeneous definitions excluded)."""
+    from ..dimensions import Dim, dimension_of, paper_dimensions
+    from ..symbols import DIMENSION
+
+    dims, rules = paper_dimensions(tr.coefficients)
+    # a coefficient whose printed definition is inhomogeneous gets the dimension its place in
+    # the equation requires: dim(θ̈) / dim(what it multiplies)
+    for lab in ("16", "17", "18", "19"):
+        eq = tr.equations[lab]
+        rhs = sp.expand(eq.rhs.xreplace({tr.mesh_group: pp.F}))
+        for n in tr.coefficients:
+            c = pp.COEF[n]
+            if dims.get(c) is None and rhs.has(c):
+                other = sp.diff(rhs, c)
+                d_lhs = dimension_of(eq.lhs, dims, rules)
+                d_other = dimension_of(other, dims, rules)
+                if d_lhs is not None and d_other is not None:
+                    dims[c] = d_lhs * d_other ** -1
+    states = set(pp.S.values()) | {t, pp.x1, pp.u, pp.u_i, pp.tau}
+    out: dict[str, object] = {}
+    syms: set[sp.Basic] = {s for e in tr.equations.values() for s in e.free_symbols}
+    syms |= {pp.COEF[n] for n in tr.coefficients}
+    for s in syms - states:
+        d = dims.get(s)
+        if d is not None:
+            out[pp.printed_name(s)] = d if isinstance(d, Dim) else Dim.of(d)
+    for e in tr.tables:
+        ref = tr.name_map.get(e.name)
+        if ref in DIMENSION:
+            out.setdefault(e.name, Dim.of(DIMENSION[ref]))
+    return out
+
+
+def collisions(dims: dict[str, object]) -> dict[str, dict[object, list[str]]]:
+    """Letters whose subscripted names denote quantities of different dimensions:
+    letter → {dimension: [names]} (only letters with two or more dimensions)."""
+    groups: dict[str, dict[object, list[str]]] = {}
+    for name, d in sorted(dims.items()):
+        m = _BASE.match(name)
+        if m:
+            groups.setdefault(m.group(1), {}).setdefault(d, []).append(name)
+    return {k: v for k, v in sorted(groups.items()) if len(v) > 1}
+
+
+def collision_findings(ctx: Context) -> list[Finding]:
+    """One letter, subscripted, for quantities of different kinds (β and β1…β4, K, C …)."""
+    col = collisions(printed_name_dimensions(ctx.tr))
+    if not col:
+        return []
+    lines = []
+    for letter, by in col.items():
+        parts = [f"{', '.join(f'`{n}`' for n in names)} [{_unit(d)}]" for d, names in by.items()]
+        lines.append(f"| {plain(letter)} | " + "; ".join(parts) + " |")
+    return [Finding(
+        "notation-collisions", "1–19; tables", "consistency", "notation",
+        f"{len(col)} letters name quantities of different kinds under different subscripts: "
+        + ", ".join(plain(k) for k in col),
+        "", "",
+        "Printed names grouped by their letter (the name without its subscript), with the "
+        "dimension of each (declared, or from its definition):\n\n| letter | names [unit] |\n"
+        "|---|---|\n" + "\n".join(lines),
+        "A reader cannot tell a stiffness per radian from one per metre, or the helix angle from "
+        "a stiffness ratio, by its name; the coefficient β1…β4 sits next to the helix angle β "
+        "in eqs. (17)–(18).")]
+
+
+def _unit(d: object) -> str:
+    parts = []
+    for k, sym in (("mass", "kg"), ("length", "m"), ("time", "s")):
+        e = getattr(d, k)
+        if e:
+            parts.append(sym if e == 1 else f"{sym}^{e}")
+    return " ".join(parts) or "1"
