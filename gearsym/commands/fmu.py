@@ -11,9 +11,10 @@ from . import add_model_options, emit_json, resolve_params
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_options(parser)
     g = parser.add_argument_group("FMU")
-    g.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                   help="model option (repeatable), e.g. backlash=smooth, turbine=aero; "
-                        "a set that is not shipped is derived once into the cache")
+    if "--option" not in parser._option_string_actions:  # common once inputs are merged
+        g.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                       help="model option (repeatable), e.g. backlash=smooth, turbine=aero; "
+                            "a set that is not shipped is derived once into the cache")
     g.add_argument("--kind", choices=["me", "cs", "both"], default="both",
                    help="Model Exchange, Co-Simulation or both in one archive (default: both)")
     g.add_argument("--fmi", choices=["2"], default="2", help="FMI version (default: 2)")
