@@ -3,7 +3,8 @@
 The archive::
 
     modelDescription.xml
-    sources/            <prefix>.c, <prefix>.h (the generated model), fmi2.c (the wrapper),
+    sources/            <prefix>.c, <prefix>.h (the generated model), fmi2.c and gs_model.h
+                        (the wrapper: FMI API, model side),
                         gearsym_fmu_model.h (sizes, start values, GUID), the FMI 2.0 headers
                         and their licence
     binaries/<platform>/<prefix>.so   (linux64; darwin64 .dylib)
@@ -165,11 +166,11 @@ def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
         info[n] = info[n].rsplit(" [", 1)[0] if info[n].endswith("]") else info[n]
 
     model_files = [f"{model.prefix}.c", f"{model.prefix}.h"]
-    files = [*model_files, "fmi2.c", "gearsym_fmu_model.h", *_FMI2_HEADERS]
+    files = [*model_files, "fmi2.c", "gs_model.h", "gearsym_fmu_model.h", *_FMI2_HEADERS]
     h = hashlib.sha256()
     for f in model_files:
         h.update((model.directory / f).read_bytes())
-    h.update((_HERE / "fmi2.c").read_bytes())
+    h.update((_HERE / "fmi2.c").read_bytes() + (_HERE / "gs_model.h").read_bytes())
     h.update(repr((p, layout, kinds, step, bool(events))).encode())
     guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
     xml = model_description(
@@ -185,7 +186,8 @@ def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
         src.mkdir()
         for f in model_files:
             shutil.copyfile(model.directory / f, src / f)
-        shutil.copyfile(_HERE / "fmi2.c", src / "fmi2.c")
+        for f in ("fmi2.c", "gs_model.h"):
+            shutil.copyfile(_HERE / f, src / f)
         for f in _FMI2_HEADERS:
             shutil.copyfile(_HERE / "fmi2" / f, src / f)
         (src / "gearsym_fmu_model.h").write_text(
