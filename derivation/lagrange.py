@@ -166,32 +166,33 @@ def _equations(sys: Drivetrain, extra: dict[str, sp.Expr] | None = None) -> Equa
 
 
 @functools.lru_cache(maxsize=16)
-def gear6(opts: Options = Options()) -> EquationsOfMotion:
-    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3) (``opts.constraint`` unused)."""
-    return _equations(Drivetrain(opts, axial="free"))
+def gear6(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
+    """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3) (``opts.constraint`` unused);
+    with ``inputs`` the loads are the input symbols (:func:`physics.excitations`)."""
+    return _equations(Drivetrain(opts, axial="free", inputs=inputs))
 
 
 @functools.lru_cache(maxsize=16)
-def gear4(opts: Options = Options()) -> EquationsOfMotion:
+def gear4(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
     """4-DOF model, derivation (a): the no-slip constraint substituted into T, V, D and u.
 
     Its outputs include the axial constraint forces ``lambda2``, ``lambda3`` from derivation
     (b) (:func:`multipliers`).
     """
-    mult = multipliers(opts)
-    return _equations(Drivetrain(opts, axial="no-slip"),
+    mult = multipliers(opts, inputs)
+    return _equations(Drivetrain(opts, axial="no-slip", inputs=inputs),
                       {"lambda2": mult.lam[0], "lambda3": mult.lam[1]})
 
 
 @functools.lru_cache(maxsize=16)
-def gear4_torsional(opts: Options = Options()) -> EquationsOfMotion:
+def gear4_torsional(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
     """4-DOF torsional model: the axial coordinates held at zero (x2 = x3 = 0).
 
     The paper's text says "only rotation is allowed"; holding the axial coordinates (rather
     than tying them to the rotation) gives the classic four-inertia torsional drivetrain with a
     helical mesh, whose mesh acts along r cos β, and which keeps the rigid-body mode.
     """
-    return _equations(Drivetrain(opts, axial="held"))
+    return _equations(Drivetrain(opts, axial="held", inputs=inputs))
 
 
 @dataclass
@@ -204,9 +205,9 @@ class ConstrainedResult:
 
 
 @functools.lru_cache(maxsize=16)
-def multipliers(opts: Options = Options()) -> ConstrainedResult:
+def multipliers(opts: Options = Options(), inputs: bool = False) -> ConstrainedResult:
     """The 4-DOF model from gear6 by Lagrange multipliers, and the multipliers themselves."""
-    six = gear6(dataclasses.replace(opts, constraint="printed"))  # gear6 has no constraint
+    six = gear6(dataclasses.replace(opts, constraint="printed"), inputs)  # no constraint
     q6 = six.states[:6]
     qd6 = six.states[6:]
     r2, r3 = P["r2"], P["r3"]

@@ -57,8 +57,16 @@ def _columns(run: Run, outputs: Sequence[str]) -> list[str]:
     return outputs
 
 
+def _input_columns(run: Run, outs: list[str]) -> list[str]:
+    """The inputs a driven run saw (``run.w``), written so that they read back."""
+    if getattr(run, "w", None) is None:
+        return []
+    return [n for n in run.model.input_names if n not in outs]
+
+
 def _table(run: Run, outputs: Sequence[str]) -> tuple[list[str], np.ndarray]:
     outs = _columns(run, outputs)
+    outs += _input_columns(run, outs)
     cols = [run.t[:, None], run.x] + [np.asarray(run.signal(o), dtype=float)[:, None]
                                       for o in outs]
     return ["t", *run.state_names, *outs], np.hstack(cols)
@@ -70,7 +78,19 @@ def _meta(run: Run, names: Sequence[str]) -> dict[str, Any]:
     meta = run.file_meta()
     meta["columns"] = list(names)
     meta["units"] = {n: ("s" if n == "t" else unit(n)) for n in names}
+    if getattr(run, "w", None) is not None:
+        meta["input_columns"] = list(run.model.input_names)  # the columns that hold run.w
     return meta
+
+
+def _w(meta: dict[str, Any], names: Sequence[str], data: np.ndarray) -> np.ndarray | None:
+    cols = meta.get("input_columns")
+    if not cols:
+        return None
+    missing = [c for c in cols if c not in names]
+    if missing:
+        raise InputError(f"the input column(s) {', '.join(missing)} of the metadata are missing")
+    return data[:, [list(names).index(c) for c in cols]]
 
 
 def write_csv(run: Run, path: str | Path, outputs: Sequence[str] = ()) -> Path:
@@ -84,7 +104,8 @@ def write_csv(run: Run, path: str | Path, outputs: Sequence[str] = ()) -> Path:
         ``FILE.csv``; the sidecar is ``FILE.csv.json``.
     outputs
         signals written after the states (``u``, ``mesh_force``, ``T_t``, ``lambda2``,
-        ``contact``, …: :attr:`Run.signal_names`).
+        ``contact``, …: :attr:`Run.signal_names`); a driven run also gets the inputs it saw
+        (``run.w``), so that they read back.
     """
     path = Path(path)
     names, data = _table(run, outputs)
@@ -99,9 +120,10 @@ def write_csv(run: Run, path: str | Path, outputs: Sequence[str] = ()) -> Path:
     return path
 
 
-def read_csv(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
-    """``(meta, t, x)`` of a CSV run: the plain CSV with its sidecar, or the commented CSV of
-    earlier versions. Output columns are not read back (they are recomputed from the states).
+def read_csv(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray, np.ndarray | None]:
+    """``(meta, t, x, w)`` of a CSV run: the plain CSV with its sidecar, or the commented CSV of
+    earlier versions. Output columns are not read back (they are recomputed from the states);
+    ``w`` is the inputs a driven run saw (None otherwise).
     """
     side = sidecar(path)
     with open(path, newline="") as fh:
@@ -109,7 +131,7 @@ def read_csv(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
         if first.startswith(_OLD_HEADER):
             meta = json.loads(first[len(_OLD_HEADER):])
             data = np.loadtxt(fh, delimiter=",", skiprows=1, ndmin=2)
-            return meta, data[:, 0], data[:, 1:]
+            return meta, data[:, 0], data[:, 1:], None
         if not side.is_file():
             raise InputError(f"{path} is not a gearsym run file (no metadata file {side.name} "
                              "next to it)")
@@ -120,7 +142,7 @@ def read_csv(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
             raise InputError(f"{path}: the columns {header[: nx + 1]} are not t and the states "
                              f"of its metadata file")
         data = np.loadtxt(fh, delimiter=",", ndmin=2)
-    return meta, data[:, 0], data[:, 1: nx + 1]
+    return meta, data[:, 0], data[:, 1: nx + 1], _w(meta, header, data)
 
 
 def to_dataframe(run: Run, outputs: Sequence[str] = (), inputs: bool = False
@@ -176,8 +198,8 @@ def write_parquet(run: Run, path: str | Path, outputs: Sequence[str] = ()) -> Pa
     return path
 
 
-def read_parquet(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
-    """``(meta, t, x)`` of a Parquet run written by :func:`write_parquet`."""
+def read_parquet(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray, np.ndarray | None]:
+    """``(meta, t, x, w)`` of a Parquet run written by :func:`write_parquet`."""
     try:
         import pyarrow.parquet as pq
     except ImportError as err:
@@ -193,4 +215,6 @@ def read_parquet(path: Path) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
     if missing:
         raise InputError(f"{path}: columns {', '.join(missing)} missing")
     data = np.column_stack([table.column(c).to_numpy() for c in cols]).astype(float)
-    return meta, data[:, 0], data[:, 1:]
+    names = table.column_names
+    full = np.column_stack([table.column(c).to_numpy() for c in names]).astype(float)
+    return meta, data[:, 0], data[:, 1:], _w(meta, names, full)

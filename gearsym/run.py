@@ -48,15 +48,20 @@ class Run:
     success : bool
         False when the run stopped early (``message`` says why).
     stats : dict
-        integrator statistics (steps, events, wall time, …).
+        integrator statistics (steps, events, wall time, …); ``stats["inputs"]`` the
+        provenance of the model inputs of a run driven by input sources.
+    w : ndarray, shape (n, nw), or None
+        the model inputs (``model.input_names``) the run saw at its samples, when it was
+        driven by input sources (the outputs are then evaluated with them).
     """
 
     def __init__(self, t: np.ndarray, x: np.ndarray, model: Model | ModelRef, params: Params,
                  method: str = "rk4", dt: float = float("nan"), success: bool = True,
                  message: str = "", stats: dict[str, Any] | None = None,
-                 u_steps: np.ndarray | None = None) -> None:
+                 u_steps: np.ndarray | None = None, w: np.ndarray | None = None) -> None:
         self.t = t
         self.x = x
+        self.w = w
         if isinstance(model, Model):
             self._model: Model | None = model
             self.model_ref = model.ref
@@ -99,13 +104,25 @@ class Run:
     # ------------------------------------------------------------------ signals
     def _outputs(self) -> dict[str, np.ndarray]:
         if self._signals is None:
-            self._signals = self.model.outputs(self.t, self.x, self.p) if len(self.t) else {}
+            m = self.model
+            if not len(self.t):
+                self._signals = {}
+            elif self.w is None:
+                self._signals = m.outputs(self.t, self.x, self.p)
+            else:  # the outputs with the inputs the run saw
+                y = m.backend.outputs_in(np.ascontiguousarray(self.t),
+                                         np.ascontiguousarray(self.x),
+                                         np.ascontiguousarray(self.w), self.p)
+                self._signals = {n: y[:, i].copy() for i, n in enumerate(m.output_names)}
         return self._signals
 
     @property
     def signal_names(self) -> tuple[str, ...]:
-        """Every signal :meth:`signal` knows: states, model outputs and ``contact``."""
-        return tuple(self.state_names) + tuple(self.model.output_names) + ("contact",)
+        """Every signal :meth:`signal` knows: states, model outputs, ``contact`` and, for a run
+        driven by input sources, its inputs."""
+        extra = () if self.w is None else tuple(n for n in self.model.input_names
+                                                if n not in self.model.output_names)
+        return tuple(self.state_names) + tuple(self.model.output_names) + ("contact",) + extra
 
     def signal(self, name: str) -> np.ndarray:
         """A state column, a model output (``u``, ``mesh_force``, …) or ``contact`` (+1/0/−1)."""
@@ -117,6 +134,8 @@ class Run:
             return contact_state(self.signal("u"), self.params["sigma"])
         if name in self.model.output_names:
             return self._outputs()[name]
+        if self.w is not None and name in self.model.input_names:
+            return self.w[:, self.model.input_names.index(name)]
         raise InputError(f"unknown signal {name!r} (known: {', '.join(self.signal_names)})")
 
     @property
@@ -184,9 +203,10 @@ class Run:
         return meta
 
     def save(self, path: str | Path, outputs: Sequence[str] = ()) -> Path:
-        """Save to ``.npz`` (everything), ``.csv`` (t, the states and ``outputs`` as named
-        columns, the metadata in ``FILE.csv.json``) or ``.parquet`` (the same columns, the
-        metadata inside; needs pyarrow). See :mod:`gearsym.export`."""
+        """Save to ``.npz`` (everything), ``.csv`` (t, the states, ``outputs`` and, for a driven
+        run, the inputs it saw as named columns, the metadata in ``FILE.csv.json``) or
+        ``.parquet`` (the same columns, the metadata inside; needs pyarrow). See
+        :mod:`gearsym.export`."""
         from . import export
 
         path = Path(path)
@@ -207,6 +227,8 @@ class Run:
         meta = self.file_meta()
         with atomic_write(path) as tmp:
             extra = {} if steps is None else {"u_steps": steps[1]}
+            if self.w is not None:
+                extra["w"] = self.w
             np.savez_compressed(tmp, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
         return path
 
@@ -282,11 +304,12 @@ def load_run(path: str | Path) -> Run:
                 meta = json.loads(str(z["meta"]))
                 t, x = z["t"], z["x"]
                 u_steps = z["u_steps"] if "u_steps" in z.files else None
+                w = z["w"] if "w" in z.files else None
         elif path.suffix in (".csv", ".parquet"):
             from . import export
 
             read = export.read_csv if path.suffix == ".csv" else export.read_parquet
-            meta, t, x = read(path)
+            meta, t, x, w = read(path)
             u_steps = None
         else:
             raise InputError(f"cannot read {path.name!r}: use a .npz, .csv or .parquet file")
@@ -303,7 +326,7 @@ def load_run(path: str | Path) -> Run:
         raise InputError(f"cannot read run {path}: inconsistent shapes t {t.shape}, x {x.shape}")
     run = Run(t, x, ref, params, meta.get("method", "rk4"), meta.get("dt", float("nan")),
               meta.get("success", True), meta.get("message", ""), meta.get("stats", {}),
-              u_steps=u_steps)
+              u_steps=u_steps, w=w)
     run.state_names = tuple(meta["state_names"])
     return run
 
@@ -325,12 +348,16 @@ class EnsembleRun:
         steps completed per member (``< stats["n_steps"]``: the member diverged).
     model : Model
         the model of every member.
+    w : ndarray, shape (members, n, nw), or None
+        the model inputs each member saw at the samples (an ensemble driven by input
+        sources; ``stats["inputs"]`` holds their provenance per member).
     """
 
     def __init__(self, t: np.ndarray, x: np.ndarray, p: np.ndarray, status: np.ndarray,
                  model: Model, dt: float, stats: dict[str, Any] | None = None,
-                 params: Sequence[Params] | None = None) -> None:
+                 params: Sequence[Params] | None = None, w: np.ndarray | None = None) -> None:
         self.t, self.x, self.p, self.status = t, x, p, status
+        self.w = w
         self.model = model
         self.dt = float(dt)
         self.stats: dict[str, Any] = dict(stats or {})
@@ -354,7 +381,11 @@ class EnsembleRun:
         """Member ``i`` as a :class:`Run` (with the ensemble's model)."""
         n = self.stats.get("n_steps")
         ok = bool(self.status[i] >= n) if n is not None else True
-        return Run(self.t, self.x[i], self.model, self.params(i), "rk4", self.dt, ok)
+        stats = {}
+        if "inputs" in self.stats:
+            stats["inputs"] = self.stats["inputs"][i]
+        return Run(self.t, self.x[i], self.model, self.params(i), "rk4", self.dt, ok,
+                   stats=stats, w=None if self.w is None else self.w[i])
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (arrays as lists): status, sample times and final states."""

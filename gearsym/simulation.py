@@ -10,8 +10,9 @@
 Methods
 -------
 ``rk4``         classic RK4 in C, the whole trajectory in one call (no Python per step);
-``rk4-events``  RK4 whose steps are split where the mesh deflection crosses ±sigma (contact
-                loss, impact), located on the step's Hermite interpolant;
+``rk4-events``  RK4 on one side of ±sigma at a time (that side's right-hand side), its steps
+                split where the mesh deflection crosses ±sigma (contact loss, impact);
+                with sigma = 0 or a smooth backlash it is ``rk4``, bit for bit;
 ``dop853``, ``radau``, ``rk45``   SciPy ``solve_ivp`` with error control (Radau uses the
                 generated Jacobian);
 ``cvodes``      CasADi's CVODES integrator on the CasADi functions.
@@ -29,13 +30,14 @@ from typing import Any
 import numpy as np
 
 from . import limits
+from .driven import divergence as _divergence
+from .driven import fixed_step_in
 from .errors import InputError, ModelError, SimulationError
 from .model import Model, load_model
 from .params import Params
-from .rk4_steps import RK4_STABLE_IMAGINARY, RK4_STABLE_RADIUS
 from .run import EnsembleRun, Run
 
-__all__ = ["METHODS", "simulate", "simulate_ensemble", "solve_reference"]
+__all__ = ["METHODS", "replay", "simulate", "simulate_ensemble", "solve_reference"]
 
 METHODS = ("rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes")
 
@@ -95,18 +97,6 @@ def _check_aero(model: Model, p: np.ndarray, x: np.ndarray) -> None:
                              "omega_reg > 0")
 
 
-def _divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step: int,
-                time_: float, bad: np.ndarray, method: str, dt: float) -> SimulationError:
-    names = [model.state_names[i] for i in np.flatnonzero(~np.isfinite(bad))]
-    msg = (f"the state became non-finite at step {step + 1} (t = {time_:.6g} s): "
-           f"{', '.join(names)}; {len(t)} samples up to t = {t[-1]:.6g} s kept"
-           + ("" if not np.isfinite(dt) else
-              "; fixed-step RK4 can be unstable once dt times the fastest natural angular "
-              f"frequency exceeds {RK4_STABLE_RADIUS:.3g} ({RK4_STABLE_IMAGINARY:.3g} for an "
-              "undamped mode; 'gearsym modes' lists them): try a smaller dt"))
-    return SimulationError(msg, Run(t, x, model, params, method, dt, False, msg))
-
-
 def _check_size(model: Model, n_steps: int, every: int, members: int = 1,
                 adaptive: bool = False, force: bool = False) -> None:
     """Refuse a run whose samples (states, times and the derived outputs an analysis of them
@@ -127,7 +117,9 @@ def _check_size(model: Model, n_steps: int, every: int, members: int = 1,
 
 def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 0.01,
              every: int = 10, x0: Any = None, t0: float = 0.0, method: str = "rk4",
-             rtol: float = 1e-10, atol: float = 1e-12, force: bool = False) -> Run:
+             rtol: float = 1e-10, atol: float = 1e-12, force: bool = False,
+             inputs: Mapping[str, Any] | None = None, controller: Any = None,
+             control_interval: float | None = None) -> Run:
     """Integrate ``model`` from ``t0`` to ``t_end``.
 
     Parameters
@@ -151,10 +143,27 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     force
         run even when the estimated memory exceeds what the machine has available
         (:mod:`gearsym.limits`).
+    inputs
+        sources of the model inputs (``model.input_names``: ``T_t`` or, with the aerodynamic
+        turbine, ``v_wind``; ``T_m``): name -> a
+        :class:`~gearsym.inputs.PiecewisePolynomial` (it must cover ``[t0, t_end]``), a
+        number, or ``"builtin"`` (the default). An input replaces its whole built-in signal
+        (``T_t``: T_1, T_0, f_i unused; ``T_m``: T_m0, T_j, w_j unused; ``v_wind``: the
+        parameter v_wind unused, the gust T_0 sin(2 pi f_i t) stays in T_t).
+    controller
+        drives ``T_m``: a built-in :class:`~gearsym.inputs.controllers.Controller` (or its
+        parameter mapping with ``type``), run inside the compiled loop, or a Python
+        ``callable(t, y) -> {"T_m": value}`` (``y``: the states by name), run once per control
+        interval from Python (:mod:`gearsym.driven`).
+    control_interval
+        the controller's sampling interval [s] (default: the controller's ``dt``; required for
+        a Python callable, a whole number of steps).
 
     Returns
     -------
     Run
+        with inputs: ``run.w`` and ``run.signal("T_m")`` the inputs seen at the samples,
+        ``run.stats["inputs"]`` their provenance (:func:`gearsym.driven.replay`).
 
     Raises
     ------
@@ -171,8 +180,19 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     p = model.pack(params if isinstance(params, np.ndarray) else ps)
     x = _x0(model, x0)
     _check_aero(model, p, x)
+    plan = None
+    if inputs is not None or controller is not None:
+        from .inputs.sources import resolve
+
+        plan = resolve(model.input_names, inputs, controller, control_interval, float(t0),
+                       float(t0) + n_steps * float(dt), float(dt))
+        if not plan.all_builtin and method != "rk4":
+            raise InputError(f"input sources and controllers run with method 'rk4', not "
+                             f"{method!r}")
     t_start = time.perf_counter()
-    if method in ("rk4", "rk4-events"):
+    if plan is not None and not plan.all_builtin:
+        run = fixed_step_in(model, ps, p, x, float(t0), float(dt), n_steps, every, plan)
+    elif method in ("rk4", "rk4-events"):
         run = _fixed_step(model, ps, p, x, t0, dt, n_steps, every, method)
     else:
         run = _adaptive(model, ps, p, x, t0, dt, _sample_steps(n_steps, every), method,
@@ -304,7 +324,10 @@ def solve_reference(model: Model | str, params: Any, t_end: float, dt_out: float
 
 def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 0.01,
                       every: int = 10, x0: Any = None, t0: float = 0.0,
-                      n_threads: int = 0, force: bool = False) -> EnsembleRun:
+                      n_threads: int = 0, force: bool = False,
+                      inputs: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None = None,
+                      controller: Any = None,
+                      control_interval: float | None = None) -> EnsembleRun:
     """Integrate many parameter sets and/or initial states in one call (RK4, all cores).
 
     ``params`` is a sequence of parameter sets (or mappings, names), an array (members × np),
@@ -313,6 +336,13 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     backend, members are integrated in SIMD blocks on ``n_threads`` OpenMP threads (0 = all
     cores); each equals the same run through :func:`simulate` bit for bit. Members that
     diverge have ``status < n_steps``.
+
+    ``inputs`` (one mapping for every member, or one per member), ``controller`` (one
+    built-in controller or its mapping, copied for each member, or one per member) and
+    ``control_interval`` are those of :func:`simulate`; such an ensemble runs in one compiled
+    call, the members of the loop with input sources on ``n_threads`` OpenMP threads (each
+    equals the same :func:`simulate` run bit for bit; no SIMD blocks), or one member after
+    the other with Python controllers, and records ``w`` per member.
     """
     model = _resolve_model(model)
     plist: list[Params] | None
@@ -352,6 +382,9 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     X = np.ascontiguousarray(X)
     n_steps, every = _time_grid(t0, t_end, dt, every)
     _check_size(model, n_steps, every, members=nm, force=force)
+    if inputs is not None or controller is not None:
+        return _ensemble_in(model, plist, P, X, t0, dt, n_steps, every, inputs, controller,
+                            control_interval, int(n_threads))
     rows = n_steps // every + 1
     out = np.full((nm, rows, model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)
@@ -366,3 +399,97 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     return EnsembleRun(t, out, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": wall, "n_threads": n_threads},
                        params=plist)
+
+
+def _per_member(value: Any, nm: int, what: str) -> list[Any]:
+    if value is None or isinstance(value, Mapping) or callable(value):
+        return [value] * nm
+    if isinstance(value, Sequence) and not isinstance(value, str):
+        if len(value) != nm:
+            raise InputError(f"{what}: {len(value)} given for {nm} members")
+        return list(value)
+    raise InputError(f"{what} must be one mapping or one per member, not "
+                     f"{type(value).__name__}")
+
+
+def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
+                 t0: float, dt: float, n_steps: int, every: int, inputs: Any, controller: Any,
+                 control_interval: float | None, n_threads: int = 0) -> EnsembleRun:
+    """An ensemble driven by input sources: its members one by one (see simulate_ensemble)."""
+    from .inputs.controllers import Controller, make_controller
+    from .inputs.sources import resolve
+
+    nm = len(P)
+    ins = _per_member(inputs, nm, "inputs")
+    ctls = _per_member(controller, nm, "controller")
+    t_end = float(t0) + n_steps * float(dt)
+    t_start = time.perf_counter()
+    plans = []
+    for m in range(nm):
+        c = ctls[m]
+        if isinstance(c, Controller):  # its own state per member
+            c = make_controller(c.params)
+        plans.append(resolve(model.input_names, ins[m], c, control_interval, float(t0), t_end,
+                             float(dt)))
+    if not any(pl.python_controller for pl in plans):
+        return _ensemble_in_loop(model, plist, P, X, t0, dt, n_steps, every, plans, t_start,
+                                 n_threads)
+    xs, ws, status, recs = [], [], np.zeros(nm, dtype=np.int64), []
+    for m, plan in enumerate(plans):
+        ps = plist[m] if plist is not None else model.as_params(P[m])
+        try:
+            run = fixed_step_in(model, ps, P[m], X[m], float(t0), float(dt), n_steps, every,
+                                plan)
+            status[m] = n_steps
+        except SimulationError as err:
+            run = err.result
+            if run is None:
+                raise
+            status[m] = int(round((run.t[-1] - t0) / dt))
+        xs.append(run.x)
+        ws.append(run.w if run.w is not None else np.full((len(run.t), model.nw), np.nan))
+        recs.append(plan.provenance())
+        X[m] = run.x[-1]
+    steps = _sample_steps(n_steps, every)
+    n = len(steps)
+    x = np.full((nm, n, model.nx), np.nan)
+    w = np.full((nm, n, model.nw), np.nan)
+    for m in range(nm):
+        x[m, : len(xs[m])] = xs[m]
+        w[m, : len(ws[m])] = ws[m]
+    return EnsembleRun(t0 + dt * steps, x, P, status, model, dt,
+                       {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
+                        "n_threads": 1, "inputs": recs}, params=plist, w=w)
+
+
+def replay(run: Run, **overrides: Any) -> Run:
+    """Run a recorded run again: its model, parameters, span, step, sampling, first state
+    and the input sources and built-in controller recorded in ``run.stats["inputs"]``
+    (:func:`gearsym.driven.replay_arguments`); ``overrides`` change any argument of
+    :func:`simulate` (``controller=`` for a run driven by a Python controller)."""
+    from .driven import replay_arguments
+
+    return simulate(run.model, run.params, **(replay_arguments(run) | overrides))
+
+
+def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
+                      t0: float, dt: float, n_steps: int, every: int, plans: list[Any],
+                      t_start: float, n_threads: int) -> EnsembleRun:
+    """An ensemble with open-loop sources and built-in controllers: one compiled call, the
+    members on OpenMP threads, each the loop with sources alone bit for bit."""
+    nm = len(P)
+    rows = n_steps // every + 1
+    out = np.full((nm, rows, model.nx), np.nan)
+    # the inputs at every stored row and at t_end (a row of its own after a partial interval)
+    wout = np.full((nm, rows + (n_steps % every > 0), model.nw), np.nan)
+    status = np.zeros(nm, dtype=np.int64)
+    model.backend.rk4_in_ensemble(float(t0), float(dt), n_steps, every, X, P,
+                                  [pl.flat() for pl in plans], out, wout, status, n_threads)
+    steps = _sample_steps(n_steps, every)
+    if n_steps % every:  # the final state, after the last whole output interval
+        last = np.where((status >= n_steps)[:, None], X, np.nan)
+        out = np.concatenate([out, last[:, None, :]], axis=1)
+    return EnsembleRun(t0 + dt * steps, out, P, status, model, dt,
+                       {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
+                        "n_threads": n_threads, "inputs": [pl.provenance() for pl in plans]},
+                       params=plist, w=wout)

@@ -112,3 +112,21 @@ def test_cli_simulate_csv_with_outputs(tmp_path):
                         (["--outputs", "u"], "needs --out")):
         r = _cli("simulate", "--t-end", "1", *args, cwd=tmp_path)
         assert r.returncode == 2 and r.stderr.count("\n") == 1 and words in r.stderr, r.stderr
+
+
+def test_a_driven_run_keeps_the_inputs_it_saw(tmp_path):
+    from gearsym.inputs import from_samples
+
+    model = gearsym.load_model("gear4")
+    tm = from_samples([0.0, 1.0, 2.0], [5.0, 9.0, 3.0], kind="linear")
+    run = gearsym.simulate(model, gearsym.load_params("table1"), t_end=2.0, dt=0.01, every=5,
+                           inputs={"T_m": tm})
+    for suffix in (".csv", ".parquet"):
+        if suffix == ".parquet":
+            pytest.importorskip("pyarrow")
+        path = run.save(tmp_path / f"driven{suffix}")
+        back = load_run(path)
+        np.testing.assert_array_equal(back.w, run.w)
+        np.testing.assert_array_equal(back.signal("T_m"), tm(run.t))
+    df = pd.read_csv(tmp_path / "driven.csv")
+    np.testing.assert_array_equal(df["T_m"], run.signal("T_m"))

@@ -1,8 +1,8 @@
 """The per-variant functions of the generated C: parameter, time and state levels.
 
 :func:`bodies` prints, once per variant, the statements of every level of a lowered model
-(prepared parameters, phasors, excitations, right-hand side, Jacobian, outputs, the mesh
-deflection); :func:`scalar_functions` wraps them into the C functions on one state vector
+(prepared parameters, phasors, excitations, right-hand side and its one-sided forms,
+Jacobian, outputs, the mesh deflection); :func:`scalar_functions` wraps them into the C functions on one state vector
 that the runtime template and the public ABI call. The ensemble kernel reuses the same
 statements (:mod:`.ensemble`).
 """
@@ -15,6 +15,7 @@ import sympy as sp
 
 from ..spec import Lowered
 from .printer import c_comment, cse_block, enum_name, macro_function, mapping, printer, state_body
+from .sides import SIDES, one_sided, sides_differ
 
 #: restrict-qualified input array (the generated bodies never alias their arguments)
 CX = "const double *restrict"
@@ -24,9 +25,15 @@ CX = "const double *restrict"
 class Bodies:
     """The printed statements of one variant (lists of C lines, 4-space indented)."""
 
+    #: the right-hand side with the inputs w (``W(i)``); the built-in right-hand side is this
+    #: fed with ``win``, the built-in signals of the inputs (so both give the same bits)
     rhs: list[str]
+    win: list[str]
     jac: list[str]
     out: list[str]
+    jac_in: list[str]
+    jacw_in: list[str]
+    out_in: list[str]
     u: list[str]
     prepare: list[str]
     excite: list[str]
@@ -38,26 +45,46 @@ class Bodies:
     excite_rhs: list[str]
     #: indices of the excitations the right-hand side needs
     excite_rhs_index: list[int]
+    #: the right-hand side on each side of the contact (+1, -1, 0), every backlash branch fixed
+    rhs_side: dict[int, list[str]]
+    #: whether the sides differ (False: no branch, e.g. the smooth backlash)
+    switched: bool
 
 
 def _phasor_arg(pr, a: sp.Expr, b: sp.Expr) -> str:
     return pr.doprint(a) + "*t" + ("" if b == 0 else " + " + pr.doprint(b))
 
 
-def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
+def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one per level)
     """Print every level of ``lo`` (the only place that runs CSE on the model)."""
     states = lo.spec.state_names
-    nx = len(states)
     V = lo.spec.prefix.upper()
-    rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs)]
-    jac_t = [(f"OUT({i * nx + j})", e) for i, row in enumerate(lo.jac)
-             for j, e in enumerate(row) if e != 0]
+    inputs = lo.spec.input_names
+
+    def dense(rows: list[list[sp.Expr]], cols: list[str]) -> list[str]:
+        """A row-major matrix of derivatives of dx/dt by ``cols``, zeros left out."""
+        targets = [(f"OUT({i * len(cols) + j})", e) for i, row in enumerate(rows)
+                   for j, e in enumerate(row) if e != 0]
+        notes = [f"d(d({states[i]})/dt)/d({cols[j]})" for i, row in enumerate(rows)
+                 for j, e in enumerate(row) if e != 0]
+        return state_body(lo, targets, "w", notes)
+
+    rhs_t = [(f"OUT({i})", e) for i, e in enumerate(lo.rhs_in)]
     out_t = [(f"OUT({V}_Y_{enum_name(n)})", lo.outputs[n]) for n in output_names]
     rhs = state_body(lo, rhs_t, "w", [f"d({n})/dt" for n in states])
-    jac = state_body(lo, jac_t, "w", [f"d(d({states[i]})/dt)/d({states[j]})"
-                                      for i, row in enumerate(lo.jac)
-                                      for j, e in enumerate(row) if e != 0])
+    win = state_body(lo, [(f"OUT({V}_W_{enum_name(n)})", e)
+                          for n, e in zip(inputs, lo.builtin, strict=True)], "wb",
+                     [f"{n}, built in" for n in inputs])
+    # each side of the contact with the inputs w, fed the built-in ones (as the right-hand side)
+    rhs_side = {side: state_body(lo, [(f"OUT({i})", e) for i, e in
+                                      enumerate(one_sided(lo, lo.rhs_in, side))], "w")
+                for side in SIDES}
+    jac = dense(lo.jac, states)
     out = state_body(lo, out_t, "w")
+    jac_in = dense(lo.jac_in, states)
+    jacw_in = dense(lo.jacw_in, list(inputs))
+    out_in = state_body(lo, [(f"OUT({V}_Y_{enum_name(n)})", lo.outputs_in[n])
+                             for n in output_names], "w")
     # the mesh deflection and its rate (the event-located RK4 interpolates u with both)
     u = state_body(lo, [("OUT(0)", lo.outputs["u"]), ("OUT(1)", lo.outputs["u_dot"])], "w",
                    ["u", "u_dot"])
@@ -66,7 +93,8 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
     prepare = cse_block([(names[s], e) for s, e in lo.prepared], printer(lo), "q")
     excite = cse_block([(names[s], e) for s, e in lo.excitation], printer(lo), "z")
     # the excitations the right-hand side needs (the integrators compute only those)
-    used = set().union(*[e.free_symbols for e in lo.rhs], lo.outputs["u"].free_symbols,
+    used = set().union(*[e.free_symbols for e in lo.rhs_in + lo.builtin],
+                       lo.outputs["u"].free_symbols,
                        lo.outputs["u_dot"].free_symbols,
                        *[e.free_symbols for _, e in lo.intermediates])
     excite_rhs = cse_block([(names[s], e) for s, e in lo.excitation if s in used],
@@ -100,14 +128,35 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:
             pp_used |= a.free_symbols | sp.sympify(b).free_symbols
     prepare_rhs = cse_block([(names[s_], e) for s_, e in lo.prepared if s_ in pp_used],
                             printer(lo), "q")
-    return Bodies(rhs, jac, out, u, prepare, excite, phasors, rotations, prepare_rhs,
+    return Bodies(rhs, win, jac, out, jac_in, jacw_in, out_in, u, prepare, excite, phasors,
+                  rotations, prepare_rhs,
                   phasors_rhs, excite_rhs,
-                  [i for i, (s, _) in enumerate(lo.excitation) if s in used])
+                  [i for i, (s, _) in enumerate(lo.excitation) if s in used], rhs_side,
+                  sides_differ(lo))
 
 
-def scalar_functions(v: str, nx: int, b: Bodies) -> str:
+def _rhs_side(v: str, nw: int, b: Bodies) -> list[str]:
+    """The body of ``<v>_rhs_side_core``: one block per side (+1, -1, then the gap), each fed
+    the built-in inputs."""
+    if not b.switched:  # no branch: every side is the right-hand side
+        return ["    (void)side;", f"    {v}_rhs_core(x, pp, e, out);"]
+    lines = [f"    double w[{nw}];", "    (void)x; (void)pp; (void)e;",
+             f"    {v}_w_core(x, pp, e, w);"]
+    for side in SIDES:
+        head = ("if (side > 0) {" if side > 0 else "} else if (side < 0) {" if side < 0
+                else "} else {")
+        name = {1: "drive-side contact", -1: "back-side contact", 0: "the backlash gap"}[side]
+        lines.append(f"    {head}  /* {name} */")
+        lines += ["    " + ln for ln in b.rhs_side[side]]
+    lines.append("    }")
+    return lines
+
+
+def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
     """The C functions of variant ``v`` on one state vector (public and static)."""
     scal = {"X(i)": "x[i]", "PP(i)": "pp[i]", "E(i)": "e[i]", "OUT(i)": "out[i]"}
+    scal_w = scal | {"W(i)": "w[i]"}
+    pre_w = ["    (void)x; (void)pp; (void)e; (void)w;"]
     pmac = {"PP(i)": "pp[i]"}
     phmac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]"}
     emac = {"PP(i)": "pp[i]", "PH(i)": "ph[i]", "E(i)": "e[i]"}
@@ -123,10 +172,20 @@ def scalar_functions(v: str, nx: int, b: Bodies) -> str:
                        b.phasors or ["    (void)t; (void)pp; (void)ph;"], phmac),
         macro_function(f"void {v}_excite(double t, const double *ph, const double *pp, "
                        "double *e)", exc_pre + b.excite, emac),
-        macro_function(f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, "
-                       "double *restrict out)", pre + b.rhs, scal),
+        macro_function(f"static inline void {v}_w_core({CX} x, {CX} pp, {CX} e, "
+                       "double *restrict out)", pre + b.win, scal),
+        macro_function(f"static inline void {v}_rhs_core_in({CX} x, {CX} pp, {CX} e, "
+                       f"{CX} w, double *restrict out)", pre_w + b.rhs, scal_w),
+        "/* the built-in right-hand side: the built-in inputs fed to the one with inputs */\n"
+        f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
+        f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
+        f"    {v}_rhs_core_in(x, pp, e, w, out);\n}}\n",
         f"void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
+        macro_function(f"static inline void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, "
+                       "int side, double *restrict out)", _rhs_side(v, nw, b), scal_w),
+        f"void {v}_rhs_side({CX} x, {CX} pp, {CX} e, int64_t side, double *restrict out)\n"
+        f"{{\n    {v}_rhs_side_core(x, pp, e, side > 0 ? 1 : side < 0 ? -1 : 0, out);\n}}\n",
         macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
                        pre + b.u, scal),
         macro_function(f"static inline void {v}_excite_rhs(double t, {CX} ph, {CX} pp, "
@@ -135,6 +194,16 @@ def scalar_functions(v: str, nx: int, b: Bodies) -> str:
                        pre + [f"    memset(out, 0, sizeof(double)*{nx * nx});"] + b.jac, scal),
         macro_function(f"void {v}_out_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)",
                        pre + b.out, scal),
+        macro_function(f"static void {v}_jac_core_in({CX} x, {CX} pp, {CX} e, {CX} w, "
+                       "double *restrict out)",
+                       pre_w + [f"    memset(out, 0, sizeof(double)*{nx * nx});"] + b.jac_in,
+                       scal_w),
+        macro_function(f"static void {v}_jacw_core_in({CX} x, {CX} pp, {CX} e, {CX} w, "
+                       "double *restrict out)",
+                       pre_w + [f"    memset(out, 0, sizeof(double)*{nx * nw});"] + b.jacw_in,
+                       scal_w),
+        macro_function(f"static void {v}_out_core_in({CX} x, {CX} pp, {CX} e, {CX} w, "
+                       "double *restrict out)", pre_w + b.out_in, scal_w),
         macro_function(f"static void {v}_rotations(const double *pp, double half_h, "
                        "double *rot)",
                        ["    (void)pp; (void)half_h; (void)rot;"] + b.rotations,

@@ -17,3 +17,12 @@
 #define GEARSYM_WIDE
 #endif
 
+
+/* gcc 12's SLP vectoriser fuses a*b + c and d*e - f of neighbouring lanes into vfmaddsub
+   even under -ffp-contract=off (seen in the loop with input sources): a loop that must give
+   the bits of another path is compiled without it */
+#if defined(__GNUC__) && !defined(__clang__)
+#define GEARSYM_NOSLP __attribute__((optimize("no-tree-slp-vectorize")))
+#else
+#define GEARSYM_NOSLP
+#endif

@@ -27,6 +27,25 @@
  *   GS_FN(rhs_prepared)(x, pp, e, dxdt), GS_FN(jac_prepared)(x, pp, e, J),
  *   GS_FN(out_prepared)(x, pp, e, y)
  *       as GS_FN(rhs), GS_FN(jac), GS_FN(out), from the prepared values
+ *   GS_FN(rhs_side)(x, pp, e, side, dxdt)
+ *       as GS_FN(rhs_prepared) with the backlash branch chosen by side instead of by the
+ *       state: +1 drive-side contact (u > sigma), -1 back-side contact (u < -sigma), 0 the
+ *       gap (f(u) = 0 and, with the gated damping, no mesh damping); each side's right-hand
+ *       side continued beyond its boundary. GS_SWITCHED is 0 when the sides do not differ
+ *       (a smooth backlash).
+ *
+ * Model inputs w[NW] (GS_W_*: T_t or v_wind, then T_m), each replacing its whole built-in
+ * signal (T_t: T_1 + T_0 sin(2 pi f_i t); v_wind: the parameter v_wind, the gust staying in
+ * T_t; T_m: T_m0 + T_j sin(w_j t), or sin(w_j th4) with generator=position):
+ *   GS_FN(inputs_builtin)(t, x, p, w)
+ *       w <- the built-in signals at (t, x); GS_FN(rhs) is GS_FN(rhs_in) fed with them,
+ *       bit for bit
+ *   GS_FN(rhs_in)(t, x, w, p, dxdt), GS_FN(out_in)(t, x, w, p, y)
+ *       as GS_FN(rhs), GS_FN(out), with the inputs w
+ *   GS_FN(jac_in)(t, x, w, p, J), GS_FN(jacw_in)(t, x, w, p, B)
+ *       J = d(dx/dt)/dx at fixed w (NX x NX), B = d(dx/dt)/dw (NX x NW), row-major, exact
+ *   GS_FN(out_in_n)(n, t, x, w, p, y)
+ *       the outputs at n points with their inputs (w: n x NW)
  *
  * Integrators (classic fixed-step RK4):
  *   GS_FN(rk4_step)(t, h, x, p)
@@ -36,13 +55,41 @@
  *       (1 + n_steps/every rows of NX; out may be NULL); returns the number of steps
  *       completed: less than n_steps when the state became non-finite (x then holds that
  *       state).
+ *   GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout)
+ *       as GS_FN(rk4), every stage's inputs from their sources. src[NSRC] (int64) holds per
+ *       input k the triple src[3k..3k+2] = (kind, offset into tab, n intervals): kind
+ *       GS_SRC_BUILTIN (the built-in signal), GS_SRC_CONST (the value tab[offset]),
+ *       GS_SRC_TABLE (a piecewise polynomial: n + 1 increasing breakpoints from tab[offset],
+ *       then n x 4 local coefficients c0..c3 per interval, y = ((c3 s + c2) s + c1) s + c0,
+ *       s = t - t_k, t_k <= t < t_k+1, t_n in the last interval; no extrapolation: the
+ *       caller checks the span), GS_SRC_CONTROLLER (the built-in controller's command);
+ *       then src[3 NW..3 NW+2] = (controller type GS_CTL_*, offset of its parameters in tab,
+ *       anti-windup 0 conditional / 1 back-calculation). Controller parameters: KW2: dt k
+ *       T_min T_max; PI: dt omega_ref kp ki T_min T_max I_0 tracking_time; PI_DAMPER: those
+ *       of PI, then the band-pass b0 b1 b2 a1 a2. The controller samples the generator speed
+ *       -x[GS_X_THETA4_DOT] at the start of the first step at or after each instant
+ *       t0 + j dt (j = floor((t - t0)/dt + 1e-9)) and holds its command (zero-order hold);
+ *       the recurrences are those of gearsym.inputs.controllers. wout (may be NULL) receives
+ *       the inputs at the stored rows and at t0 + n_steps h (1 + n_steps/every rows of NW,
+ *       one more when every does not divide n_steps: the inputs applied from each row's
+ *       time on). With every source built in this is GS_FN(rk4) bit for bit. Returns
+ *       as GS_FN(rk4), or -1 when src is malformed.
+ *   GS_FN(rk4_in_ensemble)(n_members, t0, h, n_steps, every, x, p, src, tab, out, wout,
+ *                          status, n_threads)
+ *       n_members runs of GS_FN(rk4_in) on OpenMP threads (x, p, src, out, wout per member,
+ *       the offsets of every member's src into one tab; status[m] as GS_FN(rk4_in) returns),
+ *       each bit-identical to the same run alone. Returns the members that completed.
  *   GS_FN(rk4_events)(t0, h, n_steps, every, x, p, out, n_events)
- *       as GS_FN(rk4), but a step in which the mesh deflection crosses +-sigma
- *       is split at the crossing (located by bisection-safeguarded secant on the step's cubic
- *       Hermite interpolant) so that accuracy does not collapse at contact loss or impact; a step
- *       whose ends lie on one side is also split when the cubic Hermite of u (values and
- *       rates at the ends) crosses and returns inside it (a brief separation or contact).
- *       *n_events (if n_events is not NULL) is the number of crossings located.
+ *       as GS_FN(rk4), but every step and substep is integrated with the right-hand side of
+ *       the side of +-sigma it is on (GS_FN(rhs_side)), and a step in which the mesh
+ *       deflection leaves that side is split at the crossing, so that neither the kink of
+ *       f nor the jump of the gated mesh damping at impact and separation costs order. A
+ *       crossing is bracketed on the cubic Hermite of u (values and rates at the substep's
+ *       ends, which also finds a separation or contact that begins and ends inside one step)
+ *       and landed on by Newton's method along the RK4 substep. *n_events (if n_events is
+ *       not NULL) is the number of crossings located. With sigma <= 0 (no gap: f(u) = u and
+ *       the gate 1 on both sides) or when GS_SWITCHED is 0 nothing switches: no event is
+ *       located and the run is GS_FN(rk4)'s, bit for bit.
  *   GS_FN(rk4_ensemble)(n_members, t0, h, n_steps, every, x, p, out, status, n_threads)
  *       n_members independent runs (x: n_members x NX, p: n_members x NP, out: n_members x
  *       rows x NX, status[m] = steps completed); blocks of BLOCK members are integrated as
@@ -52,5 +99,8 @@
  *   GS_FN(rk4_monodromy)(t0, period, n_steps, x, p, M)
  *       integrates the state and the variational equations dPhi/dt = J Phi, Phi(t0) = I,
  *       over one period with RK4; M (NX x NX, row-major) is the monodromy matrix. Returns
- *       the number of steps completed (less than n_steps: non-finite).
+ *       the number of steps completed (less than n_steps: non-finite). It locates no contact
+ *       events and needs none: the Floquet analysis uses it on periodic orbits that stay in
+ *       contact (on one side of +-sigma, where the right-hand side and its Jacobian are
+ *       smooth) and rejects an orbit that leaves contact.
  */

@@ -16,18 +16,18 @@ import numpy as np
 
 from .. import _manifest
 from ..errors import BuildError, ModelError
-from . import Backend
+from . import Backend, Sources
 
 __all__ = ["ABI_VERSION", "CBackend", "ptr"]
 
 #: the version of the generated C ABI this runtime speaks (``<V>_ABI_VERSION`` in the headers)
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _I64P = ctypes.POINTER(ctypes.c_int64)
 _CTYPES: dict[str, Any] = {
     "void": None, "double": ctypes.c_double, "int64_t": ctypes.c_int64,
-    "double *": _DP, "const double *": _DP, "int64_t *": _I64P,
+    "double *": _DP, "const double *": _DP, "int64_t *": _I64P, "const int64_t *": _I64P,
 }
 
 
@@ -84,6 +84,23 @@ def _load(source: Path, prefix: str) -> ctypes.CDLL:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+def _stack_sources(sources: list[Sources]) -> tuple[np.ndarray, np.ndarray]:
+    """The members' ``src`` rows, their offsets shifted into one concatenated ``tab``."""
+    srcs, tabs, base = [], [], 0
+    for s in sources:
+        src = s.src.copy()
+        n = len(src) // 3
+        for k in range(n):
+            kind = src[3 * k]
+            if (k < n - 1 and kind in (1, 2)) or (k == n - 1 and kind != 0):
+                src[3 * k + 1] += base
+        srcs.append(src)
+        tabs.append(s.tab)
+        base += len(s.tab)
+    return (np.ascontiguousarray(np.stack(srcs), dtype=np.int64),
+            np.ascontiguousarray(np.concatenate(tabs), dtype=float))
+
+
 class CBackend(Backend):
     """The compiled generated C (see the module docstring)."""
 
@@ -123,6 +140,58 @@ class CBackend(Backend):
         u = np.empty(len(x))
         self.cfunc("mesh_u_n")(len(x), t0, h, ptr(x), ptr(p), ptr(u))
         return u
+
+    # ------------------------------------------------------------------ model inputs
+    def inputs_builtin(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        w = np.empty(self.nw)
+        self.cfunc("inputs_builtin")(t, ptr(x), ptr(p), ptr(w))
+        return w
+
+    def rhs_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        dx = np.empty(self.nx)
+        self.cfunc("rhs_in")(t, ptr(x), ptr(w), ptr(p), ptr(dx))
+        return dx
+
+    def jac_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        J = np.empty((self.nx, self.nx))
+        self.cfunc("jac_in")(t, ptr(x), ptr(w), ptr(p), ptr(J))
+        return J
+
+    def jacw_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        B = np.empty((self.nx, self.nw))
+        self.cfunc("jacw_in")(t, ptr(x), ptr(w), ptr(p), ptr(B))
+        return B
+
+    def out_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        y = np.empty(self.ny)
+        self.cfunc("out_in")(t, ptr(x), ptr(w), ptr(p), ptr(y))
+        return y
+
+    def outputs_in(self, t: np.ndarray, x: np.ndarray, w: np.ndarray,
+                   p: np.ndarray) -> np.ndarray:
+        y = np.empty((len(t), self.ny))
+        self.cfunc("out_in_n")(len(t), ptr(t), ptr(x), ptr(w), ptr(p), ptr(y))
+        return y
+
+    def rk4_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+               p: np.ndarray, sources: Sources, out: np.ndarray | None,
+               wout: np.ndarray | None) -> int:
+        done = int(self.cfunc("rk4_in")(t0, h, n_steps, every, ptr(x), ptr(p),
+                                        ptr(sources.src), ptr(sources.tab), ptr(out),
+                                        ptr(wout)))
+        if done < 0:
+            raise ModelError(f"{self.prefix}_rk4_in refused its source description")
+        return done
+
+    def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
+                        P: np.ndarray, sources: list[Sources], out: np.ndarray | None,
+                        wout: np.ndarray | None, status: np.ndarray, n_threads: int) -> None:
+        src, tab = _stack_sources(sources)
+        self.cfunc("rk4_in_ensemble")(len(X), t0, h, n_steps, every, ptr(X), ptr(P), ptr(src),
+                                      ptr(tab), ptr(out), ptr(wout), ptr(status),
+                                      int(n_threads))
+        if np.any(status < 0):
+            raise ModelError(f"{self.prefix}_rk4_in_ensemble refused a source description")
 
     # ------------------------------------------------------------------ integration
     def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,

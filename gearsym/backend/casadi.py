@@ -25,21 +25,35 @@ _CHUNK = 1000
 
 
 @functools.lru_cache(maxsize=32)
-def load_functions(path: Path) -> dict[str, Any]:
-    """The CasADi functions serialised in ``path`` (``rhs``, ``jac_x``, ``jac_p``, ``out``)."""
+def load_functions(path: Path, count: int = 4) -> dict[str, Any]:
+    """The ``count`` CasADi functions serialised in ``path`` (``rhs``, ``jac_x``, ``jac_p``,
+    ``out``, then the input forms ``rhs_in``, ``jac_x_in``, ``jac_w_in``, ``out_in``,
+    ``inputs_builtin``; the manifest's ``casadi_functions`` lists them)."""
     import casadi as ca
 
     if not path.is_file():
         raise ModelError(f"CasADi artifact missing: {path}")
     d = ca.FileDeserializer(str(path))
     out = {}
-    while len(out) < 4:
+    while len(out) < count:
         try:
             f = d.unpack()
         except RuntimeError:
             break
         out[f.name()] = f
     return out
+
+
+def _table(tab: Any, t: float) -> float:
+    """A table at ``t`` as the C loop evaluates it: the interval ``t_k <= t < t_k+1`` clamped
+    to the table (a stage time a rounding past its end stays in the last interval), then the
+    Horner steps of :class:`~gearsym.inputs.PiecewisePolynomial`."""
+    bp, c = tab.breakpoints, tab.coefficients
+    k = min(max(int(np.searchsorted(bp, t, side="right")) - 1, 0), len(c) - 1)
+    s = t - float(bp[k])
+    y = float(c[k, 3]) * s + float(c[k, 2])
+    y = y * s + float(c[k, 1])
+    return y * s + float(c[k, 0])
 
 
 class CasadiBackend(Backend):
@@ -71,6 +85,31 @@ class CasadiBackend(Backend):
     def mesh_u(self, t0: float, h: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
         t = t0 + h * np.arange(len(x))
         return self.outputs(t, x, p)[:, self.entry["outputs"].index("u")]
+
+    # ------------------------------------------------------------------ model inputs
+    def _call(self, name: str, *args: Any) -> np.ndarray:
+        return np.asarray(self.casadi_functions()[name](*args), dtype=float)
+
+    def inputs_builtin(self, t: float, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("inputs_builtin", t, x, p).ravel()
+
+    def rhs_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("rhs_in", t, x, w, p).ravel()
+
+    def jac_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("jac_x_in", t, x, w, p).reshape(self.nx, self.nx)
+
+    def jacw_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("jac_w_in", t, x, w, p).reshape(self.nx, self.nw)
+
+    def out_in(self, t: float, x: np.ndarray, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self._call("out_in", t, x, w, p).ravel()
+
+    def outputs_in(self, t: np.ndarray, x: np.ndarray, w: np.ndarray,
+                   p: np.ndarray) -> np.ndarray:
+        n = len(t)
+        f = self.casadi_functions()["out_in"].map(n)
+        return np.asarray(f(t[None, :], x.T, w.T, np.repeat(p[:, None], n, 1)), dtype=float).T
 
     # ------------------------------------------------------------------ integration
     def _loop(self, kind: str, h: float, every: int) -> Any:
@@ -150,6 +189,94 @@ class CasadiBackend(Backend):
     def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
             p: np.ndarray, out: np.ndarray | None) -> int:
         return self._integrate("x", t0, h, n_steps, max(1, every), x, p, out)
+
+    def _step_in(self, h: float, use: tuple[bool, ...]) -> Any:
+        """CasADi ``(t, x, p, w0, wh, w1) -> x`` of one RK4 step whose stage inputs are the
+        given ones where ``use`` is set and the built-in signals elsewhere."""
+        key = ("in", h, use)
+        fn = self._loops.get(key)
+        if fn is not None:
+            return fn
+        import casadi as ca
+
+        fs = self.casadi_functions()
+        nw = self.nw
+        ts, xs, ps = ca.MX.sym("t"), ca.MX.sym("x", self.nx), ca.MX.sym("p", self.np)
+        ws = [ca.MX.sym(f"w{k}", nw) for k in range(3)]
+
+        def f(t: Any, x: Any, wg: Any) -> Any:
+            wb = fs["inputs_builtin"](t, x, ps)
+            w = ca.vertcat(*[wg[k] if use[k] else wb[k] for k in range(nw)])
+            return fs["rhs_in"](t, x, w, ps)
+
+        k1 = f(ts, xs, ws[0])
+        k2 = f(ts + h / 2, xs + h / 2 * k1, ws[1])
+        k3 = f(ts + h / 2, xs + h / 2 * k2, ws[1])
+        k4 = f(ts + h, xs + h * k3, ws[2])
+        fn = ca.Function("step_in", [ts, xs, ps, *ws],
+                         [xs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+        self._loops[key] = fn
+        return fn
+
+    def rk4_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+               p: np.ndarray, sources: Any, out: np.ndarray | None,
+               wout: np.ndarray | None) -> int:
+        """The C loop ``rk4_in`` with the same rules, in Python: the tables evaluated by
+        :class:`~gearsym.inputs.PiecewisePolynomial` at every stage time, the built-in
+        controller by its Python reference (a fresh copy) at the start of each step."""
+        every = max(1, every)
+        src = np.asarray(sources.src)
+        kinds = [int(src[3 * k]) for k in range(self.nw)]
+        use = tuple(kd != 0 for kd in kinds)
+        tables = iter(sources.tables)
+        value: list[Any] = []
+        for k, kd in enumerate(kinds):
+            value.append(next(tables) if kd == 2 else
+                         float(sources.tab[src[3 * k + 1]]) if kd == 1 else None)
+        c0 = sources.controller  # a fresh copy of the reference: its own state
+        ctl = None if c0 is None else type(c0)(**{k: v for k, v in c0.params.items()
+                                                  if k != "type"})
+        i4 = self.entry["states"].index("theta4_dot")
+        step = self._step_in(h, use)
+        cmd = 0.0
+
+        def at(t: float) -> np.ndarray:
+            return np.array([_table(value[k], t) if kinds[k] == 2 else value[k]
+                             if kinds[k] == 1 else cmd if kinds[k] == 3 else 0.0
+                             for k in range(self.nw)])
+
+        def record(row: int, t: float, w: np.ndarray) -> None:
+            if wout is not None:
+                wb = self.inputs_builtin(t, x, p)
+                wout[row] = np.where(use, w, wb)
+
+        if out is not None:
+            out[0] = x
+        for n in range(n_steps):
+            t = t0 + n * h
+            if ctl is not None:
+                cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
+            w0, wh, w1 = at(t), at(t + 0.5 * h), at(t + h)
+            if n % every == 0:
+                record(n // every, t, w0)
+            x[:] = np.asarray(step(t, x, p, w0, wh, w1), dtype=float).ravel()
+            if not np.all(np.isfinite(x)):
+                return n
+            if out is not None and (n + 1) % every == 0:
+                out[(n + 1) // every] = x
+        t = t0 + n_steps * h  # the last row (its own when every does not divide n_steps)
+        if ctl is not None:
+            cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
+        record(n_steps // every + (n_steps % every != 0), t, at(t))
+        return n_steps
+
+    def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
+                        P: np.ndarray, sources: list[Any], out: np.ndarray | None,
+                        wout: np.ndarray | None, status: np.ndarray, n_threads: int) -> None:
+        for m in range(len(X)):
+            status[m] = self.rk4_in(t0, h, n_steps, every, X[m], P[m], sources[m],
+                                    None if out is None else out[m],
+                                    None if wout is None else wout[m])
 
     def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
                    p: np.ndarray, out: np.ndarray | None) -> tuple[int, int]:

@@ -11,10 +11,6 @@ from . import add_model_options, emit_json, resolve_params
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_options(parser)
     g = parser.add_argument_group("FMU")
-    if "--option" not in parser._option_string_actions:  # common once inputs are merged
-        g.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                       help="model option (repeatable), e.g. backlash=smooth, turbine=aero; "
-                            "a set that is not shipped is derived once into the cache")
     g.add_argument("--kind", choices=["me", "cs", "both"], default="both",
                    help="Model Exchange, Co-Simulation or both in one archive (default: both)")
     g.add_argument("--fmi", choices=["2"], default="2", help="FMI version (default: 2)")
@@ -24,27 +20,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "0: one RK4 step per communication step; default 1e-3)")
     g.add_argument("--events", action="store_true",
                    help="Co-Simulation: split RK4 steps at the contact events (the FMU "
-                        "parameter rk4_events; gearsym's rk4-events rule)")
+                        "parameter rk4_events; crossings located on the step's cubic Hermite)")
     g.add_argument("--stop-time", type=float, default=10.0, metavar="T",
                    help="stop time of the FMU's default experiment [s] (default 10)")
     g.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU file to write")
     g.add_argument("--force", action="store_true", help="overwrite an existing FMU file")
-
-
-def parse_options(items: list[str]) -> dict[str, str]:
-    """``KEY=VALUE`` items → ``{key: value}`` (a key given twice is an error)."""
-    from ..errors import InputError
-
-    out: dict[str, str] = {}
-    for s in items:
-        k, sep, v = s.partition("=")
-        k, v = k.strip(), v.strip()
-        if not sep or not k or not v:
-            raise InputError(f"bad --option {s!r}: use KEY=VALUE, e.g. backlash=smooth")
-        if k in out:
-            raise InputError(f"--option {k} given twice")
-        out[k] = v
-    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from ..fileio import refuse_existing
     from ..fmu import build_fmu
     from ..model import load_model
-    from . import parse_switches
+    from . import parse_options, parse_switches
 
     out = args.out
     if not out.lower().endswith(".fmu"):

@@ -85,7 +85,8 @@ static int gs_rk4_n(gs_data *d, double t, double h, long long n)
 }
 
 /* ------------------------------------------------------------------ event-accurate RK4
- * The rule of the generated <prefix>_rk4_events, with the inputs held: a step in which u
+ * The rule of gearsym's event RK4 before its one-sided right-hand sides (<prefix>_rhs_side),
+ * with the inputs held: a step in which u
  * crosses +-sigma (or crosses and returns, judged on the cubic Hermite of u) is redone in
  * substeps that end at the crossings, located on the step's cubic Hermite interpolant of the
  * state (Illinois regula falsi). */

@@ -128,7 +128,7 @@ def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
         the stop time of the default experiment [s].
     events
         the start value of the Co-Simulation parameter ``rk4_events``: split each RK4 step at
-        the crossings of ±σ (gearsym's ``rk4-events`` rule) instead of stepping over them.
+        the crossings of ±σ (located on the step's cubic Hermite) instead of stepping over them.
 
     Returns
     -------
