@@ -55,6 +55,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
                     "bifurcation diagram: section samples against a swept parameter"),
     "ocp": ("gearsym.commands.ocp", "optimal generator torque through a gust, verified exactly"),
     "mpc": ("gearsym.commands.mpc", "NMPC of the generator torque against reference controllers"),
+    "fmu": ("gearsym.commands.fmu", "export a model as an FMI 2.0 FMU (Model Exchange, Co-Simulation)"),
 }
 
 PROG = "gearsym"
