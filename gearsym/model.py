@@ -32,7 +32,7 @@ from . import artifacts
 from .backend import Backend, choose, open_backend
 from .errors import ModelError, ParameterError
 
-__all__ = ["Model", "ModelRef", "load_model"]
+__all__ = ["Model", "ModelRef", "as_model", "load_model"]
 
 _warned_fallback = False
 
@@ -374,3 +374,13 @@ def load_model(name: str = "gear4", backend: str | None = None,
             _warned_fallback = True
         be = open_backend("casadi", entry, directory)
     return Model(key, entry, directory, be, switches)
+
+
+def as_model(model: Model | str) -> Model:
+    """``model`` itself, or the model a name stands for (``"gear4"``): every analysis takes
+    either, as :func:`gearsym.simulate` does."""
+    if isinstance(model, Model):
+        return model
+    if isinstance(model, str):
+        return load_model(model)
+    raise ModelError(f"model must be a Model or a model name, not {type(model).__name__}")

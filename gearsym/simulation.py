@@ -32,8 +32,8 @@ import numpy as np
 from . import limits
 from .driven import divergence as _divergence
 from .driven import fixed_step_in
-from .errors import InputError, ModelError, SimulationError
-from .model import Model, load_model
+from .errors import InputError, SimulationError
+from .model import Model, as_model
 from .params import Params
 from .run import EnsembleRun, Run
 
@@ -47,12 +47,7 @@ METHODS = ("rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes")
 _STEPS_BYTES = 256 * 2**20
 
 
-def _resolve_model(model: Model | str) -> Model:
-    if isinstance(model, Model):
-        return model
-    if isinstance(model, str):
-        return load_model(model)
-    raise ModelError(f"model must be a Model or a model name, not {type(model).__name__}")
+_resolve_model = as_model
 
 
 def _x0(model: Model, x0: Any) -> np.ndarray:

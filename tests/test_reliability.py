@@ -274,3 +274,16 @@ def test_failed_chart_points_keep_their_reason(tmp_path):
     assert "leaves contact" in reasons[(8.0, 5000.0)]
     saved = load_chart(out).failed_points()
     assert {(p["f_m"], p["K_0"]): p["reason"] for p in saved} == reasons
+
+
+@pytest.mark.parametrize("fn", ["linearize", "modes", "frf", "operating_point",
+                                "model_floquet"])
+def test_every_analysis_takes_a_model_name_and_checks_its_parameters(fn, table1):
+    f = getattr(gearsym, fn)
+    assert f("gear4", table1) is not None          # a name works as it does for simulate
+    assert f("gear4", "table1") is not None        # and so does a set name
+    for bad in (None, 5, {"K_l": 1.0}, ["table1"]):
+        with pytest.raises(GearsymError):
+            f("gear4", bad)
+    with pytest.raises(GearsymError, match="model"):
+        f(3, table1)

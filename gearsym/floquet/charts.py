@@ -24,6 +24,7 @@ from .. import limits
 from ..errors import InputError, ModelError, SimulationError
 from ..fileio import save_figure
 from ..linear.layout import _with
+from ..model import as_model
 from .chart_file import _read_chart, _resume_chart, _write_chart, reasons_of
 from .generic import _METHODS, floquet_from_monodromy, monodromy
 from .orbit import model_floquet
@@ -333,7 +334,7 @@ def load_chart(path: str | os.PathLike[str]) -> StabilityChart:
     )
 
 
-def model_stability_chart(model: Model, params: Mapping[str, float],
+def model_stability_chart(model: Model | str, params: Mapping[str, float],
                           x: tuple[str, float, float, int], y: tuple[str, float, float, int], *,
                           n_steps: int | None = None, tol: float = 1e-6,
                           progress: bool = True,
@@ -365,6 +366,7 @@ def model_stability_chart(model: Model, params: Mapping[str, float],
     -------
     StabilityChart
     """
+    model = as_model(model)
     axes = []
     for ax in (x, y):
         if not (isinstance(ax, tuple | list) and len(ax) == 4):

@@ -22,7 +22,7 @@ from ..jsonutil import complex_json
 from ..linear.averaging import periodic_parameters
 from ..linear.layout import _n_coordinates, _param_index
 from ..linear.operating import _SIDES, OperatingPoint, operating_point
-from ..model import ModelRef
+from ..model import ModelRef, as_model
 from ..params import Params
 from ..rk4_steps import check_steps, default_steps
 from .generic import FloquetResult, _max_eig_modulus, floquet_from_monodromy
@@ -203,7 +203,7 @@ def _newton_orbit(model: Model, p: np.ndarray, x0: np.ndarray, omega: float,
     return x0, omega, max_iter, False
 
 
-def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *, n_steps: int | None = None,
+def model_floquet(model: Model | str, params: Mapping[str, float] | np.ndarray, *, n_steps: int | None = None,
                   tol: float = 1e-6, newton_tol: float = 1e-10, max_iter: int = 8,
                   t0: float = 0.0) -> ModelFloquet:
     """Floquet multipliers of the time-periodic linearisation about the periodic orbit.
@@ -251,6 +251,7 @@ def model_floquet(model: Model, params: Mapping[str, float] | np.ndarray, *, n_s
     SimulationError
         The integration diverged or Newton failed to converge.
     """
+    model = as_model(model)
     n = _n_coordinates(model)
     pp = periodic_parameters(model, params)
     f_m = float(pp[_param_index(model, "f_m")])

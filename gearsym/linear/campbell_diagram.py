@@ -12,7 +12,7 @@ import numpy as np
 from .. import limits
 from ..errors import InputError, ModelError, SimulationError
 from ..fileio import save_figure
-from ..model import ModelRef
+from ..model import ModelRef, as_model
 from ..params import Params
 from .layout import _with
 from .modal import modes
@@ -167,7 +167,7 @@ def _speed_lines(model: Model, p: np.ndarray, omega: float) -> dict[str, float]:
     return out
 
 
-def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float, float, int],
+def campbell(model: Model | str, params: Mapping[str, float], sweep: tuple[str, float, float, int],
              *, progress: bool = True, force: bool = False,
              against: str = "parameter") -> Campbell:
     """Campbell-style diagram: modes of the linearisation over a swept parameter.
@@ -199,6 +199,7 @@ def campbell(model: Model, params: Mapping[str, float], sweep: tuple[str, float,
         :func:`gearsym.mac.track_sweep`), not by sorting frequencies; a mode that becomes
         overdamped leaves its track (NaN) and one that appears opens a new track.
     """
+    model = as_model(model)
     from tqdm import tqdm
 
     from ..mac import track_sweep, tracking_mac

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import InputError
 from ..fileio import save_figure
 from ..jsonutil import complex_json
-from ..model import ModelRef
+from ..model import ModelRef, as_model
 from ..params import Params
 from .statespace import DEFAULT_OUTPUTS, INPUTS, Linearization, linearize
 
@@ -126,7 +126,7 @@ def frf_from_linearization(lin: Linearization, f_hz: Sequence[float] | np.ndarra
                model=lin.model, params=lin.params)
 
 
-def frf(model: Model, params: Mapping[str, float] | np.ndarray,
+def frf(model: Model | str, params: Mapping[str, float] | np.ndarray,
         f_hz: Sequence[float] | np.ndarray | None = None, *, n: int = 600,
         inputs: Sequence[str] = tuple(INPUTS), outputs: Sequence[str] = DEFAULT_OUTPUTS) -> FRF:
     """Frequency responses from ``T_t`` and ``T_m`` to ``θ̇1``, ``θ̇4``, ``u`` and the mesh force.
@@ -147,5 +147,6 @@ def frf(model: Model, params: Mapping[str, float] | np.ndarray,
     -------
     FRF
     """
+    model = as_model(model)
     lin = linearize(model, params, inputs=inputs, outputs=outputs)
     return frf_from_linearization(lin, f_hz, n=n)

@@ -19,7 +19,7 @@ import scipy.linalg
 
 from ..fileio import save_figure
 from ..jsonutil import complex_json
-from ..model import ModelRef
+from ..model import ModelRef, as_model
 from ..params import Params
 from .operating import OperatingPoint
 from .statespace import Linearization, linearize
@@ -353,7 +353,7 @@ def modes_from_linearization(lin: Linearization, *, rigid_tol: float = 1e-9) -> 
     )
 
 
-def modes(model: Model, params: Mapping[str, float] | np.ndarray, *, rigid_tol: float = 1e-9) -> Modes:
+def modes(model: Model | str, params: Mapping[str, float] | np.ndarray, *, rigid_tol: float = 1e-9) -> Modes:
     """Natural frequencies, damping ratios, mode shapes and energy fractions.
 
     Parameters
@@ -369,5 +369,6 @@ def modes(model: Model, params: Mapping[str, float] | np.ndarray, *, rigid_tol: 
     -------
     Modes
     """
+    model = as_model(model)
     return modes_from_linearization(linearize(model, params),
                                     rigid_tol=rigid_tol)

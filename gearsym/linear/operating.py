@@ -25,7 +25,7 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import InputError, ModelError
-from ..model import ModelRef
+from ..model import ModelRef, as_model
 from ..params import Params
 from .averaging import averaged_parameters
 from .layout import _n_coordinates, _output_index, _param_index
@@ -273,7 +273,7 @@ def _solve_side(model: Model, p: np.ndarray, side: str, g: np.ndarray, u0: float
     return out
 
 
-def operating_point(model: Model, params: Mapping[str, float] | np.ndarray, *,
+def operating_point(model: Model | str, params: Mapping[str, float] | np.ndarray, *,
                     side: str = "auto") -> OperatingPoint:
     """Static equilibrium or steady rotation of the averaged system, mesh in contact.
 
@@ -298,6 +298,7 @@ def operating_point(model: Model, params: Mapping[str, float] | np.ndarray, *,
         When no solution with the mesh in contact exists on the side(s) tried (e.g. no load:
         the mesh stays inside the backlash), with what each side gave.
     """
+    model = as_model(model)
     if side not in ("auto", *_SIDES):
         raise InputError(f"side must be 'auto', 'drive' or 'back', not {side!r}")
     n = _n_coordinates(model)

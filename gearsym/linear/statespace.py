@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import InputError
-from ..model import ModelRef
+from ..model import ModelRef, as_model
 from ..params import Params
 from .layout import _n_coordinates
 from .operating import OperatingPoint, operating_point
@@ -176,7 +176,7 @@ def _mass_matrix(model: Model, x: np.ndarray, p: np.ndarray) -> np.ndarray | Non
     return M
 
 
-def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
+def linearize(model: Model | str, params: Mapping[str, float] | np.ndarray, *,
               inputs: Sequence[str] = tuple(INPUTS),
               outputs: Sequence[str] = DEFAULT_OUTPUTS,
               op: OperatingPoint | None = None) -> Linearization:
@@ -201,6 +201,7 @@ def linearize(model: Model, params: Mapping[str, float] | np.ndarray, *,
     -------
     Linearization
     """
+    model = as_model(model)
     n = _n_coordinates(model)
     if op is None:
         op = operating_point(model, params)

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import InputError, SimulationError
 from ..fileio import save_figure
-from ..model import Model, ModelRef
+from ..model import Model, ModelRef, as_model
 from ..params import Params
 from .lyapunov import LyapunovResult, lyapunov_spectrum
 from .poincare import PoincareSection, stroboscopic_section
@@ -42,7 +42,7 @@ __all__ = ["Bifurcation", "ModelLyapunov", "bifurcation", "excitation_period",
            "model_lyapunov", "model_section"]
 
 
-def excitation_period(model: Model, params: Any, max_denominator: int = 1000) -> float:
+def excitation_period(model: Model | str, params: Any, max_denominator: int = 1000) -> float:
     """The common period [s] of every excitation that is switched on.
 
     K_m(t) = K_m0 + K_0 sin²(2π f_m t) has the period 1/(2 f_m); e(t) 1/f_e, the gust 1/f_i,
@@ -50,6 +50,7 @@ def excitation_period(model: Model, params: Any, max_denominator: int = 1000) ->
     denominator up to ``max_denominator`` have no common period: an error says so (give the
     period explicitly).
     """
+    model = as_model(model)
     ps = model.as_params(params)
     periods = {}
     if ps.get("K_0", 0.0) and ps.get("f_m", 0.0) > 0:
@@ -122,7 +123,7 @@ class ModelLyapunov:
         return self.result.plot(path)
 
 
-def model_lyapunov(model: Model, params: Any, *, t_end: float, dt: float = 1e-3,
+def model_lyapunov(model: Model | str, params: Any, *, t_end: float, dt: float = 1e-3,
                    renorm: float | None = None, transient: float = 0.0, x0: Any = None,
                    t0: float = 0.0, n_exponents: int | None = 1, seed: int = 0
                    ) -> ModelLyapunov:
@@ -139,6 +140,7 @@ def model_lyapunov(model: Model, params: Any, *, t_end: float, dt: float = 1e-3,
     x0
         initial state (default: rest).
     """
+    model = as_model(model)
     from ..simulation import _x0
 
     p = model.pack(params)
@@ -231,7 +233,7 @@ class Bifurcation:
         return ax
 
 
-def bifurcation(model: Model, params: Any, sweep: tuple, *, signal: str = "theta4_dot",
+def bifurcation(model: Model | str, params: Any, sweep: tuple, *, signal: str = "theta4_dot",
                 period: float | None = None, settle: float = 100.0, n_sections: int = 50,
                 dt: float = 1e-3, both_directions: bool = False, x0: Any = None,
                 progress: bool = True) -> Bifurcation:
@@ -241,6 +243,7 @@ def bifurcation(model: Model, params: Any, sweep: tuple, *, signal: str = "theta
 
     ``sweep`` is ``(name, start, stop, n)`` or ``(name, start, stop, n, "log")``.
     """
+    model = as_model(model)
     from tqdm import tqdm
 
     from ..simulation import _x0, simulate
