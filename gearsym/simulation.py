@@ -47,9 +47,6 @@ METHODS = ("rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes")
 _STEPS_BYTES = 256 * 2**20
 
 
-_resolve_model = as_model
-
-
 def _x0(model: Model, x0: Any) -> np.ndarray:
     if x0 is None:
         return np.zeros(model.nx)
@@ -165,7 +162,7 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     SimulationError
         the state became non-finite; ``err.result`` is the partial :class:`Run`.
     """
-    model = _resolve_model(model)
+    model = as_model(model)
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
     n_steps, every = _time_grid(t0, t_end, dt, every)
@@ -339,7 +336,7 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     equals the same :func:`simulate` run bit for bit; no SIMD blocks), or one member after
     the other with Python controllers, and records ``w`` per member.
     """
-    model = _resolve_model(model)
+    model = as_model(model)
     plist: list[Params] | None
     if isinstance(params, np.ndarray) and params.ndim == 2:
         P = np.ascontiguousarray(params, dtype=float)
