@@ -28,12 +28,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import atomic_write
+from .metrics import TEXT_METRICS
 
 __all__ = ["Checkpoint", "sweep_hash"]
 
 FORMAT = 1
 _DEFINITION = "definition.json"
-_TEXT_KEYS = ("regime", "message")
+_TEXT_KEYS = TEXT_METRICS
 
 
 def sweep_hash(identity: Mapping[str, Any]) -> str:

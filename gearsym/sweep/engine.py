@@ -35,7 +35,7 @@ from ..errors import GearsymError, InputError
 from ..params import Params
 from .checkpoint import Checkpoint
 from .design import SweepDesign, check_design
-from .metrics import MetricSpec, check_spec, ensemble_metrics, scalar_metric_names
+from .metrics import MetricSpec, check_spec, ensemble_metrics, extra_metrics, scalar_metric_names
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..model import Model
@@ -113,14 +113,23 @@ def compute_chunk(task: Mapping[str, Any]) -> dict[str, np.ndarray]:
 
     ``task`` holds ``model`` (:func:`_model_spec`), ``P`` (points ×
     parameters, ABI order), ``x0``, ``t_end``, ``dt``, ``every``, ``t0``, ``force`` and
-    ``spec`` (a :class:`MetricSpec`).
+    ``spec`` (a :class:`MetricSpec`). With ``spec.twin`` the twins of the points
+    (:mod:`gearsym.sweep.twin`) are members of the same ensemble call, after the points.
     """
     from ..simulation import simulate_ensemble
 
-    ens = simulate_ensemble(_model(task["model"]), task["P"], t_end=task["t_end"],
-                            dt=task["dt"], every=task["every"], x0=task["x0"], t0=task["t0"],
-                            n_threads=1, force=task["force"])
-    return ensemble_metrics(ens, task["spec"])
+    model, spec = _model(task["model"]), task["spec"]
+    P, x0 = task["P"], task["x0"]
+    if spec.twin is not None:
+        from .twin import twin_states
+
+        X0 = np.zeros((len(P), model.nx)) if x0 is None else np.repeat(
+            np.asarray(x0, dtype=float)[None, :], len(P), 0)
+        P, x0 = np.vstack([P, P]), np.vstack([X0, twin_states(X0, spec.twin)])
+    ens = simulate_ensemble(model, P, t_end=task["t_end"], dt=task["dt"],
+                            every=task["every"], x0=x0, t0=task["t0"], n_threads=1,
+                            force=task["force"])
+    return ensemble_metrics(ens, spec)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -144,6 +153,13 @@ def _check_time(t_end: float, dt: float, every: int, t0: float) -> int:
     return int(n)
 
 
+def _num(value: Any) -> Any:
+    """A number as a float (its JSON form then does not depend on int or float); anything
+    else as it is, for :func:`~gearsym.sweep.metrics.check_spec` to refuse."""
+    ok = isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
+    return float(value) if ok else value
+
+
 def _initial_state(x0: Any, names: Sequence[str]) -> np.ndarray | None:
     """``x0`` (None, a mapping name -> value, or values in state order) as a vector."""
     if x0 is None:
@@ -161,13 +177,15 @@ def _initial_state(x0: Any, names: Sequence[str]) -> np.ndarray | None:
 
 
 def estimate(n_points: int, n_peaks: int, n_axes: int, chunk: int, rows: int, nx: int,
-             ny: int, local_workers: int, n_params: int = 0) -> dict[str, int]:
+             ny: int, local_workers: int, n_params: int = 0, n_extra: int = 0,
+             twin: bool = False) -> dict[str, int]:
     """Bytes the sweep needs: ``disk`` (checkpoint parts and the result, written once each)
     and ``memory`` (the parameter vectors of every point and the result in the client,
-    twice, plus one chunk's trajectories and outputs per local worker)."""
-    per_point = 8 * (len(scalar_metric_names()) + 2 * n_peaks + 2 + n_axes) + 320
+    twice, plus one chunk's trajectories and outputs per local worker; twice the members
+    with twins); ``n_extra`` opt-in metrics per point."""
+    per_point = 8 * (len(scalar_metric_names()) + 2 * n_peaks + 2 + n_axes + n_extra) + 320
     result = n_points * (per_point + 16 * n_params)
-    per_chunk = chunk * rows * (nx + ny + 2) * 8 * 2
+    per_chunk = chunk * rows * (nx + ny + 2) * 8 * 2 * (2 if twin else 1)
     return {"disk": 2 * result + 2**20, "memory": 2 * result + local_workers * per_chunk,
             "result": result, "chunk": per_chunk}
 
@@ -242,6 +260,9 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
               t_end: float = 20.0, dt: float = 1e-3, every: int = 10, t0: float = 0.0,
               x0: Any = None,
               discard: float = 0.0, peak_signal: str = "theta4_dot", n_peaks: int = 3,
+              lyapunov: bool = False, renorm: float | None = None,
+              response_class: bool = False, wohler: float | None = None, f_eq: float = 1.0,
+              twin: float | None = None, twin_rtol: float = 1e-2,
               out: str | os.PathLike[str] | None = None, chunk: int | None = None,
               serial: bool = False, scheduler: str | None = None, workers: int | None = None,
               processes: bool = True, resume: bool = False, force: bool = False,
@@ -263,6 +284,17 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
         Integration of every point (RK4, as :func:`gearsym.simulate_ensemble`).
     discard, peak_signal, n_peaks
         The metrics (:class:`~gearsym.sweep.metrics.MetricSpec`).
+    lyapunov, renorm
+        The largest Lyapunov exponent per point after the transient, renormalised every
+        ``renorm`` seconds (default 100 steps; :mod:`gearsym.sweep.dynamics`).
+    response_class
+        The response class and period multiple per point (computes the exponent too).
+    wohler, f_eq
+        Damage-equivalent loads of the mesh force and the shaft torques for this Wöhler
+        exponent and equivalent frequency [Hz] (:mod:`gearsym.sweep.loads`).
+    twin, twin_rtol
+        A twin per point started from a state perturbed by ``twin`` (max-norm), and the
+        relative RMS change that flags a point ``sensitive`` (:mod:`gearsym.sweep.twin`).
     out
         ``FILE.nc`` (netCDF through h5netcdf) or ``DIR.zarr``; the checkpoint is
         ``OUT.parts/`` while the sweep runs. None: nothing is written.
@@ -308,8 +340,17 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
     params = base.as_params(params)   # a name, a file, a mapping: validated
     check_design(design, params, base.param_names, base.switch_names)
     n_steps = _check_time(t_end, dt, every, t0)
-    spec = MetricSpec(float(discard), peak_signal, n_peaks)
-    check_spec(spec, base.state_names + base.output_names, t_end - t0, dt * every)
+    if (lyapunov or response_class) and renorm is None:
+        renorm = 100 * float(dt)
+    dyn = bool(lyapunov or response_class)
+    spec = MetricSpec(float(discard), peak_signal, n_peaks, dyn,
+                      _num(renorm) if dyn else None, bool(response_class), _num(wohler),
+                      _num(f_eq), _num(twin), _num(twin_rtol))
+    check_spec(spec, base.state_names + base.output_names, t_end - t0, dt * every, dt)
+    if response_class:
+        from ..nonlinear.model import excitation_period
+
+        excitation_period(base, params)   # refused here when the base set has no period
     if chunk is None:
         chunk = DEFAULT_CHUNK
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
@@ -343,7 +384,8 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
     rows = n_steps // every + 2
     local = 0 if scheduler else (1 if serial else (workers or os.cpu_count() or 1))
     need = estimate(design.n_points, n_peaks, len(design.axes), chunk, rows, base.nx,
-                    len(base.output_names), local, base.np)
+                    len(base.output_names), local, base.np, len(extra_metrics(spec)),
+                    spec.twin is not None)
     if not force:
         _check_room(path, need, design.n_points, chunk, local)
     if ckpt is not None:
@@ -389,7 +431,7 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
             bar.close()
             if client is not None:
                 _close(client, own_cluster=scheduler is None)
-        metrics_all = assemble(parts, design.n_points, n_peaks)
+        metrics_all = assemble(parts, design.n_points, spec)
         ds = build_dataset(design, metrics_all, base, params, identity)
         if path is not None:
             save_dataset(ds, path, force=force)

@@ -1,26 +1,36 @@
 """Metrics of one sweep point, computed on the record after a transient ``discard`` [s].
 
-Per point (a member of an ensemble run, see :func:`gearsym.simulate_ensemble`):
+Per point (a member of an ensemble run, see :func:`gearsym.simulate_ensemble`), always:
 
 * ``rms_<s>`` and ``p2p_<s>`` for ``s`` in θ̇1, θ̇4 and the mesh force: the root mean square
   ``sqrt(mean(s²))`` (not about the mean: a steady speed counts) and the peak-to-peak range
   ``max(s) − min(s)`` of the stored samples with ``t >= t0 + discard``;
 * ``peak_freq_hz`` and ``peak_amplitude`` (dimension ``peak``, strongest first): the ``k``
   strongest distinct peaks of the amplitude spectrum of one signal
-  (:func:`gearsym.spectra.find_peaks` on :meth:`Run.spectrum`), NaN where fewer were found;
-* the contact statistics of :meth:`Run.contact`: ``fraction_drive``, ``fraction_gap``,
-  ``fraction_back``, ``impacts_drive``, ``impacts_back``, ``separations_drive``,
-  ``separations_back`` and the Kahraman–Singh ``regime``;
+  (:func:`gearsym.spectra.find_peaks` on :func:`gearsym.spectra.amplitude_spectrum`), NaN
+  where fewer were found;
+* the contact statistics (:func:`gearsym.contact.contact_diagnostics`): ``fraction_drive``,
+  ``fraction_gap``, ``fraction_back``, ``impacts_drive``, ``impacts_back``,
+  ``separations_drive``, ``separations_back`` and the Kahraman–Singh ``regime``;
 * ``status`` (steps completed), ``failed`` and ``message``.
 
+On request (:class:`MetricSpec`): the largest Lyapunov exponent and the response class
+(:mod:`gearsym.sweep.dynamics`), damage-equivalent loads (:mod:`gearsym.sweep.loads`) and a
+perturbed twin per point (:mod:`gearsym.sweep.twin`).
+
 A point whose state became non-finite (``status < n_steps``), or whose metrics cannot be
-computed, is *failed*: its metrics are NaN (``regime`` empty) and ``message`` says why. An
+computed, is *failed*: its metrics are NaN (text metrics empty) and ``message`` says why. An
 ensemble member has only its stored samples, so the contact statistics see every
 ``every``-th step: use ``every=1`` to count every impact.
+
+The cheap metrics are computed for the whole chunk at once: one output evaluation per member
+(in C, on the samples the metrics use), the RMS and ranges as NumPy reductions over the
+(members × samples) arrays; the spectrum, its peaks and the contact statistics per member.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -29,14 +39,18 @@ import numpy as np
 
 from ..errors import GearsymError, InputError
 
-__all__ = ["CONTACT_METRICS", "METRIC_SIGNALS", "MetricSpec", "ensemble_metrics",
-           "scalar_metric_names"]
+__all__ = ["CONTACT_METRICS", "METRIC_SIGNALS", "TEXT_METRICS", "MetricSpec",
+           "ensemble_metrics", "extra_metrics", "scalar_metric_names"]
 
 #: signals whose RMS and peak-to-peak are metrics
 METRIC_SIGNALS = ("theta1_dot", "theta4_dot", "mesh_force")
-#: contact statistics kept (attributes of :class:`gearsym.contact.ContactStats`)
+#: contact statistics kept (attributes of :class:`gearsym.contact.ContactStats`). When the
+#: contact statistics count grazing contacts in the loop, their ``grazes`` joins this tuple
+#: (and :data:`gearsym.sweep.twin.TWIN_COUNTS`).
 CONTACT_METRICS = ("fraction_drive", "fraction_gap", "fraction_back", "impacts_drive",
                    "impacts_back", "separations_drive", "separations_back")
+#: metrics stored as text (variable-length strings in the file)
+TEXT_METRICS = ("regime", "message", "response_class", "twin_regime")
 
 
 @dataclass(frozen=True)
@@ -51,15 +65,49 @@ class MetricSpec:
         Signal whose spectral peaks are reported (a state or model output).
     n_peaks : int
         Number of peaks kept (strongest first).
+    lyapunov : bool
+        The largest Lyapunov exponent after the transient
+        (:func:`gearsym.sweep.dynamics.point_lyapunov`).
+    renorm : float or None
+        Its renormalisation interval [s] (a whole number of RK4 steps; :func:`run_sweep`
+        sets 100 steps when None).
+    response_class : bool
+        The response class and its period multiple (implies ``lyapunov``).
+    wohler : float or None
+        Wöhler exponent of the damage-equivalent loads (None: no DELs).
+    f_eq : float
+        Their equivalent frequency [Hz].
+    twin : float or None
+        Size of the initial-state perturbation of a twin per point (None: no twin).
+    twin_rtol : float
+        Relative RMS change above which a point is flagged ``sensitive``.
     """
 
     discard: float = 0.0
     peak_signal: str = "theta4_dot"
     n_peaks: int = 3
+    lyapunov: bool = False
+    renorm: float | None = None
+    response_class: bool = False
+    wohler: float | None = None
+    f_eq: float = 1.0
+    twin: float | None = None
+    twin_rtol: float = 1e-2
 
     def to_dict(self) -> dict[str, Any]:
-        return {"discard": self.discard, "peak_signal": self.peak_signal,
-                "n_peaks": self.n_peaks}
+        """The settings (JSON). Metrics not asked for are left out, so that the identity of
+        a sweep without them is what it was before they existed."""
+        d: dict[str, Any] = {"discard": self.discard, "peak_signal": self.peak_signal,
+                             "n_peaks": self.n_peaks}
+        if self.lyapunov or self.response_class:
+            d["lyapunov"] = {"renorm": self.renorm}
+        if self.response_class:
+            d["response_class"] = True
+        if self.wohler is not None:
+            d["del"] = {"wohler": self.wohler, "f_eq": self.f_eq}
+        if self.twin is not None:
+            d["twin"] = {"delta": self.twin, "rtol": self.twin_rtol}
+        return d
 
 
 def scalar_metric_names() -> tuple[str, ...]:
@@ -68,10 +116,38 @@ def scalar_metric_names() -> tuple[str, ...]:
     return sig + CONTACT_METRICS
 
 
+def extra_metrics(spec: MetricSpec) -> dict[str, tuple[str, str, str]]:
+    """The opt-in metrics of ``spec``: name -> (kind, long name, unit), kind one of
+    ``"float"``, ``"bool"``, ``"text"``."""
+    out: dict[str, tuple[str, str, str]] = {}
+    if spec.lyapunov or spec.response_class:
+        from .dynamics import LYAPUNOV_METRICS
+
+        out.update(LYAPUNOV_METRICS)
+    if spec.response_class:
+        from .dynamics import CLASS_METRICS
+
+        out.update(CLASS_METRICS)
+    if spec.wohler is not None:
+        from .loads import del_metrics
+
+        out.update(del_metrics())
+    if spec.twin is not None:
+        from .twin import TWIN_METRICS
+
+        out.update(TWIN_METRICS)
+    return out
+
+
+def _positive(value: Any) -> bool:
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value) and value > 0)
+
+
 def check_spec(spec: MetricSpec, signal_names: Sequence[str], t_span: float,
-               sample_dt: float) -> None:
+               sample_dt: float, dt: float | None = None) -> None:
     """Refuse a spec that cannot work on records of ``t_span`` seconds sampled every
-    ``sample_dt`` (InputError, every problem listed)."""
+    ``sample_dt`` with RK4 steps ``dt`` (InputError, every problem listed)."""
     problems = []
     if not (np.isfinite(spec.discard) and spec.discard >= 0):
         problems.append(f"--discard {spec.discard!r} must be a non-negative time")
@@ -83,71 +159,190 @@ def check_spec(spec: MetricSpec, signal_names: Sequence[str], t_span: float,
                         f"(known: {', '.join(signal_names)})")
     if isinstance(spec.n_peaks, bool) or not isinstance(spec.n_peaks, int) or spec.n_peaks < 0:
         problems.append(f"--peaks {spec.n_peaks!r} must be a whole number >= 0")
+    if spec.lyapunov or spec.response_class:
+        h = sample_dt if dt is None else dt
+        r = spec.renorm
+        if not _positive(r):
+            problems.append(f"--renorm {r!r} must be a positive time")
+        elif abs(r / h - round(r / h)) > 1e-9 * r / h or round(r / h) < 1:
+            problems.append(f"--renorm {r:g} s must be a whole number of RK4 steps "
+                            f"dt = {h:g} s")
+        elif t_span - spec.discard < r + sample_dt:
+            problems.append(f"--renorm {r:g} s is longer than the record after the transient "
+                            f"({t_span - spec.discard:g} s)")
+    if spec.wohler is not None and not _positive(spec.wohler):
+        problems.append(f"--del {spec.wohler!r}: the Wöhler exponent must be a positive number")
+    if not _positive(spec.f_eq):
+        problems.append(f"--f-eq {spec.f_eq!r} must be a positive frequency")
+    if spec.twin is not None and not _positive(spec.twin):
+        problems.append(f"--twin {spec.twin!r} must be a positive perturbation size")
+    if not _positive(spec.twin_rtol):
+        problems.append(f"--twin-rtol {spec.twin_rtol!r} must be a positive number")
     if problems:
         raise InputError("; ".join(problems))
 
 
-def _empty(n: int, k: int) -> dict[str, np.ndarray]:
-    out = {name: np.full(n, np.nan) for name in scalar_metric_names()}
-    out["peak_freq_hz"] = np.full((n, k), np.nan)
-    out["peak_amplitude"] = np.full((n, k), np.nan)
+def empty_metrics(n: int, spec: MetricSpec) -> dict[str, np.ndarray]:
+    """Metric arrays for ``n`` points: NaN, empty text, not failed."""
+    out: dict[str, np.ndarray] = {name: np.full(n, np.nan) for name in scalar_metric_names()}
+    out["peak_freq_hz"] = np.full((n, spec.n_peaks), np.nan)
+    out["peak_amplitude"] = np.full((n, spec.n_peaks), np.nan)
     out["regime"] = np.array([""] * n, dtype=object)
     out["message"] = np.array([""] * n, dtype=object)
     out["failed"] = np.zeros(n, dtype=bool)
     out["status"] = np.zeros(n, dtype=np.int64)
+    for name, (kind, _, _) in extra_metrics(spec).items():
+        out[name] = (np.full(n, np.nan) if kind == "float" else np.zeros(n, dtype=bool)
+                     if kind == "bool" else np.array([""] * n, dtype=object))
+    return out
+
+
+def _fail(out: dict[str, np.ndarray], i: int, message: str) -> None:
+    for arr in out.values():
+        if arr.dtype.kind == "f":
+            arr[i] = np.nan
+        elif arr.dtype.kind == "O":
+            arr[i] = ""
+        elif arr.dtype.kind == "b":
+            arr[i] = False
+    out["failed"][i] = True
+    out["message"][i] = message
+
+
+class Record:
+    """The samples of a chunk that the metrics use: the kept rows (``t >= t0 + discard``)
+    and, per member, the model outputs from the first row any metric reads."""
+
+    def __init__(self, ens: Any, spec: MetricSpec) -> None:
+        self.ens, self.spec, self.model = ens, spec, ens.model
+        t = ens.t
+        self.keep = np.flatnonzero(t >= t[0] + spec.discard)
+        self.t_keep = np.ascontiguousarray(t[self.keep])
+        # the spectrum reads the uniform part of the record (a shorter last interval, which
+        # ends it at t_end, left out) from ceil(discard / sample step) on
+        dts = np.diff(t)
+        self.n_uniform = len(t) - 1 if len(dts) > 1 and dts[-1] < dts[0] * (1 - 1e-9) \
+            else len(t)
+        self.sample_dt = float(dts[0]) if len(dts) else float("nan")
+        self.uniform = len(dts) > 0 and bool(np.allclose(dts[:self.n_uniform - 1], dts[0],
+                                                         rtol=1e-9, atol=0))
+        n0 = int(np.ceil(spec.discard / self.sample_dt - 1e-9)) if len(dts) else 0
+        self.first = min(int(self.keep[0]) if len(self.keep) else len(t), n0)
+        self._outputs: dict[int, np.ndarray] = {}
+
+    def outputs(self, i: int) -> np.ndarray:
+        """Outputs of member ``i`` at rows ``first:`` (rows × outputs)."""
+        if i not in self._outputs:
+            ens = self.ens
+            x = np.ascontiguousarray(ens.x[i, self.first:])
+            self._outputs[i] = self.model.backend.outputs(
+                np.ascontiguousarray(ens.t[self.first:]), x, np.ascontiguousarray(ens.p[i]))
+        return self._outputs[i]
+
+    def signal(self, i: int, name: str, rows: str = "keep") -> np.ndarray:
+        """Signal ``name`` of member ``i`` on the kept rows, or (``rows="all"``) on every row
+        (the rows before :attr:`first`, which no metric reads, are zero)."""
+        m = self.model
+        if name in m.state_names:
+            col = self.ens.x[i, :, m.state_names.index(name)]
+            return col[self.keep] if rows == "keep" else col
+        y = self.outputs(i)[:, m.output_names.index(name)]
+        if rows == "keep":
+            return y[self.keep - self.first]
+        full = np.zeros(len(self.ens.t))
+        full[self.first:] = y
+        return full
+
+    def param(self, i: int, name: str) -> float:
+        return float(self.ens.p[i, self.model.param_names.index(name)])
+
+
+def _spectral_peaks(rec: Record, i: int, out: dict[str, np.ndarray], row: int) -> None:
+    from ..spectra import amplitude_spectrum, find_peaks
+
+    spec = rec.spec
+    if not rec.uniform:
+        raise InputError("the spectrum needs uniformly sampled data (use a fixed-step run)")
+    y = rec.signal(i, spec.peak_signal, rows="all")[:rec.n_uniform]
+    peaks = find_peaks(amplitude_spectrum(y, rec.sample_dt, discard=spec.discard),
+                       max_peaks=spec.n_peaks)
+    for j, p in enumerate(sorted(peaks, key=lambda p: -p.amplitude)):
+        out["peak_freq_hz"][row, j] = p.freq_hz
+        out["peak_amplitude"][row, j] = p.amplitude
+
+
+def base_metrics(rec: Record, members: Sequence[int]) -> dict[str, np.ndarray]:
+    """The always-on metrics of ``members`` of the record's ensemble (rows in that order)."""
+    from ..contact import contact_diagnostics
+
+    ens, spec = rec.ens, rec.spec
+    n = len(members)
+    out = empty_metrics(n, MetricSpec(spec.discard, spec.peak_signal, spec.n_peaks))
+    n_steps = int(ens.stats["n_steps"])
+    out["status"][:] = ens.status[list(members)]
+    good: list[int] = []
+    for row, i in enumerate(members):
+        if ens.status[i] < n_steps:
+            step = int(ens.status[i]) + 1
+            _fail(out, row, f"diverged: the state became non-finite at step {step} "
+                  f"(t = {float(ens.t[0]) + step * ens.dt:.6g} s); fixed-step RK4 is unstable "
+                  "when dt times the fastest natural angular frequency exceeds 2.8")
+            continue
+        try:
+            if spec.n_peaks:
+                _spectral_peaks(rec, i, out, row)
+            c = contact_diagnostics(rec.t_keep, rec.signal(i, "u"), rec.param(i, "sigma"))
+            for name in CONTACT_METRICS:
+                out[name][row] = float(getattr(c, name))
+            out["regime"][row] = c.regime
+            good.append(row)
+        except (GearsymError, ValueError, FloatingPointError) as err:
+            _fail(out, row, "metrics failed: " + " ".join(str(err).split()))
+    if good:
+        rows = np.array(good)
+        for s in METRIC_SIGNALS:   # (good members × kept samples), reduced along the samples
+            Y = np.stack([rec.signal(members[r], s) for r in good])
+            out[f"rms_{s}"][rows] = np.sqrt(np.mean(np.square(Y), axis=1))
+            out[f"p2p_{s}"][rows] = np.max(Y, axis=1) - np.min(Y, axis=1)
     return out
 
 
 def ensemble_metrics(ens: Any, spec: MetricSpec) -> dict[str, np.ndarray]:
-    """The metrics of every member of an :class:`~gearsym.run.EnsembleRun`.
+    """The metrics of every point of an :class:`~gearsym.run.EnsembleRun`.
+
+    With ``spec.twin`` the ensemble holds the points and then their twins (twice as many
+    members as points); the result has one row per point.
 
     Returns
     -------
     dict of ndarray
-        One array per metric, first axis the member; ``peak_*`` have a second axis of length
-        ``spec.n_peaks``; ``regime`` and ``message`` are object arrays of str.
+        One array per metric, first axis the point; ``peak_*`` have a second axis of length
+        ``spec.n_peaks``; the text metrics are object arrays of str.
     """
-    n = ens.x.shape[0]
-    out = _empty(n, spec.n_peaks)
-    n_steps = int(ens.stats["n_steps"])
-    out["status"][:] = ens.status
-    for i in range(n):
-        if ens.status[i] < n_steps:
-            step = int(ens.status[i]) + 1
-            out["failed"][i] = True
-            out["message"][i] = (
-                f"diverged: the state became non-finite at step {step} "
-                f"(t = {float(ens.t[0]) + step * ens.dt:.6g} s); fixed-step RK4 is unstable "
-                "when dt times the fastest natural angular frequency exceeds 2.8")
+    n_all = ens.x.shape[0]
+    n = n_all // 2 if spec.twin is not None else n_all
+    rec = Record(ens, spec)
+    base = base_metrics(rec, range(n_all) if spec.twin is not None else range(n))
+    out = empty_metrics(n, spec)
+    for name, arr in base.items():
+        out[name][:] = arr[:n]
+    extra = spec.lyapunov or spec.response_class or spec.wohler is not None
+    for i in range(n) if extra else ():
+        if out["failed"][i]:
             continue
         try:
-            _member(ens.member(i), spec, out, i)
+            if spec.lyapunov or spec.response_class:
+                from .dynamics import point_dynamics
+
+                point_dynamics(rec, i, out)
+            if spec.wohler is not None:
+                from .loads import point_loads
+
+                point_loads(rec, i, out)
         except (GearsymError, ValueError, FloatingPointError) as err:
-            for arr in out.values():
-                if arr.dtype.kind == "f":
-                    arr[i] = np.nan
-            out["regime"][i] = ""
-            out["failed"][i] = True
-            out["message"][i] = "metrics failed: " + " ".join(str(err).split())
+            _fail(out, i, "metrics failed: " + " ".join(str(err).split()))
+    if spec.twin is not None:
+        from .twin import compare_twins
+
+        compare_twins(rec, out, {k: v[n:] for k, v in base.items()})
     return out
-
-
-def _member(run: Any, spec: MetricSpec, out: dict[str, np.ndarray], i: int) -> None:
-    keep = run.t >= run.t[0] + spec.discard
-    for s in METRIC_SIGNALS:
-        y = run.signal(s)[keep]
-        out[f"rms_{s}"][i] = np.sqrt(np.mean(np.square(y)))
-        out[f"p2p_{s}"][i] = np.max(y) - np.min(y)
-    if spec.n_peaks:
-        from ..spectra import find_peaks
-
-        peaks = find_peaks(run.spectrum(spec.peak_signal, discard=spec.discard),
-                           max_peaks=spec.n_peaks)
-        peaks = sorted(peaks, key=lambda p: -p.amplitude)
-        for j, p in enumerate(peaks):
-            out["peak_freq_hz"][i, j] = p.freq_hz
-            out["peak_amplitude"][i, j] = p.amplitude
-    c = run.contact(discard=spec.discard)
-    for name in CONTACT_METRICS:
-        out[name][i] = float(getattr(c, name))
-    out["regime"][i] = c.regime

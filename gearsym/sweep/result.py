@@ -30,12 +30,11 @@ import numpy as np
 from ..errors import InputError
 from ..fileio import atomic_write, refuse_existing
 from .design import SweepDesign
-from .metrics import CONTACT_METRICS, METRIC_SIGNALS, scalar_metric_names
+from .metrics import CONTACT_METRICS, METRIC_SIGNALS, TEXT_METRICS, MetricSpec, empty_metrics
 
 __all__ = ["artifact_hashes", "build_dataset", "load_sweep", "save_dataset", "to_table"]
 
 SUFFIXES = (".nc", ".zarr")
-_TEXT = ("regime", "message")
 
 
 def artifact_hashes(model: Any) -> dict[str, str]:
@@ -73,26 +72,22 @@ def _zarr() -> Any:
 
 
 def assemble(parts: Sequence[tuple[np.ndarray, Mapping[str, np.ndarray]]], n_points: int,
-             n_peaks: int) -> dict[str, np.ndarray]:
+             spec: MetricSpec) -> dict[str, np.ndarray]:
     """Metric arrays over all points from ``(index, metrics)`` pieces (every point once)."""
-    out: dict[str, np.ndarray] = {name: np.full(n_points, np.nan)
-                                  for name in scalar_metric_names()}
-    out["peak_freq_hz"] = np.full((n_points, n_peaks), np.nan)
-    out["peak_amplitude"] = np.full((n_points, n_peaks), np.nan)
-    out["status"] = np.zeros(n_points, dtype=np.int64)
-    out["failed"] = np.zeros(n_points, dtype=bool)
-    text = {name: [""] * n_points for name in _TEXT}
+    out = {name: arr for name, arr in empty_metrics(n_points, spec).items()
+           if name not in TEXT_METRICS}
+    text = {name: [""] * n_points for name in empty_metrics(0, spec) if name in TEXT_METRICS}
     seen = np.zeros(n_points, dtype=bool)
     for index, metrics in parts:
         seen[index] = True
         for name, arr in out.items():
             arr[index] = metrics[name]
-        for name in _TEXT:
+        for name in text:
             for i, s in zip(index.tolist(), metrics[name], strict=True):
                 text[name][i] = str(s)
     if not seen.all():
         raise InputError(f"{int((~seen).sum())} points have no result")  # pragma: no cover
-    for name in _TEXT:
+    for name in text:
         out[name] = np.array(text[name], dtype=object)   # variable-length strings in the file
     return out
 
@@ -107,9 +102,13 @@ _ATTRS = {
 }
 
 
-def _describe(name: str, peak_signal: str) -> tuple[str, str]:
+def _describe(name: str, peak_signal: str, spec: MetricSpec) -> tuple[str, str]:
     from ..units import unit
+    from .metrics import extra_metrics
 
+    extra = extra_metrics(spec)
+    if name in extra:
+        return extra[name][1], extra[name][2]
     if name in _ATTRS:
         long, u = _ATTRS[name]
         if name == "peak_amplitude":
@@ -149,9 +148,10 @@ def build_dataset(design: SweepDesign, metrics: Mapping[str, np.ndarray], model:
             coords[a.name] = ("point", pts[:, j], {"units": unit(a.name)})
     coords["peak"] = ("peak", np.arange(n_peaks), {"long_name": "peak rank (0 = strongest)"})
     peak_signal = identity["metrics"]["peak_signal"]
+    spec = spec_from_dict(identity["metrics"])
     data = {}
     for name, arr in metrics.items():
-        long, u = _describe(name, peak_signal)
+        long, u = _describe(name, peak_signal, spec)
         attrs = {"long_name": long} | ({"units": u} if u else {})
         if name.startswith("peak_"):
             data[name] = (dims + ("peak",), arr.reshape(shape + (n_peaks,)), attrs)
@@ -173,6 +173,15 @@ def build_dataset(design: SweepDesign, metrics: Mapping[str, np.ndarray], model:
         "gearsym_version": __version__,
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def spec_from_dict(d: Mapping[str, Any]) -> MetricSpec:
+    """The :class:`MetricSpec` of :meth:`MetricSpec.to_dict`."""
+    lyap, dl, tw = d.get("lyapunov"), d.get("del"), d.get("twin")
+    return MetricSpec(d["discard"], d["peak_signal"], d["n_peaks"], lyap is not None,
+                      None if lyap is None else lyap["renorm"], bool(d.get("response_class")),
+                      None if dl is None else dl["wohler"], 1.0 if dl is None else dl["f_eq"],
+                      None if tw is None else tw["delta"], 1e-2 if tw is None else tw["rtol"])
 
 
 def _hash(identity: Mapping[str, Any]) -> str:

@@ -1,0 +1,94 @@
+"""Grazing sensitivity: a perturbed twin of every sweep point.
+
+With ``twin = δ`` each point has a twin with the same parameters started from the perturbed
+state ``x0 + δ d``: ``d`` is one fixed direction (:func:`twin_direction`, seeded, largest
+component 1, so the perturbation's max-norm is ``δ`` in state units, rad and rad/s; every
+component perturbed, the mesh deflection among them). The twins are members of the chunk's
+own ensemble call (the points first, then their twins), so carrying them changes nothing of
+the points (every member equals the same single run bit for bit).
+
+A trajectory that grazes the backlash boundary (touches ``|u| = σ`` tangentially) has a
+flow map that is not differentiable there: a tiny perturbation can add or remove an impact
+and change the response. The twin measures it directly:
+
+* ``twin_divergence``: the largest state difference ``max_t max_i |x_twin − x|`` over the
+  stored samples after the transient (infinite when only the twin diverged);
+* ``twin_rms_change``: the largest relative change ``|a − b| / max(|a|, |b|)`` of the RMS
+  metrics;
+* ``twin_regime``, ``twin_impacts_drive``, ``twin_impacts_back``: the twin's regime and
+  impact counts;
+* ``sensitive``: the twin's regime or an impact count differs from the point's, or an RMS
+  changes by more than ``twin_rtol``, or the twin diverged.
+
+The grazes counted in the loop, when the contact statistics have them, belong to
+:data:`TWIN_COUNTS` (compared like the impacts).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .metrics import METRIC_SIGNALS
+
+__all__ = ["TWIN_COUNTS", "TWIN_METRICS", "TWIN_SEED", "compare_twins", "twin_direction",
+           "twin_states"]
+
+#: seed of the perturbation direction
+TWIN_SEED = 20190401
+#: counts compared between a point and its twin (add ``grazes`` with the in-loop counts)
+TWIN_COUNTS = ("impacts_drive", "impacts_back")
+TWIN_METRICS = {
+    "sensitive": ("bool", "the perturbed twin's regime, impact counts or RMS differ from the "
+                  "point's (grazing sensitivity)", ""),
+    "twin_divergence": ("float", "largest state difference between the twin and the point "
+                        "after the transient (state units)", ""),
+    "twin_rms_change": ("float", "largest relative RMS change between the twin and the point",
+                        ""),
+    "twin_regime": ("text", "Kahraman-Singh regime of the twin", ""),
+    **{f"twin_{c}": ("float", f"{c.replace('_', ' ')} of the twin", "") for c in TWIN_COUNTS},
+}
+
+
+def twin_direction(nx: int) -> np.ndarray:
+    """The perturbation direction: ``nx`` seeded uniform values in [−1, 1], scaled so that
+    the largest magnitude is 1."""
+    d = np.random.default_rng(TWIN_SEED).uniform(-1.0, 1.0, nx)
+    return d / np.max(np.abs(d))
+
+
+def twin_states(X0: np.ndarray, delta: float) -> np.ndarray:
+    """Initial states of the twins of points starting from ``X0`` (points × states)."""
+    return X0 + delta * twin_direction(X0.shape[1])[None, :]
+
+
+def _relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    scale = np.maximum(np.abs(a), np.abs(b))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(scale > 0, np.abs(a - b) / scale, 0.0)
+
+
+def compare_twins(rec: Any, out: dict[str, np.ndarray], twin: dict[str, np.ndarray]) -> None:
+    """Fill the twin metrics of ``out`` (the points) from ``twin`` (the base metrics of the
+    twins, same order) and the record's states."""
+    n = len(out["failed"])
+    ok = ~out["failed"]
+    twin_ok = ~twin["failed"]
+    both = ok & twin_ok
+    x = rec.ens.x
+    for i in np.flatnonzero(both):
+        d = np.abs(x[n + i, rec.keep] - x[i, rec.keep])
+        out["twin_divergence"][i] = float(np.max(d))
+    out["twin_divergence"][ok & ~twin_ok] = np.inf
+    change = np.zeros(n)
+    for s in METRIC_SIGNALS:
+        change = np.maximum(change, _relative(out[f"rms_{s}"], twin[f"rms_{s}"]))
+    out["twin_rms_change"][both] = change[both]
+    sens = both & (change > rec.spec.twin_rtol)
+    sens |= both & (out["regime"] != twin["regime"])
+    for c in TWIN_COUNTS:
+        out[f"twin_{c}"][both] = twin[c][both]
+        sens |= both & (out[c] != twin[c])
+    out["twin_regime"][both] = twin["regime"][both]
+    out["sensitive"][:] = sens | (ok & ~twin_ok)
