@@ -40,6 +40,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="signal whose spectral peaks are reported (default theta4_dot)")
     g.add_argument("--peaks", type=int, default=3, metavar="K",
                    help="number of spectral peaks kept, strongest first (default 3)")
+    x = parser.add_argument_group("more metrics per point (on request)")
+    x.add_argument("--lyapunov", action="store_true",
+                   help="largest Lyapunov exponent after the transient (variational RK4 in C)")
+    x.add_argument("--renorm", type=float, default=None, metavar="SECONDS",
+                   help="its renormalisation interval (default 100 steps)")
+    x.add_argument("--class", dest="response_class", action="store_true",
+                   help="response class (periodic(k)/quasi-periodic/chaotic/equilibrium) from "
+                        "the Poincare section; computes the exponent too")
+    x.add_argument("--period", type=float, default=None, metavar="SECONDS",
+                   help="section period of --class (default: each point's excitation period)")
+    x.add_argument("--del", dest="wohler", type=float, default=None, metavar="M",
+                   help="damage-equivalent loads of the mesh force and the shaft torques for "
+                        "the Woehler exponent M")
+    x.add_argument("--f-eq", type=float, default=1.0, metavar="HZ",
+                   help="equivalent frequency of the DELs (default 1 Hz)")
+    x.add_argument("--twin", type=float, default=None, metavar="DELTA",
+                   help="a twin per point from the initial state perturbed by DELTA "
+                        "(max-norm): flags grazing-sensitive points")
+    x.add_argument("--twin-rtol", type=float, default=1e-2, metavar="R",
+                   help="relative RMS change that flags a point sensitive (default 0.01)")
     e = parser.add_argument_group("execution")
     where = e.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",
@@ -106,15 +126,19 @@ def run(args: argparse.Namespace) -> int:
                     params=params, switches=parse_switches(args.switch),
                     backend=args.backend, t_end=args.t_end,
                     dt=args.dt, every=args.every, discard=args.discard,
-                    peak_signal=args.peak_signal, n_peaks=args.peaks, out=args.out,
+                    peak_signal=args.peak_signal, n_peaks=args.peaks,
+                    lyapunov=args.lyapunov, renorm=args.renorm,
+                    response_class=args.response_class, period=args.period,
+                    wohler=args.wohler, f_eq=args.f_eq, twin=args.twin,
+                    twin_rtol=args.twin_rtol, out=args.out,
                     chunk=args.chunk, serial=args.serial, scheduler=args.scheduler,
                     workers=args.workers, resume=args.resume, force=args.force,
                     progress=not args.no_progress)
     if args.plot:
-        from ..sweep.plot import plot_sweep
+        from ..sweep.plot import sweep_plots
 
-        plot_sweep(res.dataset, args.plot_metric, args.plot)
-        print(f"plotted {args.plot}", file=sys.stderr)
+        written = sweep_plots(res.dataset, args.plot, args.plot_metric)
+        print(f"plotted {', '.join(written)}", file=sys.stderr)
     if args.json:
         emit_json(res)
         return 0
@@ -130,4 +154,11 @@ def run(args: argparse.Namespace) -> int:
     regimes, counts = np.unique(ds["regime"].values[~ds["failed"].values], return_counts=True)
     if len(regimes):
         print("regimes: " + ", ".join(f"{r} {c}" for r, c in zip(regimes, counts, strict=True)))
+    if "response_class" in ds.data_vars:
+        cls, counts = np.unique(ds["response_class"].values[~ds["failed"].values],
+                                return_counts=True)
+        print("classes: " + ", ".join(f"{r} {c}" for r, c in zip(cls, counts, strict=True)))
+    if "sensitive" in ds.data_vars:
+        print(f"sensitive to a perturbation of {args.twin:g}: "
+              f"{int(ds['sensitive'].values.sum())} points")
     return 0

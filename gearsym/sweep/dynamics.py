@@ -18,8 +18,8 @@ exponent approximate, see :mod:`gearsym.nonlinear.model`).
 
 Response class (``response_class``: ``equilibrium``, ``periodic``, ``quasi-periodic`` or
 ``chaotic``, and ``period_multiple``, NaN unless periodic): :func:`gearsym.nonlinear.
-classify_response` of the stroboscopic section of the rates at the excitation period of the
-point's parameters (:func:`gearsym.nonlinear.excitation_period`), taken on the stored samples
+classify_response` of the stroboscopic section of the rates at the given period, or at the
+excitation period of the point's parameters (:func:`gearsym.nonlinear.excitation_period`), taken on the stored samples
 after the transient (exact when the period is a whole number of stored samples, linear
 interpolation otherwise), with the point's Lyapunov result as the evidence for a section that
 does not recur.
@@ -71,7 +71,9 @@ def point_class(rec: Any, i: int, lyap: Any) -> tuple[str, float]:
     from ..nonlinear.poincare import stroboscopic_section
 
     ens, model = rec.ens, rec.model
-    period = excitation_period(model, model.as_params(np.ascontiguousarray(ens.p[i])))
+    period = rec.spec.period
+    if period is None:
+        period = excitation_period(model, model.as_params(np.ascontiguousarray(ens.p[i])))
     half = model.nx // 2
     n = rec.n_uniform   # a shorter last interval would make the samples non-uniform
     section = stroboscopic_section(ens.t[:n], ens.x[i, :n, half:], period,

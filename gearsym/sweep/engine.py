@@ -261,7 +261,8 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
               x0: Any = None,
               discard: float = 0.0, peak_signal: str = "theta4_dot", n_peaks: int = 3,
               lyapunov: bool = False, renorm: float | None = None,
-              response_class: bool = False, wohler: float | None = None, f_eq: float = 1.0,
+              response_class: bool = False, period: float | None = None,
+              wohler: float | None = None, f_eq: float = 1.0,
               twin: float | None = None, twin_rtol: float = 1e-2,
               out: str | os.PathLike[str] | None = None, chunk: int | None = None,
               serial: bool = False, scheduler: str | None = None, workers: int | None = None,
@@ -287,8 +288,10 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
     lyapunov, renorm
         The largest Lyapunov exponent per point after the transient, renormalised every
         ``renorm`` seconds (default 100 steps; :mod:`gearsym.sweep.dynamics`).
-    response_class
-        The response class and period multiple per point (computes the exponent too).
+    response_class, period
+        The response class and period multiple per point (computes the exponent too), from
+        the stroboscopic section at ``period`` seconds (default: each point's excitation
+        period, :func:`gearsym.nonlinear.excitation_period`).
     wohler, f_eq
         Damage-equivalent loads of the mesh force and the shaft torques for this Wöhler
         exponent and equivalent frequency [Hz] (:mod:`gearsym.sweep.loads`).
@@ -345,9 +348,10 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
     dyn = bool(lyapunov or response_class)
     spec = MetricSpec(float(discard), peak_signal, n_peaks, dyn,
                       _num(renorm) if dyn else None, bool(response_class), _num(wohler),
-                      _num(f_eq), _num(twin), _num(twin_rtol))
+                      _num(f_eq), _num(twin), _num(twin_rtol),
+                      _num(period) if response_class else None)
     check_spec(spec, base.state_names + base.output_names, t_end - t0, dt * every, dt)
-    if response_class:
+    if response_class and spec.period is None:
         from ..nonlinear.model import excitation_period
 
         excitation_period(base, params)   # refused here when the base set has no period

@@ -73,6 +73,8 @@ class MetricSpec:
         sets 100 steps when None).
     response_class : bool
         The response class and its period multiple (implies ``lyapunov``).
+    period : float or None
+        Period [s] of its stroboscopic section (None: each point's excitation period).
     wohler : float or None
         Wöhler exponent of the damage-equivalent loads (None: no DELs).
     f_eq : float
@@ -93,6 +95,7 @@ class MetricSpec:
     f_eq: float = 1.0
     twin: float | None = None
     twin_rtol: float = 1e-2
+    period: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The settings (JSON). Metrics not asked for are left out, so that the identity of
@@ -102,7 +105,7 @@ class MetricSpec:
         if self.lyapunov or self.response_class:
             d["lyapunov"] = {"renorm": self.renorm}
         if self.response_class:
-            d["response_class"] = True
+            d["response_class"] = {"period": self.period}
         if self.wohler is not None:
             d["del"] = {"wohler": self.wohler, "f_eq": self.f_eq}
         if self.twin is not None:
@@ -174,6 +177,8 @@ def check_spec(spec: MetricSpec, signal_names: Sequence[str], t_span: float,
         problems.append(f"--del {spec.wohler!r}: the Wöhler exponent must be a positive number")
     if not _positive(spec.f_eq):
         problems.append(f"--f-eq {spec.f_eq!r} must be a positive frequency")
+    if spec.period is not None and not _positive(spec.period):
+        problems.append(f"--period {spec.period!r} must be a positive time")
     if spec.twin is not None and not _positive(spec.twin):
         problems.append(f"--twin {spec.twin!r} must be a positive perturbation size")
     if not _positive(spec.twin_rtol):

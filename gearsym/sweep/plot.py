@@ -1,8 +1,13 @@
 """Plots of a sweep: a metric against one parameter, or a map over two.
 
-``regime`` is categorical: its map has one colour per Kahraman–Singh regime (and one for the
-failed points) with a legend; the other metrics get a continuous colour bar. ``peak_freq_hz``
-and ``peak_amplitude`` plot the strongest peak. Axes of log-spaced grids are logarithmic.
+``regime`` and ``response_class`` are categorical: their maps have one colour per
+Kahraman–Singh regime, or per response class (equilibrium, period 1, period 2, period 3 and
+more, quasi-periodic, chaotic), and one for the failed points, with a legend. ``lyapunov``
+(the Lyapunov map) has a diverging colour map centred on 0, the chaotic points marked
+(response class ``chaotic`` when computed, else ``λ1`` above ``max(1e-3, 3 stderr)``, the
+classification's rule). The other metrics get a continuous colour bar. ``peak_freq_hz`` and
+``peak_amplitude`` plot the strongest peak. Axes of log-spaced grids are logarithmic.
+:func:`sweep_plots` draws the default map and, when computed, the Lyapunov and class maps.
 """
 
 from __future__ import annotations
@@ -16,19 +21,39 @@ import numpy as np
 from ..errors import InputError
 from .design import SweepDesign
 
-__all__ = ["REGIMES", "plot_sweep", "plottable"]
+__all__ = ["CLASSES", "REGIMES", "plot_sweep", "plottable", "sweep_plots"]
 
 #: the regimes in a fixed order (the colours do not change from one sweep to the next)
 REGIMES = ("no impact", "single-sided impacts", "double-sided impacts", "never in contact",
            "failed")
 _COLOURS = ("#4c72b0", "#dd8452", "#c44e52", "#8c8c8c", "#000000")
+#: the response classes of the class map, in a fixed order
+CLASSES = ("equilibrium", "period 1", "period 2", "period 3+", "quasi-periodic", "chaotic",
+           "failed")
+_CLASS_COLOURS = ("#8c8c8c", "#4c72b0", "#55a868", "#8172b3", "#dd8452", "#c44e52",
+                  "#000000")
+
+
+def _class_index(label: str, k: float, failed: bool) -> int:
+    if failed or not label:
+        return CLASSES.index("failed")
+    if label == "periodic":
+        return CLASSES.index("period 1" if k == 1 else "period 2" if k == 2 else "period 3+")
+    return CLASSES.index(label)
+
+
+def _categories(metric: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    return (REGIMES, _COLOURS) if metric == "regime" else (CLASSES, _CLASS_COLOURS)
 
 
 def plottable(design: SweepDesign, metric: str | None) -> None:
     """Refuse, before a sweep runs, a plot that :func:`plot_sweep` could not draw."""
-    from .metrics import scalar_metric_names
+    from .metrics import MetricSpec, extra_metrics, scalar_metric_names
 
-    known = scalar_metric_names() + ("peak_freq_hz", "peak_amplitude", "regime", "failed")
+    everything = MetricSpec(lyapunov=True, response_class=True, wohler=1.0, twin=1.0)
+    known = scalar_metric_names() + ("peak_freq_hz", "peak_amplitude", "regime", "failed") \
+        + tuple(n for n, (kind, _, _) in extra_metrics(everything).items()
+                if kind != "text" or n == "response_class")
     problems = []
     if metric is not None and metric not in known:
         problems.append(f"unknown --plot-metric {metric!r} (known: {', '.join(known)})")
@@ -49,6 +74,11 @@ def _values(ds: Any, metric: str, dims: tuple[str, ...]) -> tuple[np.ndarray, st
     if metric == "regime":
         reg = np.where(ds["failed"].transpose(*dims).values, "failed", var.values.astype(str))
         return np.vectorize(REGIMES.index, otypes=[float])(reg), "regime"
+    if metric == "response_class":
+        k = ds["period_multiple"].transpose(*dims).values
+        failed = ds["failed"].transpose(*dims).values
+        return np.vectorize(_class_index, otypes=[float])(var.values.astype(str), k,
+                                                          failed), "response class"
     if var.dtype.kind not in "fiub":
         raise InputError(f"metric {metric!r} is not numeric and cannot be plotted")
     units = var.attrs.get("units", "")
@@ -75,7 +105,7 @@ def plot_sweep(ds: Any, metric: str | None = None,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.colors import BoundaryNorm, CenteredNorm, ListedColormap
     from matplotlib.patches import Patch
 
     design = SweepDesign.from_dict(json.loads(ds.attrs["definition"]))
@@ -88,21 +118,33 @@ def plot_sweep(ds: Any, metric: str | None = None,
         raise InputError(f"a plot shows one or two swept parameters, this sweep has "
                          f"{len(names)} ({', '.join(names)}): select some with .sel/.isel")
     metric = metric or ("regime" if len(names) == 2 else "rms_theta4_dot")
-    z, zlabel = _values(ds, metric, names if design.kind == "grid" else ("point",))
-    categorical = metric == "regime"
-    cmap = ListedColormap(_COLOURS) if categorical else plt.get_cmap("viridis")
-    norm = BoundaryNorm(np.arange(len(REGIMES) + 1) - 0.5, len(REGIMES)) if categorical \
-        else None
+    dims = names if design.kind == "grid" else ("point",)
+    z, zlabel = _values(ds, metric, dims)
+    categorical = metric in ("regime", "response_class")
+    labels, colours = _categories(metric)
+    if categorical:
+        cmap = ListedColormap(colours)
+        norm: Any = BoundaryNorm(np.arange(len(labels) + 1) - 0.5, len(labels))
+    elif metric == "lyapunov":   # diverging, centred on 0
+        cmap, norm = plt.get_cmap("RdBu_r"), CenteredNorm(0.0)
+    else:
+        cmap, norm = plt.get_cmap("viridis"), None
+    chaotic = _chaotic(ds, dims) if metric == "lyapunov" else None
     fig, ax = plt.subplots(figsize=(7, 4.5))
     if len(names) == 1:
         x = ds[names[0]].values
         order = np.argsort(x, kind="stable")
         if categorical:
             ax.scatter(x, z, c=z, cmap=cmap, norm=norm, s=25)
-            ax.set_yticks(range(len(REGIMES)), REGIMES)
+            ax.set_yticks(range(len(labels)), labels)
         else:
             ax.plot(x[order], z[order], "o-", ms=3, lw=1)
             ax.set_ylabel(zlabel)
+            if chaotic is not None and chaotic.any():
+                ax.plot(x[chaotic], z[chaotic], "x", color="#c44e52", ms=7, label="chaotic")
+                ax.legend(fontsize=8)
+            if metric == "lyapunov":
+                ax.axhline(0.0, color="0.5", lw=0.8)
         ax.set_xlabel(_label(ds, names[0]))
         if log[0]:
             ax.set_xscale("log")
@@ -115,6 +157,13 @@ def plot_sweep(ds: Any, metric: str | None = None,
                                shading="nearest")
         else:
             im = ax.scatter(ds[ya].values, ds[xa].values, c=z, cmap=cmap, norm=norm, s=25)
+        if chaotic is not None and chaotic.any():
+            if design.kind == "grid":
+                yy, xx = np.meshgrid(ds[xa].values, ds[ya].values, indexing="ij")
+            else:
+                yy, xx = ds[xa].values, ds[ya].values
+            ax.plot(xx[chaotic], yy[chaotic], "x", color="k", ms=6, ls="", label="chaotic")
+            ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8)
         ax.set_xlabel(_label(ds, ya))
         ax.set_ylabel(_label(ds, xa))
         if log[1]:
@@ -123,7 +172,7 @@ def plot_sweep(ds: Any, metric: str | None = None,
             ax.set_yscale("log")
         if categorical:
             present = sorted({int(v) for v in z.ravel()})
-            ax.legend(handles=[Patch(color=_COLOURS[k], label=REGIMES[k]) for k in present],
+            ax.legend(handles=[Patch(color=colours[k], label=labels[k]) for k in present],
                       loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
         else:
             fig.colorbar(im, ax=ax, label=zlabel)
@@ -135,3 +184,31 @@ def plot_sweep(ds: Any, metric: str | None = None,
         save_figure(fig, path, dpi=120)
         plt.close(fig)
     return fig
+
+
+def _chaotic(ds: Any, dims: tuple[str, ...]) -> np.ndarray:
+    """Points to mark chaotic on the Lyapunov map (see the module docstring)."""
+    if "response_class" in ds.data_vars:
+        return ds["response_class"].transpose(*dims).values.astype(str) == "chaotic"
+    lam = ds["lyapunov"].transpose(*dims).values
+    se = np.nan_to_num(ds["lyapunov_stderr"].transpose(*dims).values, nan=0.0)
+    with np.errstate(invalid="ignore"):
+        return lam > np.maximum(1e-3, 3.0 * se)
+
+
+def sweep_plots(ds: Any, path: str | os.PathLike[str], metric: str | None = None
+                ) -> list[str]:
+    """Save the map of ``metric`` (default as :func:`plot_sweep`) to ``path`` and, when the
+    sweep computed them, the Lyapunov map to ``STEM.lyapunov.png`` and the response-class
+    map to ``STEM.class.png`` beside it. Returns the files written."""
+    from pathlib import Path
+
+    path = Path(path)
+    done = [str(path)]
+    plot_sweep(ds, metric, path)   # saved and closed
+    for name, suffix in (("lyapunov", "lyapunov"), ("response_class", "class")):
+        if name in ds.data_vars and metric != name:
+            extra = path.with_name(f"{path.stem}.{suffix}{path.suffix}")
+            plot_sweep(ds, name, extra)
+            done.append(str(extra))
+    return done

@@ -177,11 +177,12 @@ def build_dataset(design: SweepDesign, metrics: Mapping[str, np.ndarray], model:
 
 def spec_from_dict(d: Mapping[str, Any]) -> MetricSpec:
     """The :class:`MetricSpec` of :meth:`MetricSpec.to_dict`."""
-    lyap, dl, tw = d.get("lyapunov"), d.get("del"), d.get("twin")
+    lyap, rc, dl, tw = (d.get(k) for k in ("lyapunov", "response_class", "del", "twin"))
     return MetricSpec(d["discard"], d["peak_signal"], d["n_peaks"], lyap is not None,
-                      None if lyap is None else lyap["renorm"], bool(d.get("response_class")),
+                      None if lyap is None else lyap["renorm"], rc is not None,
                       None if dl is None else dl["wohler"], 1.0 if dl is None else dl["f_eq"],
-                      None if tw is None else tw["delta"], 1e-2 if tw is None else tw["rtol"])
+                      None if tw is None else tw["delta"], 1e-2 if tw is None else tw["rtol"],
+                      None if rc is None else rc["period"])
 
 
 def _hash(identity: Mapping[str, Any]) -> str:
