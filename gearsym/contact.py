@@ -58,6 +58,7 @@ __all__ = [
     "NO_CONTACT",
     "ContactStats",
     "contact_state",
+    "contact_counts",
     "contact_diagnostics",
     "plot_contact",
 ]
@@ -188,13 +189,15 @@ class ContactStats:
         return out
 
 
-def _fraction_above(u0: np.ndarray, u1: np.ndarray, level: float) -> np.ndarray:
-    """Fraction of each linear segment u0 → u1 on which u > level."""
+def _fraction_above(u0: np.ndarray, u1: np.ndarray, level: Any) -> np.ndarray:
+    """Fraction of each linear segment u0 → u1 on which u > level (a number, or an array
+    of the segments' shape)."""
     d = u1 - u0
     frac = (u0 > level).astype(float)
     moving = d != 0
+    lev = level[moving] if np.ndim(level) else level
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.clip((level - u0[moving]) / d[moving], 0.0, 1.0)
+        s = np.clip((lev - u0[moving]) / d[moving], 0.0, 1.0)
     frac[moving] = np.where(d[moving] > 0, 1.0 - s, s)
     return frac
 
@@ -304,6 +307,61 @@ def contact_diagnostics(
         contact_sides=contact_sides,
         resolution=float(h.max()),
     )
+
+
+def contact_counts(t: np.ndarray, U: np.ndarray, sigma: np.ndarray) -> dict[str, np.ndarray]:
+    """The scalar statistics of :func:`contact_diagnostics` for many records at once.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Strictly increasing sample times, common to every record (all of them analysed).
+    U : array_like, shape (m, n)
+        Mesh deflections, one record per row.
+    sigma : array_like, shape (m,)
+        Half backlash of each record.
+
+    Returns
+    -------
+    dict of ndarray, shape (m,)
+        ``fraction_drive``, ``fraction_gap``, ``fraction_back`` (float), ``impacts_drive``,
+        ``impacts_back``, ``separations_drive``, ``separations_back`` (int) and ``regime``
+        (object array of str): row ``i`` equals ``contact_diagnostics(t, U[i], sigma[i])``
+        bit for bit (the same operations, reduced along the rows).
+    """
+    t = np.asarray(t, dtype=float)
+    U = np.ascontiguousarray(U, dtype=float)
+    sig = np.array([_check_sigma(s) for s in np.ravel(sigma)])
+    if t.ndim != 1 or U.ndim != 2 or U.shape[1] != t.size or sig.size != U.shape[0]:
+        raise InputError(f"t (n,), U (m, n) and sigma (m,) expected, got {t.shape}, "
+                         f"{U.shape} and {np.shape(sigma)}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(U))):
+        raise InputError("t and u must be finite")
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise InputError("t must hold at least two strictly increasing times")
+    level = np.broadcast_to(sig[:, None], (U.shape[0], t.size - 1))
+    h = np.diff(t)
+    u0, u1 = U[:, :-1], U[:, 1:]
+    duration = t[-1] - t[0]
+    fd = np.sum(h * _fraction_above(u0, u1, level), axis=1) / duration
+    fb = np.sum(h * _fraction_above(-u0, -u1, level), axis=1) / duration
+    state = np.zeros(U.shape, dtype=np.int8)
+    state[U > sig[:, None]] = DRIVE
+    state[U < -sig[:, None]] = BACK
+    s0, s1 = state[:, :-1], state[:, 1:]
+    out: dict[str, np.ndarray] = {
+        "fraction_drive": fd, "fraction_gap": np.maximum(0.0, 1.0 - fd - fb),
+        "fraction_back": fb,
+        "impacts_drive": np.count_nonzero((s0 != DRIVE) & (s1 == DRIVE), axis=1),
+        "impacts_back": np.count_nonzero((s0 != BACK) & (s1 == BACK), axis=1),
+        "separations_drive": np.count_nonzero((s0 == DRIVE) & (s1 != DRIVE), axis=1),
+        "separations_back": np.count_nonzero((s0 == BACK) & (s1 != BACK), axis=1),
+    }
+    drive, back = np.any(state == DRIVE, axis=1), np.any(state == BACK, axis=1)
+    separated = out["separations_drive"] + out["separations_back"] > 0
+    out["regime"] = np.where(~drive & ~back, NO_CONTACT, np.where(
+        drive & back, DOUBLE_SIDED, np.where(separated, SINGLE_SIDED, NO_IMPACT))).astype(object)
+    return out
 
 
 def plot_contact(

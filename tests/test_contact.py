@@ -209,3 +209,29 @@ def test_to_dict_and_plot(tmp_path):
     path = tmp_path / "contact.png"
     plot_contact(t, u, SIGMA, path=str(path))
     assert path.stat().st_size > 0
+
+
+def test_contact_counts_of_many_records_equal_contact_diagnostics_row_by_row():
+    """Every regime (never in contact, no impact, single- and double-sided, back side only)
+    on a non-uniform time grid: the batch equals the single-record function bit for bit."""
+    from gearsym.contact import contact_counts
+
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 4000))
+    wave = np.sin(2 * np.pi * 3.0 * t) + 0.3 * np.sin(2 * np.pi * 7.1 * t)
+    rows = [(0.0, 0.2, 0.5), (2.0, 0.5, 0.5), (1.0, 0.9, 0.5), (0.0, 2.0, 0.5),
+            (-2.0, 0.5, 0.5), (-1.0, 0.9, 0.5), (1.0, 1.0, 0.0), (0.5, 0.5, 1.0)]
+    U = np.array([a + b * wave for a, b, _ in rows])
+    sigma = np.array([s for _, _, s in rows])
+    got = contact_counts(t, U, sigma)
+    regimes = set()
+    for i in range(len(rows)):
+        ref = contact_diagnostics(t, U[i], sigma[i])
+        regimes.add(ref.regime)
+        assert got["regime"][i] == ref.regime
+        for name in ("fraction_drive", "fraction_gap", "fraction_back", "impacts_drive",
+                     "impacts_back", "separations_drive", "separations_back"):
+            assert got[name][i] == getattr(ref, name), (i, name)
+    assert len(regimes) == 4
+    with pytest.raises(InputError, match="must be finite"):
+        contact_counts(t, np.where(U > 3, np.nan, U) + np.inf, sigma)

@@ -56,7 +56,7 @@ def point_lyapunov(rec: Any, i: int) -> Any:
     from ..nonlinear.model import model_lyapunov
 
     ens, spec = rec.ens, rec.spec
-    k = int(rec.keep[0])
+    k = rec.k0
     t_s = float(ens.t[k])
     n_avg = math.floor((float(ens.t[-1]) - t_s) / spec.renorm + 1e-9)
     return model_lyapunov(rec.model, np.ascontiguousarray(ens.p[i]),

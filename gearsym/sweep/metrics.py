@@ -25,7 +25,8 @@ ensemble member has only its stored samples, so the contact statistics see every
 
 The cheap metrics are computed for the whole chunk at once: one output evaluation per member
 (in C, on the samples the metrics use), the RMS and ranges as NumPy reductions over the
-(members × samples) arrays; the spectrum, its peaks and the contact statistics per member.
+(members × samples) arrays, the contact statistics by :func:`gearsym.contact.contact_counts`
+on them; the spectrum and its peaks per member.
 """
 
 from __future__ import annotations
@@ -221,7 +222,10 @@ class Record:
     def __init__(self, ens: Any, spec: MetricSpec) -> None:
         self.ens, self.spec, self.model = ens, spec, ens.model
         t = ens.t
-        self.keep = np.flatnonzero(t >= t[0] + spec.discard)
+        # t increases: the kept rows are the slice from the first t >= t0 + discard
+        kept = t >= t[0] + spec.discard
+        self.k0 = int(np.argmax(kept)) if kept.any() else len(t)
+        self.keep = slice(self.k0, None)
         self.t_keep = np.ascontiguousarray(t[self.keep])
         # the spectrum reads the uniform part of the record (a shorter last interval, which
         # ends it at t_end, left out) from ceil(discard / sample step) on
@@ -232,7 +236,7 @@ class Record:
         self.uniform = len(dts) > 0 and bool(np.allclose(dts[:self.n_uniform - 1], dts[0],
                                                          rtol=1e-9, atol=0))
         n0 = int(np.ceil(spec.discard / self.sample_dt - 1e-9)) if len(dts) else 0
-        self.first = min(int(self.keep[0]) if len(self.keep) else len(t), n0)
+        self.first = min(self.k0, n0)
         self._outputs: dict[int, np.ndarray] = {}
 
     def outputs(self, i: int) -> np.ndarray:
@@ -253,7 +257,7 @@ class Record:
             return col[self.keep] if rows == "keep" else col
         y = self.outputs(i)[:, m.output_names.index(name)]
         if rows == "keep":
-            return y[self.keep - self.first]
+            return y[self.k0 - self.first:]
         full = np.zeros(len(self.ens.t))
         full[self.first:] = y
         return full
@@ -278,7 +282,7 @@ def _spectral_peaks(rec: Record, i: int, out: dict[str, np.ndarray], row: int) -
 
 def base_metrics(rec: Record, members: Sequence[int]) -> dict[str, np.ndarray]:
     """The always-on metrics of ``members`` of the record's ensemble (rows in that order)."""
-    from ..contact import contact_diagnostics
+    from ..contact import contact_counts
 
     ens, spec = rec.ens, rec.spec
     n = len(members)
@@ -296,19 +300,27 @@ def base_metrics(rec: Record, members: Sequence[int]) -> dict[str, np.ndarray]:
         try:
             if spec.n_peaks:
                 _spectral_peaks(rec, i, out, row)
-            c = contact_diagnostics(rec.t_keep, rec.signal(i, "u"), rec.param(i, "sigma"))
-            for name in CONTACT_METRICS:
-                out[name][row] = float(getattr(c, name))
-            out["regime"][row] = c.regime
             good.append(row)
         except (GearsymError, ValueError, FloatingPointError) as err:
             _fail(out, row, "metrics failed: " + " ".join(str(err).split()))
-    if good:
-        rows = np.array(good)
-        for s in METRIC_SIGNALS:   # (good members × kept samples), reduced along the samples
-            Y = np.stack([rec.signal(members[r], s) for r in good])
-            out[f"rms_{s}"][rows] = np.sqrt(np.mean(np.square(Y), axis=1))
-            out[f"p2p_{s}"][rows] = np.max(Y, axis=1) - np.min(Y, axis=1)
+    if not good:
+        return out
+    rows = np.array(good)
+    idx = [members[r] for r in good]
+    for s in METRIC_SIGNALS:   # (good members × kept samples), reduced along the samples
+        Y = np.stack([rec.signal(i, s) for i in idx])
+        out[f"rms_{s}"][rows] = np.sqrt(np.mean(np.square(Y), axis=1))
+        out[f"p2p_{s}"][rows] = np.max(Y, axis=1) - np.min(Y, axis=1)
+    try:
+        c = contact_counts(rec.t_keep, np.stack([rec.signal(i, "u") for i in idx]),
+                           np.array([rec.param(i, "sigma") for i in idx]))
+    except (GearsymError, ValueError, FloatingPointError) as err:
+        for r in good:
+            _fail(out, r, "metrics failed: " + " ".join(str(err).split()))
+        return out
+    for name in CONTACT_METRICS:
+        out[name][rows] = c[name]
+    out["regime"][rows] = c["regime"]
     return out
 
 
