@@ -7,7 +7,9 @@
 >>> load_sweep("plane.nc")["regime"]                                   # doctest: +SKIP
 
 Modules: :mod:`~gearsym.sweep.design` (grids and samples), :mod:`~gearsym.sweep.metrics`
-(what is measured at each point), :mod:`~gearsym.sweep.engine` (chunks on Dask or serially),
+(what is measured at each point; on request :mod:`~gearsym.sweep.dynamics`, the Lyapunov
+exponent and the response class, :mod:`~gearsym.sweep.loads`, damage-equivalent loads, and
+:mod:`~gearsym.sweep.twin`, grazing sensitivity), :mod:`~gearsym.sweep.engine` (chunks on Dask or serially),
 :mod:`~gearsym.sweep.checkpoint` (one atomic file per finished chunk),
 :mod:`~gearsym.sweep.result` (the xarray Dataset, netCDF/Zarr, the tidy table) and
 :mod:`~gearsym.sweep.plot`.
@@ -24,7 +26,7 @@ _LAZY = {
     "MetricSpec": "metrics",
     "run_sweep": "engine", "SweepOutcome": "engine",
     "load_sweep": "result", "save_dataset": "result", "to_table": "result",
-    "plot_sweep": "plot",
+    "plot_sweep": "plot", "sweep_plots": "plot",
 }
 
 __all__ = sorted(_LAZY)
