@@ -50,6 +50,9 @@ def test_cli_end_to_end(tmp_path):
     (["--grid", "beta=0.1:0.2:2", "--t-end", "2.0005"], "not a whole number of steps"),
     (["--grid", "beta=0.1:0.2:2", "--plot", "p.png", "--plot-metric", "rms"],
      "unknown --plot-metric 'rms'"),
+    (["--grid", "beta=0.1:0.2:2", "--class"], "excitation periods are incommensurate"),
+    (["--grid", "beta=0.1:0.2:2", "--lyapunov", "--renorm", "0.0015", "--del", "0"],
+     "whole number of RK4 steps dt = 0.001 s; --del 0.0: the Wöhler exponent"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, args, fragment):
     if "--out" not in args:
@@ -81,3 +84,18 @@ def test_ctrl_c_keeps_the_chunks_and_says_how_to_resume(tmp_path, monkeypatch, c
     assert cli.main([*argv, "--resume"]) == 0
     assert "2 from the checkpoint" in capsys.readouterr().out
     assert np.isfinite(load_sweep(out)["rms_theta4_dot"].values).all()
+
+
+def test_cli_new_metrics_and_their_maps(tmp_path, capsys):
+    out, png = tmp_path / "m.nc", tmp_path / "m.png"
+    argv = ["sweep", "--grid", "beta=0.2:0.6:2", "--grid", "T_1=30:60:2", *SHORT, "--serial",
+            "--lyapunov", "--class", "--period", "1", "--del", "4", "--twin", "1e-6",
+            "--out", str(out), "--plot", str(png)]
+    assert cli.main(argv) == 0
+    captured = capsys.readouterr()
+    assert "classes: " in captured.out and "sensitive to a perturbation of 1e-06" in captured.out
+    ds = load_sweep(out)
+    for name in ("lyapunov", "response_class", "del_torque_hs", "sensitive"):
+        assert ds[name].dims == ("beta", "T_1")
+    for f in ("m.png", "m.lyapunov.png", "m.class.png"):
+        assert (tmp_path / f).stat().st_size > 1000
