@@ -25,7 +25,12 @@ def _noise_floor(amp: np.ndarray, block: int) -> np.ndarray:
         return np.full(nb, np.median(amp))
     edges = np.linspace(0, nb, nb // block + 1).astype(int)
     centres = 0.5 * (edges[:-1] + edges[1:])
-    meds = np.array([np.median(amp[a:b]) for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    sizes = np.diff(edges)
+    meds = np.empty(sizes.size)
+    for size in np.unique(sizes):   # the blocks of one size at once (at most two sizes)
+        which = np.flatnonzero(sizes == size)
+        rows = edges[which][:, None] + np.arange(size)[None, :]
+        meds[which] = np.median(amp[rows], axis=1)
     tiny = np.finfo(float).tiny
     return np.exp(np.interp(np.arange(nb), centres, np.log(np.maximum(meds, tiny))))
 
@@ -132,6 +137,8 @@ def find_peaks(
     src_a = [2.0 * amp[0]] + ([2.0 * amp[-1]] if even else [])
     peaks: list[Peak] = []
     for k in candidates:
+        if max_peaks is not None and len(peaks) >= max_peaks:
+            break   # the rest are weaker than the ones kept
         f_k = freq[k]
         if peaks and min(abs(p.freq_hz - f_k) for p in peaks) < min_separation_hz:
             continue
