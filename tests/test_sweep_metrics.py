@@ -218,6 +218,7 @@ def test_plots_of_the_new_metrics(serial, tmp_path):
     ({"wohler": -1.0}, "Wöhler exponent must be a positive number"),
     ({"twin": 0.0}, "--twin 0.0 must be a positive"),
     ({"response_class": True}, "incommensurate"),
+    ({"response_class": True, "period": 1.5}, "fewer than 2 section periods of 1.5 s"),
 ])
 def test_bad_metric_settings_are_refused_before_anything_runs(kw, fragment):
     with pytest.raises(InputError, match=fragment):

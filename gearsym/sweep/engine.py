@@ -351,10 +351,15 @@ def run_sweep(design: SweepDesign, *, model: Model | str = "gear4",
                       _num(f_eq), _num(twin), _num(twin_rtol),
                       _num(period) if response_class else None)
     check_spec(spec, base.state_names + base.output_names, t_end - t0, dt * every, dt)
-    if response_class and spec.period is None:
+    if spec.response_class:
         from ..nonlinear.model import excitation_period
 
-        excitation_period(base, params)   # refused here when the base set has no period
+        # refused here when the base set has no period; a section needs a few points
+        period = spec.period or excitation_period(base, params)
+        if t_end - t0 - spec.discard < 2 * period:
+            raise InputError(f"--class: the {t_end - t0 - spec.discard:g} s after the transient "
+                             f"hold fewer than 2 section periods of {period:g} s: a longer "
+                             "--t-end or a shorter --discard")
     if chunk is None:
         chunk = DEFAULT_CHUNK
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
