@@ -301,3 +301,12 @@ def test_to_dict_and_plot(tmp_path):
     assert path.stat().st_size > 0
     assert len(ax.lines) == 2
     assert isinstance(find_peaks(spec)[0], Peak)
+
+
+def test_block_medians_equal_numpy_median_bit_for_bit():
+    from gearsym.spectra.peaks import _medians
+
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 3, 64, 99, 100, 101):
+        a = np.abs(rng.standard_normal((7, n))) * 10.0 ** rng.uniform(-10, 10, (7, 1))
+        assert _medians(a).tobytes() == np.median(a, axis=1).tobytes(), n

@@ -18,6 +18,17 @@ class Peak(NamedTuple):
     amplitude: float
 
 
+def _medians(blocks: np.ndarray) -> np.ndarray:
+    """Row medians of a finite 2-D array, as :func:`numpy.median` computes them (the middle
+    element, or the mean of the two middle ones) without its per-call overhead."""
+    n = blocks.shape[1]
+    k = n // 2
+    if n % 2:
+        return np.partition(blocks, k, axis=1)[:, k]
+    part = np.partition(blocks, (k - 1, k), axis=1)
+    return (part[:, k - 1] + part[:, k]) / 2.0
+
+
 def _noise_floor(amp: np.ndarray, block: int) -> np.ndarray:
     """Running median level: medians of blocks, interpolated (geometrically) between them."""
     nb = amp.size
@@ -27,10 +38,9 @@ def _noise_floor(amp: np.ndarray, block: int) -> np.ndarray:
     centres = 0.5 * (edges[:-1] + edges[1:])
     sizes = np.diff(edges)
     meds = np.empty(sizes.size)
-    for size in np.unique(sizes):   # the blocks of one size at once (at most two sizes)
+    for size in set(sizes.tolist()):   # the blocks of one size at once (at most two sizes)
         which = np.flatnonzero(sizes == size)
-        rows = edges[which][:, None] + np.arange(size)[None, :]
-        meds[which] = np.median(amp[rows], axis=1)
+        meds[which] = _medians(amp[edges[which][:, None] + np.arange(size)])
     tiny = np.finfo(float).tiny
     return np.exp(np.interp(np.arange(nb), centres, np.log(np.maximum(meds, tiny))))
 
