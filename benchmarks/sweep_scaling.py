@@ -8,7 +8,9 @@ The sweep is gear4, Table 1, a helix-angle x mean-torque grid, RK4 dt = 1e-3 s, 
 steps, metrics after a transient of half the span. Each configuration runs ``--repeats``
 times; medians are printed (the machine is shared: quote ratios, and the load averages
 printed with them). Each LocalCluster is started once and reused through its address, so its
-start-up (printed apart) is not in the per-point cost. One more serial row adds the opt-in
+start-up (printed apart) is not in the per-point cost; connecting a client to it, shipping the
+chunks and collecting the results are (what ``gearsym sweep --scheduler`` pays once per
+sweep), so a small sweep shows them. One more serial row adds the opt-in
 metrics (Lyapunov exponent, response class at a 1 s section period, DELs, a twin per point).
 
 On a multi-node cluster the same sweep runs unchanged: start ``dask scheduler`` on one node and
