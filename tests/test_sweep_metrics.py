@@ -70,20 +70,24 @@ def test_the_cheap_metrics_equal_the_per_run_computation_exactly():
 
 
 def test_a_points_exponent_is_a_standalone_model_lyapunov_call(serial):
-    """Bit for bit: the same function on the same state (an ensemble member equals the
-    single run bit for bit) and the same parameter vector."""
+    """The same state (an ensemble member equals the single run bit for bit), parameters,
+    start vector and intervals; the sweep renormalises all members at once by the 2-norm
+    where model_lyapunov factorises each single tangent vector (QR): a few units in the last
+    place per interval, not amplified by the renormalisation, so equal to rounding."""
     from gearsym.nonlinear import model_lyapunov
 
-    p, run = _single(0.5, 45.0)
-    k = int(np.flatnonzero(run.t >= 2.0)[0])
-    n = math.floor((run.t[-1] - run.t[k]) / 0.1 + 1e-9)
-    ref = model_lyapunov("gear4", p, t_end=run.t[k] + n * 0.1, dt=1e-3, renorm=0.1,
-                         x0=run.x[k], t0=run.t[k], n_exponents=1)
-    point = serial.sel(beta=0.5, T_1=45.0)
-    assert float(point["lyapunov"]) == ref.largest
-    assert float(point["lyapunov_stderr"]) == float(ref.result.stderr[0])
-    assert float(point["lyapunov_spread"]) == float(ref.result.spread[0])
-    assert float(point["lyapunov_contact_changes"]) == ref.contact_changes
+    for beta, T_1 in ((0.3, 30.0), (0.5, 45.0)):
+        p, run = _single(beta, T_1)
+        k = int(np.flatnonzero(run.t >= 2.0)[0])
+        n = math.floor((run.t[-1] - run.t[k]) / 0.1 + 1e-9)
+        ref = model_lyapunov("gear4", p, t_end=run.t[k] + n * 0.1, dt=1e-3, renorm=0.1,
+                             x0=run.x[k], t0=run.t[k], n_exponents=1)
+        point = serial.sel(beta=beta, T_1=T_1)
+        for name, value in (("lyapunov", ref.largest),
+                            ("lyapunov_stderr", float(ref.result.stderr[0])),
+                            ("lyapunov_spread", float(ref.result.spread[0]))):
+            assert abs(float(point[name]) - value) <= 1e-12 * max(1.0, abs(value)), name
+        assert float(point["lyapunov_contact_changes"]) == ref.contact_changes
 
 
 def test_in_permanent_contact_the_exponent_is_the_largest_eigenvalue_real_part():

@@ -1,14 +1,18 @@
 """Per-point dynamics of a sweep: the largest Lyapunov exponent and the response class.
 
 Largest Lyapunov exponent (``lyapunov``, 1/s). From the member's stored state at the first
-sample after the transient, ``t_s`` (the first ``t >= t0 + discard``), the exponent is
-:func:`gearsym.nonlinear.model_lyapunov` over the whole renormalisation intervals that fit
-before ``t_end``: one tangent vector advanced by the backend's variational RK4 in C (the
-linearisation of the same RK4 map the state follows), renormalised every ``renorm``
-seconds, no tangent transient. It is that function called with the member's parameters and
-that state, so a sweep point's exponent equals a standalone call bit for bit (an ensemble
-member equals the same single run bit for bit). The backend's variational RK4 advances one
-trajectory: the members of a chunk are done one after the other in the chunk's task.
+sample after the transient, ``t_s`` (the first ``t >= t0 + discard``), over the whole
+renormalisation intervals that fit before ``t_end``: Benettin's algorithm with one tangent
+vector advanced by the backend's variational RK4 in C (``<v>_rk4_monodromy``, the
+linearisation of the same RK4 map the state follows), renormalised every ``renorm`` seconds,
+no tangent transient — what :func:`gearsym.nonlinear.model_lyapunov` computes for that state
+and those parameters (same start vector, same intervals, same statistics). The backend's
+variational RK4 advances one trajectory per call, so the chunk's members are advanced one
+after the other within each interval; the renormalisation, the logarithms and the statistics
+are done for all members at once (NumPy over the members × states arrays). The states are
+those of :func:`model_lyapunov` bit for bit; the exponents equal its to rounding (a 2-norm
+instead of the QR factorisation of the single tangent vector: an error of a few units in the
+last place per interval, which the renormalisation does not amplify).
 
 Its convergence estimate: ``lyapunov_stderr`` (block standard error of the local exponents,
 ten blocks, NaN with fewer than 20 intervals) and ``lyapunov_spread`` (range of the running
@@ -19,20 +23,21 @@ exponent approximate, see :mod:`gearsym.nonlinear.model`).
 Response class (``response_class``: ``equilibrium``, ``periodic``, ``quasi-periodic`` or
 ``chaotic``, and ``period_multiple``, NaN unless periodic): :func:`gearsym.nonlinear.
 classify_response` of the stroboscopic section of the rates at the given period, or at the
-excitation period of the point's parameters (:func:`gearsym.nonlinear.excitation_period`), taken on the stored samples
-after the transient (exact when the period is a whole number of stored samples, linear
-interpolation otherwise), with the point's Lyapunov result as the evidence for a section that
-does not recur.
+excitation period of the point's parameters (:func:`gearsym.nonlinear.excitation_period`), taken
+on the stored samples after the transient (exact when the period is a whole number of stored
+samples, linear interpolation otherwise), with the point's exponent and its standard error as
+the evidence for a section that does not recur.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-__all__ = ["CLASS_METRICS", "LYAPUNOV_METRICS", "point_dynamics", "point_lyapunov"]
+__all__ = ["CLASS_METRICS", "LYAPUNOV_METRICS", "chunk_lyapunov", "point_class"]
 
 LYAPUNOV_METRICS = {
     "lyapunov": ("float", "largest Lyapunov exponent after the transient", "1/s"),
@@ -50,21 +55,76 @@ CLASS_METRICS = {
 }
 
 
-def point_lyapunov(rec: Any, i: int) -> Any:
-    """:func:`~gearsym.nonlinear.model_lyapunov` of member ``i`` of the record (see the
-    module docstring); returns its :class:`~gearsym.nonlinear.model.ModelLyapunov`."""
-    from ..nonlinear.model import model_lyapunov
+N_BLOCKS = 10   # blocks of the standard error, as model_lyapunov
 
-    ens, spec = rec.ens, rec.spec
-    k = rec.k0
+
+def chunk_lyapunov(rec: Any, members: Sequence[int]) -> dict[str, np.ndarray]:
+    """Largest Lyapunov exponent of the record's ``members`` (see the module docstring).
+
+    Returns the arrays ``lyapunov``, ``lyapunov_stderr``, ``lyapunov_spread``,
+    ``lyapunov_contact_changes`` (one value per member, NaN where it failed) and ``message``
+    (why, empty where it did not).
+    """
+    from ..nonlinear.lyapunov import _qr_positive
+
+    ens, spec, model = rec.ens, rec.spec, rec.model
+    backend = model.backend
+    m, nx = len(members), model.nx
+    k, dt, tau = rec.k0, ens.dt, float(spec.renorm)
+    steps = int(round(tau / dt))
     t_s = float(ens.t[k])
-    n_avg = math.floor((float(ens.t[-1]) - t_s) / spec.renorm + 1e-9)
-    return model_lyapunov(rec.model, np.ascontiguousarray(ens.p[i]),
-                          t_end=t_s + n_avg * spec.renorm, dt=ens.dt, renorm=spec.renorm,
-                          x0=np.ascontiguousarray(ens.x[i, k]), t0=t_s, n_exponents=1)
+    n_avg = math.floor((float(ens.t[-1]) - t_s) / tau + 1e-9)
+    X = np.ascontiguousarray(ens.x[list(members), k])
+    P = [np.ascontiguousarray(ens.p[i]) for i in members]
+    sigma = [float(p[model.param_names.index("sigma")]) if "sigma" in model.param_names
+             else 0.0 for p in P]
+    q0, _ = _qr_positive(np.random.default_rng(0).standard_normal((nx, 1)))
+    V = np.repeat(q0.T, m, axis=0)          # one tangent vector per member (rows)
+    logs = np.zeros((n_avg, m))
+    changes = np.zeros(m)
+    message = np.array([""] * m, dtype=object)
+    alive = np.ones(m, dtype=bool)
+    for j in range(n_avg):
+        t = t_s + j * tau
+        for r in np.flatnonzero(alive):
+            xT, M, done = backend.monodromy(t, tau, steps, X[r], P[r])
+            if done < steps:
+                alive[r] = False
+                message[r] = (f"the variational equations became non-finite at "
+                              f"t = {t + done * dt:.6g} s")
+                continue
+            u = backend.mesh_u(t, tau, np.vstack([X[r], xT]), P[r])
+            side = np.sign(np.where(np.abs(u) > sigma[r], u, 0.0))
+            changes[r] += side[0] != side[1]
+            V[r] = M @ V[r]
+            X[r] = xT
+        with np.errstate(over="ignore", invalid="ignore"):
+            norm = np.linalg.norm(V, axis=1)
+        bad = alive & ~(np.isfinite(norm) & (norm > 0) & np.isfinite(X).all(axis=1))
+        for r in np.flatnonzero(bad):
+            alive[r] = False
+            message[r] = (f"the tangent vector became non-finite or zero between t = {t:.6g} "
+                          f"and {t + tau:.6g}; reduce dt or renorm")
+        logs[j, alive] = np.log(norm[alive])
+        V[alive] /= norm[alive, None]
+    times = tau * np.arange(1, n_avg + 1)
+    running = np.cumsum(logs, axis=0) / times[:, None]
+    if n_avg >= 2 * N_BLOCKS:
+        means = np.array([b.mean(axis=0) for b in np.array_split(logs / tau, N_BLOCKS)])
+        stderr = means.std(axis=0, ddof=1) / np.sqrt(N_BLOCKS)
+    else:
+        stderr = np.full(m, np.nan)
+    half = running[(n_avg - 1) // 2:]
+    out = {"lyapunov": running[-1].copy(), "lyapunov_stderr": stderr,
+           "lyapunov_spread": half.max(axis=0) - half.min(axis=0),
+           "lyapunov_contact_changes": changes}
+    for arr in out.values():
+        arr[~alive] = np.nan
+    out["message"] = message
+    return out
 
 
-def point_class(rec: Any, i: int, lyap: Any) -> tuple[str, float]:
+def point_class(rec: Any, i: int, largest: float, stderr: float) -> tuple[str, float]:
     """Response class and period multiple (NaN unless periodic) of member ``i``."""
     from ..nonlinear.classify import classify_response
     from ..nonlinear.model import excitation_period
@@ -79,17 +139,6 @@ def point_class(rec: Any, i: int, lyap: Any) -> tuple[str, float]:
     section = stroboscopic_section(ens.t[:n], ens.x[i, :n, half:], period,
                                    t0=float(ens.t[0]), discard=rec.spec.discard,
                                    names=model.state_names[half:])
-    res = classify_response(section, largest_exponent=lyap)
+    res = classify_response(section, largest_exponent=largest,
+                            lyap_atol=max(1e-3, 3.0 * stderr) if np.isfinite(stderr) else 1e-3)
     return res.label, float(res.period_multiple) if res.period_multiple else math.nan
-
-
-def point_dynamics(rec: Any, i: int, out: dict[str, np.ndarray]) -> None:
-    """Fill the Lyapunov (and, if asked, the class) metrics of point ``i``."""
-    lyap = point_lyapunov(rec, i)
-    res = lyap.result
-    out["lyapunov"][i] = res.largest
-    out["lyapunov_stderr"][i] = float(res.stderr[0])
-    out["lyapunov_spread"][i] = float(res.spread[0])
-    out["lyapunov_contact_changes"][i] = float(lyap.contact_changes)
-    if rec.spec.response_class:
-        out["response_class"][i], out["period_multiple"][i] = point_class(rec, i, res)

@@ -68,7 +68,7 @@ class MetricSpec:
         Number of peaks kept (strongest first).
     lyapunov : bool
         The largest Lyapunov exponent after the transient
-        (:func:`gearsym.sweep.dynamics.point_lyapunov`).
+        (:func:`gearsym.sweep.dynamics.chunk_lyapunov`).
     renorm : float or None
         Its renormalisation interval [s] (a whole number of RK4 steps; :func:`run_sweep`
         sets 100 steps when None).
@@ -343,19 +343,30 @@ def ensemble_metrics(ens: Any, spec: MetricSpec) -> dict[str, np.ndarray]:
     out = empty_metrics(n, spec)
     for name, arr in base.items():
         out[name][:] = arr[:n]
-    extra = spec.lyapunov or spec.response_class or spec.wohler is not None
-    for i in range(n) if extra else ():
+    if spec.lyapunov or spec.response_class:
+        from .dynamics import LYAPUNOV_METRICS, chunk_lyapunov, point_class
+
+        ok = [int(i) for i in np.flatnonzero(~out["failed"])]
+        lyap = chunk_lyapunov(rec, ok) if ok else {}
+        for r, i in enumerate(ok):
+            if lyap["message"][r]:
+                _fail(out, i, "metrics failed: " + lyap["message"][r])
+                continue
+            for name in LYAPUNOV_METRICS:
+                out[name][i] = lyap[name][r]
+            if spec.response_class:
+                try:
+                    out["response_class"][i], out["period_multiple"][i] = point_class(
+                        rec, i, float(lyap["lyapunov"][r]), float(lyap["lyapunov_stderr"][r]))
+                except (GearsymError, ValueError, FloatingPointError) as err:
+                    _fail(out, i, "metrics failed: " + " ".join(str(err).split()))
+    for i in range(n) if spec.wohler is not None else ():
         if out["failed"][i]:
             continue
         try:
-            if spec.lyapunov or spec.response_class:
-                from .dynamics import point_dynamics
+            from .loads import point_loads
 
-                point_dynamics(rec, i, out)
-            if spec.wohler is not None:
-                from .loads import point_loads
-
-                point_loads(rec, i, out)
+            point_loads(rec, i, out)
         except (GearsymError, ValueError, FloatingPointError) as err:
             _fail(out, i, "metrics failed: " + " ".join(str(err).split()))
     if spec.twin is not None:
