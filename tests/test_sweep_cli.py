@@ -89,7 +89,7 @@ def test_ctrl_c_keeps_the_chunks_and_says_how_to_resume(tmp_path, monkeypatch, c
 def test_cli_new_metrics_and_their_maps(tmp_path, capsys):
     out, png = tmp_path / "m.nc", tmp_path / "m.png"
     argv = ["sweep", "--grid", "beta=0.2:0.6:2", "--grid", "T_1=30:60:2", *SHORT, "--serial",
-            "--lyapunov", "--class", "--period", "1", "--del", "4", "--twin", "1e-6",
+            "--lyapunov", "--class", "--period", "0.5", "--del", "4", "--twin", "1e-6",
             "--out", str(out), "--plot", str(png)]
     assert cli.main(argv) == 0
     captured = capsys.readouterr()

@@ -30,8 +30,6 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import METRIC_SIGNALS
-
 __all__ = ["TWIN_COUNTS", "TWIN_METRICS", "TWIN_SEED", "compare_twins", "twin_direction",
            "twin_states"]
 
@@ -82,8 +80,8 @@ def compare_twins(rec: Any, out: dict[str, np.ndarray], twin: dict[str, np.ndarr
         out["twin_divergence"][i] = float(np.max(d))
     out["twin_divergence"][ok & ~twin_ok] = np.inf
     change = np.zeros(n)
-    for s in METRIC_SIGNALS:
-        change = np.maximum(change, _relative(out[f"rms_{s}"], twin[f"rms_{s}"]))
+    for name in (k for k in out if k.startswith("rms_")):   # the RMS metrics
+        change = np.maximum(change, _relative(out[name], twin[name]))
     out["twin_rms_change"][both] = change[both]
     sens = both & (change > rec.spec.twin_rtol)
     sens |= both & (out["regime"] != twin["regime"])
