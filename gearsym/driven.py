@@ -40,10 +40,22 @@ def _steps_stored(n_steps: int, every: int) -> np.ndarray:
     return idx if idx[-1] == n_steps else np.append(idx, n_steps)
 
 
+def _loop(model: Model, method: str, t0: float, dt: float, n_steps: int, every: int,
+          x: np.ndarray, p: np.ndarray, sources: Any, out: np.ndarray,
+          wout: np.ndarray) -> tuple[int, int]:
+    """One call of the compiled loop with sources: ``(steps completed, events located)``."""
+    if method == "rk4-events":
+        return model.backend.rk4_events_in(t0, dt, n_steps, every, x, p, sources, out, wout)
+    return model.backend.rk4_in(t0, dt, n_steps, every, x, p, sources, out, wout), 0
+
+
 def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0: float,
-                 dt: float, n_steps: int) -> tuple[int, np.ndarray, np.ndarray]:
-    """Every state and input of a run with a Python controller (one C call per interval)."""
+                 dt: float, n_steps: int,
+                 method: str = "rk4") -> tuple[int, np.ndarray, np.ndarray, int]:
+    """Every state and input of a run with a Python controller (one C call per interval), and
+    the events located."""
     per = int(round(plan.control_interval / dt))
+    n_events = 0
     out = np.empty((n_steps + 1, model.nx))
     wout = np.empty((n_steps + 1, model.nw))
     out[0] = x
@@ -57,17 +69,18 @@ def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0
         m = min(per, n_steps - done)
         buf = np.empty((m + 1, model.nx))
         wb = np.empty((m + 1, model.nw))
-        k = model.backend.rk4_in(t, dt, m, 1, x, p, plan.flat(held=cmd), buf, wb)
+        k, nev = _loop(model, method, t, dt, m, 1, x, p, plan.flat(held=cmd), buf, wb)
+        n_events += nev
         out[done + 1: done + 1 + k] = buf[1: k + 1]
         wout[done: done + k + (k == m)] = wb[: k + (k == m)]
         if k < m:
-            return done + k, out[: done + k + 1], wout[: done + k + 1]
+            return done + k, out[: done + k + 1], wout[: done + k + 1], n_events
         done += m
     # the last row: the command from t_end on, as the compiled controllers record it
     t = t0 + n_steps * dt
     cmd = ctl(t, dict(zip(model.state_names, map(float, x), strict=True)))
     wout[-1, model.input_names.index("T_m")] = float(cmd["T_m"])
-    return n_steps, out, wout
+    return n_steps, out, wout, n_events
 
 
 def divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step: int,
@@ -85,14 +98,16 @@ def divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step:
 
 
 def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
-                  dt: float, n_steps: int, every: int, plan: InputPlan) -> Run:
-    """RK4 of ``n_steps`` steps from ``x`` with the sources of ``plan``; samples every
-    ``every``-th step and the last one (as :func:`gearsym.simulate`)."""
+                  dt: float, n_steps: int, every: int, plan: InputPlan,
+                  method: str = "rk4") -> Run:
+    """RK4 (``method`` ``"rk4"``) or the event RK4 (``"rk4-events"``: ``<v>_rk4_events_in``)
+    of ``n_steps`` steps from ``x`` with the sources of ``plan``; samples every ``every``-th
+    step and the last one (as :func:`gearsym.simulate`)."""
     idx = _steps_stored(n_steps, every)
     stats: dict[str, Any] = {"n_steps": n_steps, "inputs": plan.provenance()}
     xw = x.copy()
     if plan.python_controller:
-        done, out, wout = _python_loop(model, plan, p, xw, t0, dt, n_steps)
+        done, out, wout, n_events = _python_loop(model, plan, p, xw, t0, dt, n_steps, method)
         xw = out[-1].copy()
         k = 1
     else:
@@ -100,9 +115,12 @@ def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0
         rows = n_steps // k + 1 + (n_steps % k > 0)
         out = np.empty((rows, model.nx))
         wout = np.empty((rows, model.nw))
-        done = model.backend.rk4_in(t0, dt, n_steps, k, xw, p, plan.flat(), out, wout)
+        done, n_events = _loop(model, method, t0, dt, n_steps, k, xw, p, plan.flat(), out,
+                               wout)
         if k > 1 and done >= n_steps and n_steps % k:
             out[-1] = xw  # the final state, after the last whole stride (its inputs: wout)
+    if method == "rk4-events":
+        stats["n_events"] = n_events
     finished = done >= n_steps
     if k == 1:
         steps = idx[idx <= done]
@@ -112,9 +130,9 @@ def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0
         x_out, w_out = out[: len(steps)], wout[: len(steps)]
     t = t0 + dt * steps
     if not finished:
-        raise divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, "rk4", dt)
+        raise divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, method, dt)
     u_steps = model.backend.mesh_u(t0, dt, out, p) if k == 1 else None
-    return Run(t, x_out, model, params, "rk4", dt, stats=stats, u_steps=u_steps, w=w_out)
+    return Run(t, x_out, model, params, method, dt, stats=stats, u_steps=u_steps, w=w_out)
 
 
 def replay_arguments(run: Run) -> dict[str, Any]:
@@ -142,4 +160,5 @@ def replay_arguments(run: Run) -> dict[str, Any]:
     every = int(round((run.t[1] - run.t[0]) / run.dt)) if len(run.t) > 1 else 1
     return {"t_end": float(run.t[-1]), "dt": run.dt, "every": every, "x0": run.x[0],
             "t0": float(run.t[0]), "inputs": inputs or None, "controller": controller,
-            "control_interval": control_interval}
+            "control_interval": control_interval,
+            "method": run.method if run.method in ("rk4", "rk4-events") else "rk4"}

@@ -178,12 +178,13 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
 
         plan = resolve(model.input_names, inputs, controller, control_interval, float(t0),
                        float(t0) + n_steps * float(dt), float(dt))
-        if not plan.all_builtin and method != "rk4":
-            raise InputError(f"input sources and controllers run with method 'rk4', not "
-                             f"{method!r}")
+        if not plan.all_builtin and method not in ("rk4", "rk4-events"):
+            raise InputError(f"input sources and controllers run with method 'rk4' or "
+                             f"'rk4-events', not {method!r}")
     t_start = time.perf_counter()
     if plan is not None and not plan.all_builtin:
-        run = fixed_step_in(model, ps, p, x, float(t0), float(dt), n_steps, every, plan)
+        run = fixed_step_in(model, ps, p, x, float(t0), float(dt), n_steps, every, plan,
+                            method)
     elif method in ("rk4", "rk4-events"):
         run = _fixed_step(model, ps, p, x, t0, dt, n_steps, every, method)
     else:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 #: the C types an exported function may take or return (the manifest uses these strings)
 C_TYPES = ("void", "double", "int64_t", "double *", "const double *", "int64_t *",
@@ -65,6 +65,8 @@ GROUPS: tuple[tuple[Function, ...], ...] = (
         Function("inputs_builtin", "void", ((_D, "t"), (_CP, "x"), (_CP, "p"), (_P, "w"))),
         Function("rhs_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"),
                                     (_P, "dxdt"))),
+        Function("rhs_side_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"),
+                                         (_I, "side"), (_P, "dxdt"))),
         Function("jac_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"), (_P, "J"))),
         Function("jacw_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"), (_P, "B"))),
         Function("out_in", "void", ((_D, "t"), (_CP, "x"), (_CP, "w"), (_CP, "p"), (_P, "y"))),
@@ -73,6 +75,9 @@ GROUPS: tuple[tuple[Function, ...], ...] = (
         Function("rk4_in", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"),
                                 (_P, "x"), (_CP, "p"), (_CIP, "src"), (_CP, "tab"), (_P, "out"),
                                 (_P, "wout"))),
+        Function("rk4_events_in", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"),
+                                       (_P, "x"), (_CP, "p"), (_CIP, "src"), (_CP, "tab"),
+                                       (_P, "out"), (_P, "wout"), (_IP, "n_events"))),
         Function("rk4_in_ensemble", _I, ((_I, "n_members"), (_D, "t0"), (_D, "h"),
                                          (_I, "n_steps"), (_I, "every"), (_P, "x"), (_CP, "p"),
                                          (_CIP, "src"), (_CP, "tab"), (_P, "out"), (_P, "wout"),

@@ -135,13 +135,12 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one p
                   sides_differ(lo))
 
 
-def _rhs_side(v: str, nw: int, b: Bodies) -> list[str]:
-    """The body of ``<v>_rhs_side_core``: one block per side (+1, -1, then the gap), each fed
-    the built-in inputs."""
+def _rhs_side_in(v: str, b: Bodies) -> list[str]:
+    """The body of ``<v>_rhs_side_core_in``: one block per side (+1, -1, then the gap), each
+    with the inputs w."""
     if not b.switched:  # no branch: every side is the right-hand side
-        return ["    (void)side;", f"    {v}_rhs_core(x, pp, e, out);"]
-    lines = [f"    double w[{nw}];", "    (void)x; (void)pp; (void)e;",
-             f"    {v}_w_core(x, pp, e, w);"]
+        return ["    (void)side;", f"    {v}_rhs_core_in(x, pp, e, w, out);"]
+    lines = ["    (void)x; (void)pp; (void)e; (void)w;"]
     for side in SIDES:
         head = ("if (side > 0) {" if side > 0 else "} else if (side < 0) {" if side < 0
                 else "} else {")
@@ -182,8 +181,14 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
         f"    {v}_rhs_core_in(x, pp, e, w, out);\n}}\n",
         f"void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
-        macro_function(f"static inline void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, "
-                       "int side, double *restrict out)", _rhs_side(v, nw, b), scal_w),
+        macro_function(f"static inline void {v}_rhs_side_core_in({CX} x, {CX} pp, {CX} e, "
+                       f"{CX} w, int side, double *restrict out)", _rhs_side_in(v, b), scal_w),
+        "/* the built-in one-sided right-hand side: the built-in inputs fed to the one with "
+        "inputs */\n"
+        f"static inline void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, int side, "
+        "double *restrict out)\n"
+        f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
+        f"    {v}_rhs_side_core_in(x, pp, e, w, side, out);\n}}\n",
         f"void {v}_rhs_side({CX} x, {CX} pp, {CX} e, int64_t side, double *restrict out)\n"
         f"{{\n    {v}_rhs_side_core(x, pp, e, side > 0 ? 1 : side < 0 ? -1 : 0, out);\n}}\n",
         macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",

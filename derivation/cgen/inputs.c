@@ -40,6 +40,14 @@ void GS_FN(rhs_in)(double t, const double *x, const double *w, const double *p, 
     GS_FN(rhs_core_in)(x, pp, e, w, dxdt);
 }
 
+void GS_FN(rhs_side_in)(double t, const double *x, const double *w, const double *p, int64_t side,
+                        double *dxdt)
+{
+    double pp[GS_NPP_], e[GS_NE_];
+    GS_FN(levels_rhs)(t, p, pp, e);
+    GS_FN(rhs_side_core_in)(x, pp, e, w, side > 0 ? 1 : side < 0 ? -1 : 0, dxdt);
+}
+
 void GS_FN(jac_in)(double t, const double *x, const double *w, const double *p, double *J)
 {
     double pp[GS_NPP_], e[GS_NE_];
@@ -185,6 +193,40 @@ static void GS_FN(sources_at)(const int64_t *src, const double *tab, int64_t *cu
     }
 }
 
+/* read the source description src (see the header): which inputs have a source (use), the
+   tables' cursors, the built-in controller's state; returns whether a controller drives an
+   input, or -1 when src is malformed */
+static int GS_FN(sources_init)(const int64_t *src, const double *tab, int *use, int64_t *cur,
+                               GS_FN(ctl_t) *ctl)
+{
+    int k, has_ctl = 0;
+    for (k = 0; k < GS_NW; ++k) {
+        const int64_t kind = src[3 * k];
+        if (kind < GS_SRC_BUILTIN || kind > GS_SRC_CONTROLLER || src[3 * k + 1] < 0
+            || (kind == GS_SRC_TABLE && src[3 * k + 2] < 1)) return -1;
+        use[k] = kind != GS_SRC_BUILTIN;
+        has_ctl |= kind == GS_SRC_CONTROLLER;
+        cur[k] = 0;
+    }
+    memset(ctl, 0, sizeof *ctl);
+    ctl->type = src[3 * GS_NW];
+    ctl->back_calc = src[3 * GS_NW + 2] != 0;
+    ctl->q = tab + src[3 * GS_NW + 1];
+    ctl->j = -1;
+    if (has_ctl && (ctl->type < GS_CTL_KW2 || ctl->type > GS_CTL_PI_DAMPER)) return -1;
+    if (has_ctl && ctl->type != GS_CTL_KW2) ctl->integral = ctl->q[6];
+    return has_ctl;
+}
+
+/* a row of wout: the inputs applied from (x, e) on, the built-in ones where use[k] is 0 */
+static void GS_FN(inputs_row)(double *wr, const double *x, const double *pp, const double *e,
+                              const int *use, const double *ws)
+{
+    int k;
+    GS_FN(w_core)(x, pp, e, wr);
+    for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws[k];
+}
+
 GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_t every,
                                     double *x, const double *p, const int64_t *src,
                                     const double *tab, double *out, double *wout)
@@ -193,25 +235,12 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_], ws0[GS_NW], wsh[GS_NW], ws1[GS_NW];
     double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap, cmd = 0.0;
     int64_t cur[GS_NW], n, row = 1;
-    int use[GS_NW], k, has_ctl = 0;
+    int use[GS_NW], k, has_ctl;
     GS_FN(ctl_t) ctl;
     if (every < 1) every = 1;
-    for (k = 0; k < GS_NW; ++k) {
-        const int64_t kind = src[3 * k];
-        if (kind < GS_SRC_BUILTIN || kind > GS_SRC_CONTROLLER || src[3 * k + 1] < 0
-            || (kind == GS_SRC_TABLE && src[3 * k + 2] < 1)) return -1;
-        use[k] = kind != GS_SRC_BUILTIN;
-        has_ctl |= kind == GS_SRC_CONTROLLER;
-        cur[k] = 0;
-        ws0[k] = wsh[k] = ws1[k] = 0.0;
-    }
-    memset(&ctl, 0, sizeof ctl);
-    ctl.type = src[3 * GS_NW];
-    ctl.back_calc = src[3 * GS_NW + 2] != 0;
-    ctl.q = tab + src[3 * GS_NW + 1];
-    ctl.j = -1;
-    if (has_ctl && (ctl.type < GS_CTL_KW2 || ctl.type > GS_CTL_PI_DAMPER)) return -1;
-    if (has_ctl && ctl.type != GS_CTL_KW2) ctl.integral = ctl.q[6];
+    has_ctl = GS_FN(sources_init)(src, tab, use, cur, &ctl);
+    if (has_ctl < 0) return -1;
+    for (k = 0; k < GS_NW; ++k) ws0[k] = wsh[k] = ws1[k] = 0.0;
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
@@ -231,11 +260,8 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
         GS_FN(sources_at)(src, tab, cur, t + 0.5 * h, cmd, wsh);
         GS_FN(sources_at)(src, tab, cur, t + h, cmd, ws1);
-        if (wout && n % every == 0) {
-            double *wr = wout + (n / every) * GS_NW;
-            GS_FN(w_core)(x, pp, e0, wr);
-            for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws0[k];
-        }
+        if (wout && n % every == 0)
+            GS_FN(inputs_row)(wout + (n / every) * GS_NW, x, pp, e0, use, ws0);
         GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
         if (!GS_FN(finite)(x)) return n;
         swap = ph0; ph0 = ph1; ph1 = swap;
@@ -252,9 +278,94 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         double *wr = wout + (n_steps / every + (n_steps % every != 0)) * GS_NW;
         if (has_ctl) cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
         GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
-        GS_FN(w_core)(x, pp, e0, wr);
-        for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws0[k];
+        GS_FN(inputs_row)(wr, x, pp, e0, use, ws0);
     }
+    return n_steps;
+}
+
+GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps, int64_t every,
+                                           double *x, const double *p, const int64_t *src,
+                                           const double *tab, double *out, double *wout,
+                                           int64_t *n_events)
+{
+    /* GS_FN(rk4_events) with the inputs of GS_FN(rk4_in): every stage's inputs from their
+       sources, the controller sampled at the start of a step and held over it (its substeps
+       included); the event step is GS_FN(event_step), the one of GS_FN(rk4_events). Without
+       a switch this is GS_FN(rk4_in), bit for bit; with every source built in (or constant at
+       the built-in values) it is GS_FN(rk4_events), bit for bit */
+    double pp[GS_NPP_], rot[GS_NPH_], ph0[GS_NPH_], phh[GS_NPH_], ph1[GS_NPH_];
+    double e0[GS_NE_], eh[GS_NE_], e1[GS_NE_], xb[GS_NX], ws0[GS_NW], wsh[GS_NW], ws1[GS_NW];
+    const double sig = p[GS_P_sigma];
+    double ua, dua, ub, dub;
+    int64_t cur[GS_NW], n, row = 1, nev = 0;
+    int side, has_ctl;
+    GS_FN(ctl_t) ctl;
+    GS_FN(drive_t) d;
+    if (n_events) *n_events = 0;
+    if (!GS_SWITCHED || !(sig > 0.0))
+        return GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout);
+    if (every < 1) every = 1;
+    memset(&d, 0, sizeof d);
+    has_ctl = GS_FN(sources_init)(src, tab, d.use, cur, &ctl);
+    if (has_ctl < 0) return -1;
+    d.pp = pp;
+    d.src = src;
+    d.tab = tab;
+    d.cur = cur;
+    GS_FN(prepare)(p, pp);
+    GS_FN(rotations)(pp, 0.5 * h, rot);
+    GS_FN(phasors)(t0, pp, ph0);
+    GS_FN(excite_rhs)(t0, ph0, pp, e0);
+    GS_FN(mesh_u2)(x, pp, e0, &ua, &dua);
+    side = GS_FN(side_of)(ua, sig);
+    if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    for (n = 0; n < n_steps; ++n) {
+        const double t = t0 + (double)n * h;
+        double c;
+        int leaves, next;
+        if (n % GS_RESYNC == 0 && n > 0) {
+            GS_FN(phasors)(t, pp, ph0);
+            GS_FN(excite_rhs)(t, ph0, pp, e0);
+        }
+        GS_FN(rotate)(ph0, rot, phh);
+        GS_FN(excite_rhs)(t + 0.5 * h, phh, pp, eh);
+        GS_FN(rotate)(phh, rot, ph1);
+        GS_FN(excite_rhs)(t + h, ph1, pp, e1);
+        if (has_ctl) d.cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
+        GS_FN(drive_at)(&d, t, ws0);
+        GS_FN(drive_at)(&d, t + 0.5 * h, wsh);
+        GS_FN(drive_at)(&d, t + h, ws1);
+        if (wout && n % every == 0)
+            GS_FN(inputs_row)(wout + (n / every) * GS_NW, x, pp, e0, d.use, ws0);
+        memcpy(xb, x, sizeof xb);
+        GS_FN(stages_on)(xb, &d, e0, eh, e1, ws0, wsh, ws1, h, side);
+        GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
+        leaves = GS_FN(side_exit)(side, sig, h, ua, dua, ub, dub, &c, &next) >= 0.0;
+        if (leaves) {
+            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, &d, sig, &side);
+            GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
+        } else {
+            memcpy(x, xb, sizeof xb);
+        }
+        ua = ub;
+        dua = dub;
+        if (!GS_FN(finite)(x)) { if (n_events) *n_events = nev; return n; }
+        memcpy(ph0, ph1, sizeof ph0);
+        memcpy(e0, e1, sizeof e0);
+        if (out && (n + 1) % every == 0) {
+            memcpy(out + row * GS_NX, x, sizeof(double) * GS_NX);
+            ++row;
+        }
+    }
+    if (wout) {
+        /* the last row, as GS_FN(rk4_in) writes it */
+        const double t = t0 + (double)n_steps * h;
+        if (has_ctl) d.cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
+        GS_FN(drive_at)(&d, t, ws0);
+        GS_FN(inputs_row)(wout + (n_steps / every + (n_steps % every != 0)) * GS_NW, x, pp, e0,
+                          d.use, ws0);
+    }
+    if (n_events) *n_events = nev;
     return n_steps;
 }
 

@@ -188,34 +188,79 @@ static int GS_FN(side_of)(double u, double sig)
     return u > sig ? 1 : (u < -sig ? -1 : 0);
 }
 
-/* one RK4 step on one side (as GS_FN(stages), every stage with that side's right-hand side) */
-static void GS_FN(stages_on)(double *x, const double *pp, const double *e0, const double *eh,
-                          const double *e1, double h, int side)
+/* What drives the right-hand side of the event RK4: the prepared parameters and the inputs,
+   every one built in (src NULL: GS_FN(rk4_events)) or each from its source (GS_FN(rk4_events_in):
+   constants and tables at every stage time, the built-in controller's command held over the
+   step; the built-in signal where use[k] is 0, as in GS_FN(rk4_in)) */
+typedef struct {
+    const double *pp;
+    const int64_t *src;   /* NULL: every input built in */
+    const double *tab;
+    int64_t *cur;         /* the tables' interval cursors */
+    double cmd;           /* the controller's command over the current step */
+    int use[GS_NW];
+} GS_FN(drive_t);
+
+/* the source values of every input at time t (defined with the loop with sources, inputs.c) */
+static void GS_FN(sources_at)(const int64_t *src, const double *tab, int64_t *cur, double t,
+                              double cmd, double *w);
+
+/* the inputs from their sources at time t (0 where built in, or when every one is) */
+static void GS_FN(drive_at)(GS_FN(drive_t) *d, double t, double *ws)
+{
+    int k;
+    for (k = 0; k < GS_NW; ++k) ws[k] = 0.0;
+    if (d->src) GS_FN(sources_at)(d->src, d->tab, d->cur, t, d->cmd, ws);
+}
+
+/* the right-hand side of one side at a stage: the built-in inputs at (x, e), replaced by ws
+   where an input has a source (GS_FN(rhs_side_core) exactly when every input is built in) */
+static inline void GS_FN(side_rhs)(const double *x, const GS_FN(drive_t) *d, const double *e,
+                                   const double *ws, int side, double *k)
+{
+    double w[GS_NW];
+    int i;
+    GS_FN(w_core)(x, d->pp, e, w);
+    if (d->src) for (i = 0; i < GS_NW; ++i) if (d->use[i]) w[i] = ws[i];
+    GS_FN(rhs_side_core_in)(x, d->pp, e, w, side, k);
+}
+
+/* one RK4 step on one side (as GS_FN(stages), every stage with that side's right-hand side;
+   the inputs with a source ws0, wsh, ws1 at t, t + h/2, t + h) */
+static void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, const double *e0,
+                             const double *eh, const double *e1, const double *ws0,
+                             const double *wsh, const double *ws1, double h, int side)
 {
     double k1[GS_NX], k2[GS_NX], k3[GS_NX], k4[GS_NX], xs[GS_NX];
     const double hh = 0.5 * h, h6 = h / 6.0;
     int i;
-    GS_FN(rhs_side_core)(x, pp, e0, side, k1);
+    GS_FN(side_rhs)(x, d, e0, ws0, side, k1);
     for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k1[i];
-    GS_FN(rhs_side_core)(xs, pp, eh, side, k2);
+    GS_FN(side_rhs)(xs, d, eh, wsh, side, k2);
     for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k2[i];
-    GS_FN(rhs_side_core)(xs, pp, eh, side, k3);
+    GS_FN(side_rhs)(xs, d, eh, wsh, side, k3);
     for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + h * k3[i];
-    GS_FN(rhs_side_core)(xs, pp, e1, side, k4);
+    GS_FN(side_rhs)(xs, d, e1, ws1, side, k4);
     for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-/* one RK4 substep of length h from (t, x) on one side, with exact sin/cos */
-static void GS_FN(substep_on)(double t, double h, double *x, const double *pp, int side)
+/* one RK4 substep of length h from (t, x) on one side, with exact sin/cos and the inputs'
+   sources at the substep's stage times */
+static void GS_FN(substep_on)(double t, double h, double *x, GS_FN(drive_t) *d, int side)
 {
     double ph[GS_NPH_], e0[GS_NE_], eh[GS_NE_], e1[GS_NE_];
+    double ws0[GS_NW], wsh[GS_NW], ws1[GS_NW];
+    const double *pp = d->pp;
     GS_FN(phasors)(t, pp, ph);
     GS_FN(excite)(t, ph, pp, e0);
     GS_FN(phasors)(t + 0.5 * h, pp, ph);
     GS_FN(excite)(t + 0.5 * h, ph, pp, eh);
     GS_FN(phasors)(t + h, pp, ph);
     GS_FN(excite)(t + h, ph, pp, e1);
-    GS_FN(stages_on)(x, pp, e0, eh, e1, h, side);
+    GS_FN(drive_at)(d, t, ws0);
+    GS_FN(drive_at)(d, t + 0.5 * h, wsh);
+    GS_FN(drive_at)(d, t + h, ws1);
+    GS_FN(stages_on)(x, d, e0, eh, e1, ws0, wsh, ws1, h, side);
 }
 
 /* the cubic Hermite p(s) = a + da s + B2 s^2 + B3 s^3, s in [0, 1], through the values a, b
@@ -304,10 +349,12 @@ static double GS_FN(side_exit)(int side, double sig, double hs, double ua, doubl
 }
 
 /* the rest of one step, from (ta, xa) on side *side to t1, a substep ending on every crossing
-   of +-sigma (exact sin/cos in the substeps); returns the number of crossings located */
-static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double *pp, double sig,
-                                 int *side)
+   of +-sigma (exact sin/cos in the substeps, the inputs as d gives them); returns the number
+   of crossings located. The one event step of GS_FN(rk4_events) and GS_FN(rk4_events_in). */
+static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t) *d,
+                                 double sig, int *side)
 {
+    const double *pp = d->pp;
     double ph[GS_NPH_], e[GS_NE_], xb[GS_NX], xs[GS_NX];
     int64_t nev = 0;
     int guard;
@@ -316,7 +363,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double 
         double ua, dua, ub, dub, s, c = 0.0, us, dus;
         int it, next = *side;
         memcpy(xb, xa, sizeof xb);
-        GS_FN(substep_on)(ta, hs, xb, pp, *side);
+        GS_FN(substep_on)(ta, hs, xb, d, *side);
         GS_FN(phasors)(ta, pp, ph); GS_FN(excite)(ta, ph, pp, e);
         GS_FN(mesh_u2)(xa, pp, e, &ua, &dua);
         GS_FN(phasors)(t1, pp, ph); GS_FN(excite)(t1, ph, pp, e);
@@ -334,7 +381,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double 
             for (it = 0; it < 8; ++it) {
                 double ds;
                 memcpy(xs, xa, sizeof xs);
-                GS_FN(substep_on)(ta, s * hs, xs, pp, *side);
+                GS_FN(substep_on)(ta, s * hs, xs, d, *side);
                 GS_FN(phasors)(ta + s * hs, pp, ph); GS_FN(excite)(ta + s * hs, ph, pp, e);
                 GS_FN(mesh_u2)(xs, pp, e, &us, &dus);
                 s_land = s;
@@ -348,7 +395,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double 
         }
         *side = next;
     }
-    if (ta < t1) GS_FN(substep_on)(ta, t1 - ta, xa, pp, *side);  /* over 16 in one step */
+    if (ta < t1) GS_FN(substep_on)(ta, t1 - ta, xa, d, *side);  /* over 16 in one step */
     return nev;
 }
 
@@ -361,16 +408,20 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
        the gate 1 on both sides, no gap; or a smooth backlash) nothing is located and this is
        GS_FN(rk4), bit for bit */
     double pp[GS_NPP_], rot[GS_NPH_], ph0[GS_NPH_], phh[GS_NPH_], ph1[GS_NPH_];
-    double e0[GS_NE_], eh[GS_NE_], e1[GS_NE_], xb[GS_NX];
+    double e0[GS_NE_], eh[GS_NE_], e1[GS_NE_], xb[GS_NX], ws[GS_NW];
     const double sig = p[GS_P_sigma];
     double ua, dua, ub, dub;
     int64_t n, row = 1, nev = 0;
     int side;
+    GS_FN(drive_t) d;  /* every input built in */
     if (!GS_SWITCHED || !(sig > 0.0)) {
         if (n_events) *n_events = 0;
         return GS_FN(rk4)(t0, h, n_steps, every, x, p, out);
     }
     if (every < 1) every = 1;
+    memset(&d, 0, sizeof d);
+    d.pp = pp;
+    GS_FN(drive_at)(&d, t0, ws);
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
@@ -391,11 +442,11 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
         GS_FN(rotate)(phh, rot, ph1);
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         memcpy(xb, x, sizeof xb);
-        GS_FN(stages_on)(xb, pp, e0, eh, e1, h, side);
+        GS_FN(stages_on)(xb, &d, e0, eh, e1, ws, ws, ws, h, side);
         GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
         leaves = GS_FN(side_exit)(side, sig, h, ua, dua, ub, dub, &c, &next) >= 0.0;
         if (leaves) {
-            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, pp, sig, &side);
+            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, &d, sig, &side);
             GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
         } else {
             memcpy(x, xb, sizeof xb);

@@ -42,6 +42,9 @@
  *       bit for bit
  *   GS_FN(rhs_in)(t, x, w, p, dxdt), GS_FN(out_in)(t, x, w, p, y)
  *       as GS_FN(rhs), GS_FN(out), with the inputs w
+ *   GS_FN(rhs_side_in)(t, x, w, p, side, dxdt)
+ *       as GS_FN(rhs_in) with the backlash branch chosen by side (as GS_FN(rhs_side)): the
+ *       right-hand side of the event RK4 with inputs
  *   GS_FN(jac_in)(t, x, w, p, J), GS_FN(jacw_in)(t, x, w, p, B)
  *       J = d(dx/dt)/dx at fixed w (NX x NX), B = d(dx/dt)/dw (NX x NW), row-major, exact
  *   GS_FN(out_in_n)(n, t, x, w, p, y)
@@ -90,6 +93,14 @@
  *       not NULL) is the number of crossings located. With sigma <= 0 (no gap: f(u) = u and
  *       the gate 1 on both sides) or when GS_SWITCHED is 0 nothing switches: no event is
  *       located and the run is GS_FN(rk4)'s, bit for bit.
+ *   GS_FN(rk4_events_in)(t0, h, n_steps, every, x, p, src, tab, out, wout, n_events)
+ *       GS_FN(rk4_events) with the input sources of GS_FN(rk4_in) (src, tab, wout as
+ *       there): every stage's inputs, in the steps and in the substeps that end on a
+ *       crossing, from their sources at the stage's time, the built-in controller's command
+ *       sampled at the start of a step and held over it. The event step is the one of
+ *       GS_FN(rk4_events). With every source built in, or constant at values equal to the
+ *       built-in signals, it is GS_FN(rk4_events) bit for bit; when nothing switches it is
+ *       GS_FN(rk4_in) bit for bit (*n_events = 0). Returns as GS_FN(rk4_in).
  *   GS_FN(rk4_ensemble)(n_members, t0, h, n_steps, every, x, p, out, status, n_threads)
  *       n_members independent runs (x: n_members x NX, p: n_members x NP, out: n_members x
  *       rows x NX, status[m] = steps completed); blocks of BLOCK members are integrated as

@@ -36,6 +36,10 @@ arrays written to are caller-owned and C-contiguous):
                                   (built-in, constant, table, built-in controller; see
                                   :class:`Sources`); ``wout`` receives the inputs at the
                                   stored rows
+``rk4_events_in(t0, h, n, every, x, p, sources, out, wout)``  ``rk4_in`` split at the
+                                  contact events as ``rk4_events``; returns ``(steps
+                                  completed, events located)`` (C only: the CasADi backend
+                                  refuses it)
 ================================  ==========================================================
 """
 

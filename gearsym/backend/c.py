@@ -21,7 +21,7 @@ from . import Backend, Sources
 __all__ = ["ABI_VERSION", "CBackend", "ptr"]
 
 #: the version of the generated C ABI this runtime speaks (``<V>_ABI_VERSION`` in the headers)
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _I64P = ctypes.POINTER(ctypes.c_int64)
@@ -182,6 +182,17 @@ class CBackend(Backend):
         if done < 0:
             raise ModelError(f"{self.prefix}_rk4_in refused its source description")
         return done
+
+    def rk4_events_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+                      p: np.ndarray, sources: Sources, out: np.ndarray | None,
+                      wout: np.ndarray | None) -> tuple[int, int]:
+        nev = ctypes.c_int64(0)
+        done = int(self.cfunc("rk4_events_in")(t0, h, n_steps, every, ptr(x), ptr(p),
+                                               ptr(sources.src), ptr(sources.tab), ptr(out),
+                                               ptr(wout), ctypes.byref(nev)))
+        if done < 0:
+            raise ModelError(f"{self.prefix}_rk4_events_in refused its source description")
+        return done, int(nev.value)
 
     def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                         P: np.ndarray, sources: list[Sources], out: np.ndarray | None,

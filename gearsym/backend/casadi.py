@@ -283,6 +283,12 @@ class CasadiBackend(Backend):
         raise ModelError("rk4-events needs the C backend (no working C compiler): use "
                          "method 'rk4' with a smaller dt, or 'dop853'")
 
+    def rk4_events_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
+                      p: np.ndarray, sources: Any, out: np.ndarray | None,
+                      wout: np.ndarray | None) -> tuple[int, int]:
+        raise ModelError("rk4-events with input sources needs the C backend (no working C "
+                         "compiler): use method 'rk4' with a smaller dt")
+
     def rk4_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                      P: np.ndarray, out: np.ndarray, status: np.ndarray,
                      n_threads: int) -> None:
