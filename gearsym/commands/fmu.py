@@ -19,8 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "rk4_step; a communication step must be a whole multiple of it; "
                         "0: one RK4 step per communication step; default 1e-3)")
     g.add_argument("--events", action="store_true",
-                   help="Co-Simulation: split RK4 steps at the contact events (the FMU "
-                        "parameter rk4_events; crossings located on the step's cubic Hermite)")
+                   help="Co-Simulation: the event RK4 of 'simulate --method rk4-events' "
+                        "(the FMU parameter rk4_events)")
     g.add_argument("--stop-time", type=float, default=10.0, metavar="T",
                    help="stop time of the FMU's default experiment [s] (default 10)")
     g.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU file to write")

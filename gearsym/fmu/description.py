@@ -218,8 +218,8 @@ def model_description(*, layout: Layout, model_identifier: str, guid: str, model
         f'<Real unit="s" start={quoteattr(_num(step))}/>')
     used_units.add("s")
     add("rk4_events", 0, "parameter", "fixed", "exact",
-        "Co-Simulation: split each RK4 step at the crossings of +-sigma (located on the step's "
-        "cubic Hermite)", f'<Boolean start="{str(bool(events)).lower()}"/>')
+        "Co-Simulation: gearsym's event RK4 (one-sided right-hand sides, each step that "
+        "leaves its side split at the crossings of +-sigma)", f'<Boolean start="{str(bool(events)).lower()}"/>')
     add("contact", 0, "output", "discrete", "calculated",
         "contact state: +1 drive side, 0 gap (|u| < sigma), -1 back side", "<Integer/>")
     add("n_events", 1, "local", "discrete", "calculated",

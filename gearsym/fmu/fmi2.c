@@ -9,6 +9,8 @@
  *   GS_INPUTS_BUILTIN                <prefix>_inputs_builtin
  *   GS_RK4_IN, GS_NSRC, GS_SRC_CONST <prefix>_rk4_in (the generated RK4 loop, here with every
  *                                    input a constant source: held over the step)
+ *   GS_RK4_EVENTS_IN                 <prefix>_rk4_events_in (the generated event-located RK4
+ *                                    loop, the inputs held likewise)
  *   GS_Y_U, GS_Y_U_DOT, GS_P_SIGMA   indices of u, u_dot in y and of sigma in p
  *   GS_GUID, GS_HAS_ME, GS_HAS_CS
  *   gs_p_start[GS_NP]                start values of the parameters (the parameter set)
@@ -708,13 +710,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no
         n = 1;
         h = H;
     }
-    if (c->d.events) {
-        for (k = 0; k < n; k++) {
-            if (!gs_rk4_events(&c->d, t + (double)k * h, h)) break;
-        }
-    } else {
-        k = gs_rk4_n(&c->d, t, h, n) ? n : 0;
-    }
+    k = c->d.events ? gs_rk4_events_n(&c->d, t, h, n) : gs_rk4_n(&c->d, t, h, n);
     if (k < n) {
         snprintf(buf, sizeof buf, "the state became non-finite in the RK4 steps from "
                  "t = %.17g s", t + (double)k * h);

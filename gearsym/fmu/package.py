@@ -78,7 +78,8 @@ def _config_header(model: Any, layout: Layout, p: Sequence[float], guid: str,
         f"#define GS_NX {P}_NX\n#define GS_NP {P}_NP\n#define GS_NW {P}_NW\n"
         f"#define GS_NY {P}_NY\n#define GS_RHS_IN {pre}_rhs_in\n#define GS_OUT_IN {pre}_out_in\n"
         f"#define GS_INPUTS_BUILTIN {pre}_inputs_builtin\n"
-        f"#define GS_RK4_IN {pre}_rk4_in\n#define GS_NSRC {P}_NSRC\n"
+        f"#define GS_RK4_IN {pre}_rk4_in\n#define GS_RK4_EVENTS_IN {pre}_rk4_events_in\n"
+        f"#define GS_NSRC {P}_NSRC\n"
         f"#define GS_SRC_CONST {P}_SRC_CONST\n"
         f"#define GS_Y_U {y.index('u')}\n#define GS_Y_U_DOT {y.index('u_dot')}\n"
         f"#define GS_P_SIGMA {model.param_names.index('sigma')}\n"
@@ -127,8 +128,9 @@ def build_fmu(model: Any, params: Any, out: str | os.PathLike[str], *,
     stop_time
         the stop time of the default experiment [s].
     events
-        the start value of the Co-Simulation parameter ``rk4_events``: split each RK4 step at
-        the crossings of ±σ (located on the step's cubic Hermite) instead of stepping over them.
+        the start value of the Co-Simulation parameter ``rk4_events``: the steps of the
+        generated event RK4 ``<v>_rk4_events_in`` (one-sided right-hand sides, each step that
+        leaves its side split at the crossings of ±σ) instead of plain RK4's.
 
     Returns
     -------
