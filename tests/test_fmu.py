@@ -358,12 +358,47 @@ def test_co_simulation_with_rk4_events_is_the_event_rk4(fmus):
     events = err(np.column_stack([runs[True][s] for s in model.state_names]))
     assert runs[True]["n_events"][-1] == ev.stats["n_events"] >= 50
     assert runs[False]["n_events"][-1] == 0
-    # located events restore RK4's order: 2.4e-6 against 9.8e-4 for plain RK4 (observed)
+    # located events restore RK4's order: against plain RK4's 9.8e-4 (observed)
     assert events < plain / 100
-    # as accurate as gearsym's own event RK4 (whose earlier rule the FMU keeps: Illinois on the
-    # step's cubic Hermite, the two-sided right-hand side; a split that lands exactly on the
-    # threshold evaluates the old side's field there, which costs up to ~1e-7 of a range)
-    assert events <= 1.1 * err(ev.x) + 2e-7
+    # gearsym's own event RK4: the same steps, restarted at every communication point (the
+    # phasors there computed afresh instead of advanced by rotation: rounding only)
+    fmu_x = np.column_stack([runs[True][s] for s in model.state_names])
+    assert np.max(np.abs(fmu_x - ev.x) / scale) < 1e-10
+
+
+def test_co_simulation_event_step_is_the_generated_event_rk4_bit_for_bit(fmus, tmp_path):
+    """Each event-accurate communication step is one call of <v>_rk4_events_in with the
+    inputs held: the bits of simulate(..., inputs=<the held values>, method="rk4-events") over
+    that step from the same state, the events counted alike."""
+    model, path = fmus["gear4"]
+    case = _case(**IMPACTS)
+    h, H = 6.25e-4, 0.05
+    n = round(H / h)
+    f, vr, _ = _open(path, tmp_path, name="events")
+    f.instantiate()
+    sets = {**SETS, **IMPACTS, "rk4_step": h}
+    f.setReal([vr[k] for k in sets], list(sets.values()))
+    f.setBoolean([vr["rk4_events"]], [True])
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    ix = [vr[s] for s in model.state_names]
+    x, t, n_events, fmu_events = np.zeros(model.nx), 0.0, 0, 0
+    for k in range(60):
+        held = {"T_t": case["T_1"], "T_m": 5.0 + 3.0 * np.sin(0.3 * k)}  # a new value each step
+        f.setReal([vr[name] for name in held], list(held.values()))
+        f.doStep(t, H)
+        x_fmu = np.array(f.getReal(ix))
+        fmu_events = f.getInteger([vr["n_events"]])[0]
+        run = gearsym.simulate(model, case, t0=t, t_end=t + H, dt=h, every=n, x0=x,
+                               inputs=held, method="rk4-events")
+        x, t = run.x[-1], t + H
+        n_events += run.stats["n_events"]
+        assert np.array_equal(x_fmu, x), k
+        assert fmu_events == n_events, k
+    f.terminate()
+    f.freeInstance()
+    assert n_events >= 20  # the mesh impacts and separates: the event steps were exercised
 
 
 # ---------------------------------------------------------------------------------------------
