@@ -7,8 +7,10 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 import gearsym
+from gearsym.errors import ModelError
 from gearsym.inputs.files import load_input
 
 
@@ -72,3 +74,33 @@ def test_bad_input_options_are_one_line_errors(tmp_path):
                     "not an input")
     _one_line_error(run_cli("simulate", "--t-end", "1", "--controller", "pi"), "missing")
     _one_line_error(run_cli("simulate", "--t-end", "1", "--option", "turbine"), "KEY=VALUE")
+
+
+def test_an_input_file_drives_the_event_rk4(tmp_path, table1):
+    # --method rk4-events with --input: the event RK4 with input sources, as the API runs it
+    t = np.linspace(0.0, 1.0, 51)
+    f = tmp_path / "tm.csv"
+    np.savetxt(f, np.column_stack([t, 5.0 + np.sin(3 * t)]), delimiter=",",
+               header="t,torque", comments="")
+    out = tmp_path / "run.npz"
+    proc = run_cli("simulate", "--t-end", "1", "--dt", "1e-3", "--set", "sigma=0.0012",
+                   "--method", "rk4-events", "--input", f"T_m={f}:torque", "--interp",
+                   "linear", "--out", str(out), "--json")
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads(proc.stdout)
+    assert d["stats"]["inputs"]["T_m"]["source"] == "table" and d["stats"]["n_events"] >= 1
+    run = gearsym.load_run(out)
+    assert run.method == "rk4-events"
+    tab = load_input(f"T_m={f}:torque", "linear")
+    api = gearsym.simulate("gear4", table1.replace(sigma=0.0012), t_end=1.0, dt=1e-3,
+                           inputs={"T_m": tab}, method="rk4-events")
+    assert np.array_equal(run.x, api.x) and api.stats["n_events"] == d["stats"]["n_events"]
+    _one_line_error(run_cli("simulate", "--t-end", "1", "--dt", "1e-3", "--method", "dop853",
+                            "--input", f"T_m={f}:torque"), "'rk4' or 'rk4-events'")
+
+
+def test_the_casadi_backend_refuses_the_event_rk4_with_inputs(table1):
+    m = gearsym.load_model("gear4", backend="casadi")
+    with pytest.raises(ModelError, match="rk4-events with input sources needs the C backend"):
+        gearsym.simulate(m, table1, t_end=0.1, dt=1e-3, inputs={"T_m": 5.0},
+                         method="rk4-events")
