@@ -134,11 +134,12 @@ def _copy_generated(tmp_path, edit_header=None):
 def test_a_library_of_another_abi_version_is_refused(tmp_path):
     from gearsym import _manifest
     from gearsym.backend import open_backend
+    from gearsym.backend.c import ABI_VERSION
 
-    d = _copy_generated(tmp_path, lambda s: s.replace("#define GEAR4_ABI_VERSION 4",
+    d = _copy_generated(tmp_path, lambda s: s.replace(f"#define GEAR4_ABI_VERSION {ABI_VERSION}",
                                                       "#define GEAR4_ABI_VERSION 99"))
     entry = _manifest.manifest()["variants"]["gear4"]
-    with pytest.raises(ModelError, match="C ABI version 99, expected 3") as err:
+    with pytest.raises(ModelError, match=f"C ABI version 99, expected {ABI_VERSION}") as err:
         open_backend("c", entry, d)
     assert "\n" not in str(err.value)
 
