@@ -248,3 +248,13 @@ def test_a_python_controller_drives_the_event_rk4(model, table1):
         assert done == 20
         nev += k
     assert np.array_equal(run.x[-1], x) and run.stats["n_events"] == nev
+
+
+def test_a_recorded_event_run_with_inputs_replays_bit_for_bit(model, table1):
+    p = rattling(table1)
+    tab, _ = _tm_table()
+    run = simulate(model, p, t_end=5.0, dt=5e-3, every=5, method="rk4-events",
+                   inputs={"T_m": tab})
+    again = gearsym.replay(run)
+    assert again.method == "rk4-events" and again.stats["n_events"] == run.stats["n_events"]
+    assert np.array_equal(again.x, run.x) and np.array_equal(again.w, run.w)
