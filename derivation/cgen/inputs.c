@@ -5,8 +5,10 @@
  * runtime.c). Besides what runtime.c lists, the generated part provides GS_NW GS_NSRC
  * GS_X_THETA4_DOT, the GS_W_*, GS_SRC_* and GS_CTL_* enums (the header) and the static
  * GS_FN(w_core)(x, pp, e, w) (the built-in inputs), GS_FN(rhs_core_in),
- * GS_FN(jac_core_in), GS_FN(jacw_core_in), GS_FN(out_core_in) (x, pp, e, w, out). This
- * comment is not copied.
+ * GS_FN(jac_core_in), GS_FN(jacw_core_in), GS_FN(out_core_in) (x, pp, e, w, out) and
+ * GS_FN(rhs_side_core_in); runtime.c the event RK4's pieces (GS_FN(drive_t), GS_FN(drive_at),
+ * GS_FN(stages_on), GS_FN(event_step), GS_FN(side_exit), GS_FN(mesh_u2), GS_FN(side_of)),
+ * whose GS_FN(sources_at) is defined here. This comment is not copied.
  */
 /* ---------------------------------------------------------------- model inputs */
 /* the time-level values of the right-hand side (what GS_FN(rhs) computes first) */

@@ -18,6 +18,9 @@
  *               GS_FN(w_core)(x, pp, e, w) (the built-in inputs) fed to
  *               GS_FN(rhs_core_in)(x, pp, e, w, dxdt); GS_FN(jac_core_in),
  *               GS_FN(jacw_core_in), GS_FN(out_core_in) (x, pp, e, w, out);
+ *               GS_FN(rhs_side_core_in)(x, pp, e, w, side, dxdt): the right-hand side of one
+ *               side of +-sigma with the inputs w (GS_FN(rhs_side_core) feeds it the built-in
+ *               ones); GS_SWITCHED: whether the sides differ;
  *               GS_FN(u_core)(x, pp, e, {u, du/dt}); GS_FN(rotations)(pp, half_h, rot): the
  *               phasor rotations by a*half_h; the ensemble kernels GS_FN(excite_block)(t, ph,
  *               pp, e) and GS_FN(step_block)(xb, pp, rot, ph0, e0, t, h) on a block of
