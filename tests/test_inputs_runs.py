@@ -139,14 +139,19 @@ SPECS = [
 ]
 
 
+@pytest.mark.parametrize("method", ["rk4", "rk4-events"])
 @pytest.mark.parametrize("spec", SPECS, ids=["kw2", "pi", "pi-back-calculation", "pi+damper"])
-def test_c_controllers_equal_the_python_references_sample_by_sample(load_c, table1, spec):
+def test_c_controllers_equal_the_python_references_sample_by_sample(load_c, table1, spec,
+                                                                   method):
+    # in the loop with sources and in the event RK4 with sources alike (there the mesh
+    # separates and impacts hundreds of times in the run)
     m = load_c("gear6")
     dt = 1e-4
     ctl = make_controller(spec)
     per = round(ctl.dt / dt)
     run = gearsym.simulate(m, table1, t_end=1.5, dt=dt, every=per, controller=ctl,
-                           x0=_rolling(m, table1, 28.0))
+                           x0=_rolling(m, table1, 28.0), method=method)
+    assert run.method == method and (method == "rk4" or run.stats["n_events"] > 100)
     ref = make_controller(spec)  # a fresh reference fed the states the C loop sampled
     i4 = m.state_names.index("theta4_dot")
     cmds = [ref(t, {"theta4_dot": x[i4]})["T_m"] for t, x in zip(run.t, run.x, strict=True)]
