@@ -12,7 +12,8 @@ event-located DOP853 reference as ``event_accuracy.py`` it prints
    reference state plus lambda times the event RK4's error there, for lambda = 1, 1/2, 1/4,
    1/16 (a gain independent of lambda: linear, no grazing nonlinearity at these error sizes);
 4. the signed global error divided by dt^4 at t = 3.25 s and t = 10 s for the largest
-   component: constant only where the dt^4 term dominates.
+   component (constant only where the dt^4 term dominates) and its straight-line fit
+   c4 + c5 dt: the dt^4 and dt^5 terms of the error.
 
     python benchmarks/event_expansion.py
 """
@@ -103,8 +104,12 @@ def main() -> None:
     for tm in (3.25, 10.0):
         i = int(round(tm / DT_OUT))
         j = int(np.argmax(np.abs(errs[DTS[-1]][i])))
-        print(f"   t = {tm} s, {m.state_names[j]}: "
-              + " ".join(f"{errs[dt][i, j] / dt**4:+.2e}" for dt in DTS))
+        q = np.array([errs[dt][i, j] / dt**4 for dt in DTS])
+        c5, c4 = np.polyfit(np.array(DTS), q, 1)  # q = c4 + c5 dt: E = c4 dt^4 + c5 dt^5
+        fit = np.max(np.abs(c4 + c5 * np.array(DTS) - q)) / np.max(np.abs(q))
+        print(f"   t = {tm} s, {m.state_names[j]}: " + " ".join(f"{v:+.2e}" for v in q))
+        print(f"      = c4 + c5 dt: c4 = {c4:+.2e}, c5 = {c5:+.2e} (largest misfit {fit:.0%}); "
+              f"|c5 dt| = |c4| at dt = {abs(c4 / c5):.2e} s")
 
 
 if __name__ == "__main__":
