@@ -10,7 +10,10 @@ instant and holds its command (zero-order hold), as the Python references of
 :mod:`gearsym.inputs.controllers` do. A Python callable ``controller(t, y) -> {"T_m": …}`` runs
 in a Python loop: one compiled call per control interval, the state carried over, ``y`` the
 states by name at the control instant; its cost is one Python call plus one C call (a few
-microseconds) per control interval on top of the steps.
+microseconds) per control interval on top of the steps. With ``method="rk4-events"`` the
+compiled loop is ``<v>_rk4_events_in``: the same sources on the event RK4 (one-sided
+right-hand sides, steps split at the crossings of ±sigma), the events counted in
+``run.stats["n_events"]``.
 
 The run records the inputs it saw at its samples (``run.w``, ``run.signal("T_m")``) and their
 provenance (``run.stats["inputs"]``: tables with their data and digest, constants, the

@@ -12,7 +12,8 @@ Methods
 ``rk4``         classic RK4 in C, the whole trajectory in one call (no Python per step);
 ``rk4-events``  RK4 on one side of ±sigma at a time (that side's right-hand side), its steps
                 split where the mesh deflection crosses ±sigma (contact loss, impact);
-                with sigma = 0 or a smooth backlash it is ``rk4``, bit for bit;
+                with sigma = 0 or a smooth backlash it is ``rk4``, bit for bit; with input
+                sources or a controller ``<v>_rk4_events_in`` (C backend only);
 ``dop853``, ``radau``, ``rk45``   SciPy ``solve_ivp`` with error control (Radau uses the
                 generated Jacobian);
 ``cvodes``      CasADi's CVODES integrator on the CasADi functions.
@@ -141,7 +142,8 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
         :class:`~gearsym.inputs.PiecewisePolynomial` (it must cover ``[t0, t_end]``), a
         number, or ``"builtin"`` (the default). An input replaces its whole built-in signal
         (``T_t``: T_1, T_0, f_i unused; ``T_m``: T_m0, T_j, w_j unused; ``v_wind``: the
-        parameter v_wind unused, the gust T_0 sin(2 pi f_i t) stays in T_t).
+        parameter v_wind unused, the gust T_0 sin(2 pi f_i t) stays in T_t). Sources and
+        controllers run with ``method`` ``rk4`` or ``rk4-events``.
     controller
         drives ``T_m``: a built-in :class:`~gearsym.inputs.controllers.Controller` (or its
         parameter mapping with ``type``), run inside the compiled loop, or a Python
