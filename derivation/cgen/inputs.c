@@ -290,17 +290,19 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
                                            const double *tab, double *out, double *wout,
                                            int64_t *n_events)
 {
-    /* GS_FN(rk4_events) with the inputs of GS_FN(rk4_in): every stage's inputs from their
-       sources, the controller sampled at the start of a step and held over it (its substeps
-       included); the event step is GS_FN(event_step), the one of GS_FN(rk4_events). Without
-       a switch this is GS_FN(rk4_in), bit for bit; with every source built in (or constant at
-       the built-in values) it is GS_FN(rk4_events), bit for bit */
+    /* the event RK4 (GS_FN(rk4_events) is this loop on the built-in sources) with the
+       inputs of GS_FN(rk4_in): every stage's inputs from their sources, the controller
+       sampled at the start of a step and held over it (its substeps included). The RK4 loop
+       (phasor recurrences, excitations the RHS needs) runs on the side the state is on, the
+       mesh deflection checked at the end of each step; only a step that leaves the side is
+       redone by GS_FN(event_step), its crossings located. Without a switch this is
+       GS_FN(rk4_in), bit for bit */
     double pp[GS_NPP_], rot[GS_NPH_], ph0[GS_NPH_], phh[GS_NPH_], ph1[GS_NPH_];
     double e0[GS_NE_], eh[GS_NE_], e1[GS_NE_], xb[GS_NX], ws0[GS_NW], wsh[GS_NW], ws1[GS_NW];
     const double sig = p[GS_P_sigma];
     double ua, dua, ub, dub;
     int64_t cur[GS_NW], n, row = 1, nev = 0;
-    int side, has_ctl;
+    int side, has_ctl, k;
     GS_FN(ctl_t) ctl;
     GS_FN(drive_t) d;
     if (n_events) *n_events = 0;
@@ -311,7 +313,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
     has_ctl = GS_FN(sources_init)(src, tab, d.use, cur, &ctl);
     if (has_ctl < 0) return -1;
     d.pp = pp;
-    d.src = src;
+    for (k = 0; k < GS_NW; ++k) if (d.use[k]) d.src = src;  /* NULL: every input built in */
     d.tab = tab;
     d.cur = cur;
     GS_FN(prepare)(p, pp);

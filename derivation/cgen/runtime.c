@@ -192,9 +192,9 @@ static int GS_FN(side_of)(double u, double sig)
 }
 
 /* What drives the right-hand side of the event RK4: the prepared parameters and the inputs,
-   every one built in (src NULL: GS_FN(rk4_events)) or each from its source (GS_FN(rk4_events_in):
-   constants and tables at every stage time, the built-in controller's command held over the
-   step; the built-in signal where use[k] is 0, as in GS_FN(rk4_in)) */
+   every one built in (src NULL) or each from its source (constants and tables at every stage
+   time, the built-in controller's command held over the step; the built-in signal where
+   use[k] is 0, as in GS_FN(rk4_in)) */
 typedef struct {
     const double *pp;
     const int64_t *src;   /* NULL: every input built in */
@@ -405,67 +405,19 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
 int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, double *x,
                           const double *p, double *out, int64_t *n_events)
 {
-    /* the RK4 loop (phasor recurrences, excitations the RHS needs) on the side the state is
-       on, the mesh deflection checked at the end of each step; only a step that leaves the
-       side is redone with its crossings located. Without a switch (sigma = 0: f(u) = u and
-       the gate 1 on both sides, no gap; or a smooth backlash) nothing is located and this is
-       GS_FN(rk4), bit for bit */
-    double pp[GS_NPP_], rot[GS_NPH_], ph0[GS_NPH_], phh[GS_NPH_], ph1[GS_NPH_];
-    double e0[GS_NE_], eh[GS_NE_], e1[GS_NE_], xb[GS_NX], ws[GS_NW];
-    const double sig = p[GS_P_sigma];
-    double ua, dua, ub, dub;
-    int64_t n, row = 1, nev = 0;
-    int side;
-    GS_FN(drive_t) d;  /* every input built in */
-    if (!GS_SWITCHED || !(sig > 0.0)) {
+    /* the event RK4 with every input built in: the loop of GS_FN(rk4_events_in) (inputs.c)
+       on the built-in sources. Without a switch (sigma = 0: f(u) = u and the gate 1 on both
+       sides, no gap; or a smooth backlash) nothing is located and this is GS_FN(rk4), bit
+       for bit */
+    int64_t src[GS_NSRC];
+    const double tab[1] = {0.0};
+    int k;
+    if (!GS_SWITCHED || !(p[GS_P_sigma] > 0.0)) {
         if (n_events) *n_events = 0;
         return GS_FN(rk4)(t0, h, n_steps, every, x, p, out);
     }
-    if (every < 1) every = 1;
-    memset(&d, 0, sizeof d);
-    d.pp = pp;
-    GS_FN(drive_at)(&d, t0, ws);
-    GS_FN(prepare)(p, pp);
-    GS_FN(rotations)(pp, 0.5 * h, rot);
-    GS_FN(phasors)(t0, pp, ph0);
-    GS_FN(excite_rhs)(t0, ph0, pp, e0);
-    GS_FN(mesh_u2)(x, pp, e0, &ua, &dua);
-    side = GS_FN(side_of)(ua, sig);
-    if (out) memcpy(out, x, sizeof(double) * GS_NX);
-    for (n = 0; n < n_steps; ++n) {
-        const double t = t0 + (double)n * h;
-        double c;
-        int leaves, next;
-        if (n % GS_RESYNC == 0 && n > 0) {
-            GS_FN(phasors)(t, pp, ph0);
-            GS_FN(excite_rhs)(t, ph0, pp, e0);
-        }
-        GS_FN(rotate)(ph0, rot, phh);
-        GS_FN(excite_rhs)(t + 0.5 * h, phh, pp, eh);
-        GS_FN(rotate)(phh, rot, ph1);
-        GS_FN(excite_rhs)(t + h, ph1, pp, e1);
-        memcpy(xb, x, sizeof xb);
-        GS_FN(stages_on)(xb, &d, e0, eh, e1, ws, ws, ws, h, side);
-        GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
-        leaves = GS_FN(side_exit)(side, sig, h, ua, dua, ub, dub, &c, &next) >= 0.0;
-        if (leaves) {
-            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, &d, sig, &side);
-            GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
-        } else {
-            memcpy(x, xb, sizeof xb);
-        }
-        ua = ub;
-        dua = dub;
-        if (!GS_FN(finite)(x)) { if (n_events) *n_events = nev; return n; }
-        memcpy(ph0, ph1, sizeof ph0);
-        memcpy(e0, e1, sizeof e0);
-        if (out && (n + 1) % every == 0) {
-            memcpy(out + row * GS_NX, x, sizeof(double) * GS_NX);
-            ++row;
-        }
-    }
-    if (n_events) *n_events = nev;
-    return n_steps;
+    for (k = 0; k < GS_NSRC; ++k) src[k] = 0;  /* GS_SRC_BUILTIN, no controller */
+    return GS_FN(rk4_events_in)(t0, h, n_steps, every, x, p, src, tab, out, NULL, n_events);
 }
 
 /* the mesh deflection along a trajectory on the step grid t0 + i h (phasors advanced by
