@@ -13,6 +13,46 @@ state   condition          meaning
 Between samples ``u`` is taken as linear, so times in each state and the instants of every
 threshold crossing are interpolated; the error is ``O(dt²)`` for a smooth ``u``.
 
+Statistics of a simulation are accumulated inside the compiled RK4 loops as the integration
+runs, in constant memory (nothing per step is stored), from ``u`` and ``du/dt`` at the end of
+every step (:mod:`gearsym.backend.cstats`; ``source`` of the result says how):
+
+``"steps"``    fixed-step RK4 (``rk4``, the loop with input sources, ensemble members): the
+               rule above on every integration step, the same operations as
+               :func:`contact_diagnostics` on ``u`` at every step, so equal to it to rounding;
+``"events"``   the event RK4: each substep's time goes to the side it was integrated on, and
+               the crossings are the located ones (exact to the Newton tolerance), with the
+               impact velocity ``du/dt`` at the crossing;
+``"samples"``  :func:`contact_diagnostics` on stored samples only (another ``discard`` than
+               the run accumulated, adaptive methods, files of earlier versions): what the
+               samples allow, at their ``resolution``, without grazes.
+
+The analysed span starts at the first step at or after ``t0 + discard``; a run accumulates
+the spans of ``simulate(..., contact_discard=...)`` (one or several), and
+:meth:`~gearsym.run.Run.contact` falls back to the samples for any other ``discard``.
+
+Grazing (``grazes``, ``graze_times``, ``graze_depths``; tolerance ``graze_tol``, a fraction of
+``sigma``, default :data:`GRAZE_TOL`):
+
+- *near-grazing inside a step*: on a step with no crossing, the cubic Hermite of ``u`` through
+  ``u`` and ``du/dt`` at the step's ends (the rates are the right-hand side's, exact where the
+  quadratic through stage values would need the stages; the cubic is what the event RK4
+  brackets its crossings on) is checked against the boundaries of the side it is on. Where
+  the distance ``g`` to a boundary (positive inside the side) has an interior minimum, so
+  ``du/dt = 0`` there, with ``|g| < graze_tol·sigma``, that is a graze at that instant with
+  depth ``-g/sigma``: negative when the trajectory turned back before the boundary, positive
+  when the cubic dips across it and back inside the step (a crossing pair the step ends do not
+  show). Deeper hidden dips are counted in ``hidden``, not graded;
+- *shallow contact*: an excursion from one crossing to the next that returns across the level
+  it left by, having gone less than ``graze_tol·sigma`` beyond it (the largest ``|u - level|``
+  over its steps' ends and the interior extrema of their cubics), is a graze at its deepest
+  instant with depth ``+distance/sigma``; its crossings are counted as separation and impact
+  as usual.
+
+Counts are exact; the arrays of instants keep the first entries up to the buffer's capacity,
+and :func:`gearsym.simulate` integrates again with room for all when a run overflows, so a
+run's arrays are complete (``truncated`` is False).
+
 An *impact* is entering a contact side from the gap, a *separation* is leaving a contact side
 into the gap. A step that jumps from one side to the other between two samples counts as a
 separation followed by an impact.
@@ -40,8 +80,11 @@ Example
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
+
+import math
 
 import numpy as np
 
@@ -56,6 +99,7 @@ __all__ = [
     "SINGLE_SIDED",
     "DOUBLE_SIDED",
     "NO_CONTACT",
+    "GRAZE_TOL",
     "ContactStats",
     "contact_state",
     "contact_diagnostics",
@@ -68,6 +112,9 @@ NO_IMPACT = "no impact"
 SINGLE_SIDED = "single-sided impacts"
 DOUBLE_SIDED = "double-sided impacts"
 NO_CONTACT = "never in contact"
+
+#: default grazing tolerance, a fraction of sigma: near-grazing within 2 % of the half backlash
+GRAZE_TOL = 0.02
 
 
 def contact_state(u: np.ndarray, sigma: float) -> np.ndarray:
@@ -134,6 +181,23 @@ class ContactStats:
     resolution : float
         The longest interval between the samples analysed: an excursion shorter than this
         may be missed (a run's :meth:`~gearsym.simulation.Run.contact` analyses every step).
+    first_contact, last_contact : float
+        The first and last instant in contact (either side) within the span; ``nan`` when
+        never in contact.
+    grazes : int
+        Near-grazing contacts and shallow contacts (module docstring); 0 when not analysed.
+    graze_times, graze_depths : ndarray
+        Their instants and depths as a fraction of sigma (negative: the boundary was not
+        reached; positive: a shallow excursion across it).
+    graze_tol : float
+        The grazing tolerance (fraction of sigma); ``nan``: grazes not analysed (samples).
+    hidden : int
+        Crossing pairs inside one step, deeper than the tolerance, that the step ends do not
+        show (fixed-step statistics only: the event RK4 locates them).
+    source : str
+        ``"steps"``, ``"events"`` or ``"samples"``: what was analysed (module docstring).
+    truncated : bool
+        The arrays of instants hold fewer entries than the counts.
     """
 
     sigma: float
@@ -154,6 +218,15 @@ class ContactStats:
     regime: str
     contact_sides: str
     resolution: float = float("nan")
+    first_contact: float = float("nan")
+    last_contact: float = float("nan")
+    grazes: int = 0
+    graze_times: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    graze_depths: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    graze_tol: float = float("nan")
+    hidden: int = 0
+    source: str = "samples"
+    truncated: bool = False
 
     @property
     def duration(self) -> float:
@@ -176,7 +249,7 @@ class ContactStats:
         return self.impacts / self.duration
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary (arrays as lists)."""
+        """JSON-ready dictionary (arrays as lists, ``nan`` as None)."""
         out: dict[str, Any] = {}
         for name in self.__dataclass_fields__:
             value = getattr(self, name)
@@ -184,8 +257,62 @@ class ContactStats:
                 value = value.tolist()
             elif isinstance(value, np.generic):
                 value = value.item()
+            if isinstance(value, float) and math.isnan(value):
+                value = None
             out[name] = value
         return out
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ContactStats:
+        """The inverse of :meth:`to_dict` (a saved run's statistics)."""
+        kw: dict[str, Any] = {}
+        for name, fld in cls.__dataclass_fields__.items():
+            if name not in d:
+                continue
+            v = d[name]
+            if name in ("impact_times", "impact_velocities", "separation_times", "graze_times",
+                        "graze_depths"):
+                v = np.asarray(v, dtype=float)
+            elif name in ("impact_sides", "separation_sides"):
+                v = np.asarray(v, dtype=np.int8)
+            elif v is None and fld.type in ("float", float):
+                v = float("nan")
+            kw[name] = v
+        return cls(**kw)
+
+
+def _regime(contact_sides: str, n_separations: int) -> str:
+    if contact_sides == "none":
+        return NO_CONTACT
+    if contact_sides == "both":
+        return DOUBLE_SIDED
+    return NO_IMPACT if n_separations == 0 else SINGLE_SIDED
+
+
+def stats_from_loop(res: dict[str, Any], sigma: float, resolution: float, source: str,
+                    graze_tol: float) -> ContactStats:
+    """A :class:`ContactStats` from an in-loop accumulator (:func:`gearsym.backend.cstats.read`)."""
+    duration = res["t_end"] - res["t_start"]
+    if not res["segments"] or not duration > 0:
+        raise InputError("no integration step lies in the analysed span (discard too long)")
+    frac_drive = res["time_drive"] / duration
+    frac_back = res["time_back"] / duration
+    sides = {(True, True): "both", (True, False): "drive", (False, True): "back"}
+    contact_sides = sides.get((res["has_drive"], res["has_back"]), "none")
+    return ContactStats(
+        sigma=float(sigma), t_start=res["t_start"], t_end=res["t_end"],
+        fraction_drive=frac_drive, fraction_gap=max(0.0, 1.0 - frac_drive - frac_back),
+        fraction_back=frac_back, separations_drive=res["sep_drive"],
+        separations_back=res["sep_back"], impacts_drive=res["imp_drive"],
+        impacts_back=res["imp_back"], impact_times=res["impact_times"],
+        impact_sides=res["impact_sides"], impact_velocities=res["impact_velocities"],
+        separation_times=res["separation_times"], separation_sides=res["separation_sides"],
+        regime=_regime(contact_sides, res["sep_drive"] + res["sep_back"]),
+        contact_sides=contact_sides, resolution=float(resolution),
+        first_contact=res["first_contact"], last_contact=res["last_contact"],
+        grazes=res["grazes"], graze_times=res["graze_times"],
+        graze_depths=res["graze_depths"], graze_tol=float(graze_tol), hidden=res["hidden"],
+        source=source, truncated=res["truncated"])
 
 
 def _fraction_above(u0: np.ndarray, u1: np.ndarray, level: float) -> np.ndarray:
@@ -275,14 +402,10 @@ def contact_diagnostics(
     has_back = bool(np.any(state == BACK))
     sides = {(True, True): "both", (True, False): "drive", (False, True): "back"}
     contact_sides = sides.get((has_drive, has_back), "none")
-    if contact_sides == "none":
-        regime = NO_CONTACT
-    elif contact_sides == "both":
-        regime = DOUBLE_SIDED
-    elif sep_t.size == 0:
-        regime = NO_IMPACT
-    else:
-        regime = SINGLE_SIDED
+    regime = _regime(contact_sides, sep_t.size)
+    nan = float("nan")
+    first = float(t[0]) if state[0] != GAP else (float(imp_t[0]) if imp_t.size else nan)
+    last = float(t[-1]) if state[-1] != GAP else (float(sep_t[-1]) if sep_t.size else nan)
 
     return ContactStats(
         sigma=sigma,
@@ -303,6 +426,8 @@ def contact_diagnostics(
         regime=regime,
         contact_sides=contact_sides,
         resolution=float(h.max()),
+        first_contact=first,
+        last_contact=last,
     )
 
 

@@ -78,6 +78,8 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         ensemble.step_block(v, b),
         ensemble.excite_block(v, b),
         "\n",
+        template.render("contact.c", v),
+        "\n",
         template.render("runtime.c", v),
         "\n",
         template.render("inputs.c", v),

@@ -16,7 +16,24 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ABI_VERSION = 3
+ABI_VERSION = 4
+
+#: the header of a contact-statistics accumulator (the ``cs`` blocks of the RK4 loops), in
+#: order: inputs, results, the running state (see ``contact.c``). After the header come
+#: seven buffers of ``cap`` values each, in :data:`CSTAT_BUFFERS` order.
+CSTAT_FIELDS = (
+    "t_start", "graze_tol", "cap",                                       # inputs
+    "t_first", "t_last", "time_drive", "time_drive_c", "time_back", "time_back_c",
+    "sep_drive", "sep_back", "imp_drive", "imp_back", "has_drive", "has_back",
+    "first_contact", "last_contact", "grazes", "hidden", "segments",     # results
+    "started", "prev_t", "prev_u", "prev_du", "ex_active", "ex_origin", "ex_level",
+    "ex_depth", "ex_t",                                                  # running state
+)
+#: the buffers after the header, ``cap`` values each
+CSTAT_BUFFERS = ("impact_t", "impact_side", "impact_du", "separation_t", "separation_side",
+                 "graze_t", "graze_depth")
+#: the header's length (room to grow without moving the buffers' formula)
+CSTAT_HEAD = 32
 
 #: the C types an exported function may take or return (the manifest uses these strings)
 C_TYPES = ("void", "double", "int64_t", "double *", "const double *", "int64_t *",
@@ -72,21 +89,24 @@ GROUPS: tuple[tuple[Function, ...], ...] = (
                                       (_P, "y"))),
         Function("rk4_in", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"),
                                 (_P, "x"), (_CP, "p"), (_CIP, "src"), (_CP, "tab"), (_P, "out"),
-                                (_P, "wout"))),
+                                (_P, "wout"), (_I, "n_cs"), (_P, "cs"))),
         Function("rk4_in_ensemble", _I, ((_I, "n_members"), (_D, "t0"), (_D, "h"),
                                          (_I, "n_steps"), (_I, "every"), (_P, "x"), (_CP, "p"),
                                          (_CIP, "src"), (_CP, "tab"), (_P, "out"), (_P, "wout"),
-                                         (_IP, "status"), (_I, "n_threads"))),
+                                         (_IP, "status"), (_I, "n_threads"), (_I, "n_cs"),
+                                         (_P, "cs"))),
     ),
     (
         Function("rk4_step", "void", ((_D, "t"), (_D, "h"), (_P, "x"), (_CP, "p"))),
         Function("rk4", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"), (_P, "x"),
-                             (_CP, "p"), (_P, "out"))),
+                             (_CP, "p"), (_P, "out"), (_I, "n_cs"), (_P, "cs"))),
         Function("rk4_events", _I, ((_D, "t0"), (_D, "h"), (_I, "n_steps"), (_I, "every"),
-                                    (_P, "x"), (_CP, "p"), (_P, "out"), (_IP, "n_events"))),
+                                    (_P, "x"), (_CP, "p"), (_P, "out"), (_IP, "n_events"),
+                                    (_I, "n_cs"), (_P, "cs"))),
         Function("rk4_ensemble", _I, ((_I, "n_members"), (_D, "t0"), (_D, "h"), (_I, "n_steps"),
                                       (_I, "every"), (_P, "x"), (_CP, "p"), (_P, "out"),
-                                      (_IP, "status"), (_I, "n_threads"))),
+                                      (_IP, "status"), (_I, "n_threads"), (_I, "n_cs"),
+                                      (_P, "cs"))),
         Function("rk4_monodromy", _I, ((_D, "t0"), (_D, "period"), (_I, "n_steps"), (_P, "x"),
                                        (_CP, "p"), (_P, "M"))),
         Function("mesh_index", _I, (), "output index of the mesh deflection u"),
@@ -123,7 +143,18 @@ def prototypes(prefix: str) -> str:
     return "\n\n".join("\n".join(prototype(f, prefix) for f in g) for g in GROUPS) + "\n"
 
 
+def cstat_enum(prefix: str) -> str:
+    """The ``<V>_CS_*`` indices of the accumulator header (C enum text)."""
+    V = prefix.upper()
+    body = "".join(f"    {V}_CS_{n.upper()} = {i},\n" for i, n in enumerate(CSTAT_FIELDS))
+    return (f"/* the header of a contact-statistics accumulator (cs of the RK4 loops) */\n"
+            f"enum {{\n{body}    {V}_CS_HEAD = {CSTAT_HEAD}\n}};\n")
+
+
 def manifest_table() -> dict:
-    """The manifest's ``c_abi``: ``{"version": …, "functions": {suffix: [ret, [args]]}}``."""
+    """The manifest's ``c_abi``: ``{"version": …, "contact_stats": {head, fields, buffers},
+    "functions": {suffix: [ret, [args]]}}``."""
     return {"version": ABI_VERSION,
+            "contact_stats": {"head": CSTAT_HEAD, "fields": list(CSTAT_FIELDS),
+                              "buffers": list(CSTAT_BUFFERS)},
             "functions": {f.suffix: [f.returns, [ty for ty, _ in f.args]] for f in FUNCTIONS}}

@@ -72,6 +72,7 @@ def header(lo: Lowered, stamp: str, units: dict[str, str], descriptions: dict[st
              f"{V}_SRC_CONTROLLER = 3 }};\n"
              f"enum {{ {V}_CTL_NONE = 0, {V}_CTL_KW2 = 1, {V}_CTL_PI = 2, "
              f"{V}_CTL_PI_DAMPER = 3 }};\n\n")
+    h.append(abi.cstat_enum(v) + "\n")
     h += [f"extern const char *const {v}_{what}_names[{V}_{n}];\n"
           for what, n in (("state", "NX"), ("param", "NP"), ("output", "NY"), ("input", "NW"))]
     h.append("\n" + abi.prototypes(v))

@@ -187,15 +187,19 @@ static void GS_FN(sources_at)(const int64_t *src, const double *tab, int64_t *cu
 
 GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_t every,
                                     double *x, const double *p, const int64_t *src,
-                                    const double *tab, double *out, double *wout)
+                                    const double *tab, double *out, double *wout,
+                                    int64_t n_cs, double *cs)
 {
     double pp[GS_NPP_], rot[GS_NPH_], phA[GS_NPH_], phh[GS_NPH_], phB[GS_NPH_];
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_], ws0[GS_NW], wsh[GS_NW], ws1[GS_NW];
     double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap, cmd = 0.0;
     int64_t cur[GS_NW], n, row = 1;
     int use[GS_NW], k, has_ctl = 0;
+    const double sig = p[GS_P_sigma];
+    double u, du;
     GS_FN(ctl_t) ctl;
     if (every < 1) every = 1;
+    if (!cs) n_cs = 0;
     for (k = 0; k < GS_NW; ++k) {
         const int64_t kind = src[3 * k];
         if (kind < GS_SRC_BUILTIN || kind > GS_SRC_CONTROLLER || src[3 * k + 1] < 0
@@ -217,6 +221,10 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    if (n_cs > 0) {
+        GS_FN(cs_u)(x, pp, e0, &u, &du);
+        GS_FN(cs_begin_all)(cs, n_cs, t0, u, du);
+    }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -238,6 +246,10 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         }
         GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
         if (!GS_FN(finite)(x)) return n;
+        if (n_cs > 0) {
+            GS_FN(cs_u)(x, pp, e1, &u, &du);
+            GS_FN(cs_step_all)(cs, n_cs, sig, t0 + (double)(n + 1) * h, u, du);
+        }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
         if (out && (n + 1) % every == 0) {
@@ -266,11 +278,14 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
 int64_t GS_FN(rk4_in_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,
                                int64_t every, double *x, const double *p, const int64_t *src,
                                const double *tab, double *out, double *wout, int64_t *status,
-                               int64_t n_threads)
+                               int64_t n_threads, int64_t n_cs, double *cs)
 {
     const int64_t ev = every < 1 ? 1 : every;
     const int64_t rows = n_steps / ev + 1, wrows = rows + (n_steps % ev != 0);
-    int64_t m, ok = 0;
+    int64_t m, ok = 0, k, stride = 0;
+    double *a = cs;
+    if (!cs) n_cs = 0;
+    for (k = 0; k < n_cs; ++k, a = GS_FN(cs_next)(a)) stride += GS_FN(cs_next)(a) - a;
 #ifdef _OPENMP
     if (n_threads <= 0) n_threads = (int64_t)omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads((int)n_threads)
@@ -278,7 +293,8 @@ int64_t GS_FN(rk4_in_ensemble)(int64_t n_members, double t0, double h, int64_t n
     for (m = 0; m < n_members; ++m)
         status[m] = GS_FN(rk4_in)(t0, h, n_steps, every, x + m * GS_NX, p + m * GS_NP,
                                   src + m * GS_NSRC, tab, out ? out + m * rows * GS_NX : NULL,
-                                  wout ? wout + m * wrows * GS_NW : NULL);
+                                  wout ? wout + m * wrows * GS_NW : NULL, n_cs,
+                                  n_cs > 0 ? cs + m * stride : NULL);
     (void)n_threads;
     for (m = 0; m < n_members; ++m) if (status[m] == n_steps) ++ok;
     return ok;

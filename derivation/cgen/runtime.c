@@ -122,18 +122,25 @@ static int GS_FN(finite)(const double *x)
 }
 
 int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *x,
-                   const double *p, double *out)
+                   const double *p, double *out, int64_t n_cs, double *cs)
 {
     double pp[GS_NPP_], rot[GS_NPH_], phA[GS_NPH_], phh[GS_NPH_], phB[GS_NPH_];
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_];
     double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap;  /* swapped, not copied */
+    const double sig = p[GS_P_sigma];
+    double u, du;
     int64_t n, row = 1;
     if (every < 1) every = 1;
+    if (!cs) n_cs = 0;
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    if (n_cs > 0) {
+        GS_FN(cs_u)(x, pp, e0, &u, &du);
+        GS_FN(cs_begin_all)(cs, n_cs, t0, u, du);
+    }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -146,6 +153,10 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         GS_FN(stages)(x, pp, e0, eh, e1, h);
         if (!GS_FN(finite)(x)) return n;
+        if (n_cs > 0) {
+            GS_FN(cs_u)(x, pp, e1, &u, &du);
+            GS_FN(cs_step_all)(cs, n_cs, sig, t0 + (double)(n + 1) * h, u, du);
+        }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
         if (out && (n + 1) % every == 0) {
@@ -306,7 +317,7 @@ static double GS_FN(side_exit)(int side, double sig, double hs, double ua, doubl
 /* the rest of one step, from (ta, xa) on side *side to t1, a substep ending on every crossing
    of +-sigma (exact sin/cos in the substeps); returns the number of crossings located */
 static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double *pp, double sig,
-                                 int *side)
+                                 int *side, int64_t n_cs, double *cs)
 {
     double ph[GS_NPH_], e[GS_NE_], xb[GS_NX], xs[GS_NX];
     int64_t nev = 0;
@@ -324,6 +335,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double 
         s = GS_FN(side_exit)(*side, sig, hs, ua, dua, ub, dub, &c, &next);
         if (s < 0.0) {  /* the side is not left: the substep stands */
             memcpy(xa, xb, sizeof xb);
+            if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
             return nev;
         }
         ++nev;
@@ -344,16 +356,31 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, const double 
                 s += ds;
             }
             memcpy(xa, xs, sizeof xs);
+            if (n_cs > 0)
+                GS_FN(cs_sub_all)(cs, n_cs, sig, ta, ta + s_land * hs, ua, dua, us, dus, *side);
             ta = ta + s_land * hs;
+        } else {
+            us = ua;
+            dus = dua;
         }
+        if (n_cs > 0) GS_FN(cs_cross_all)(cs, n_cs, sig, ta, *side, next, dus);
         *side = next;
     }
-    if (ta < t1) GS_FN(substep_on)(ta, t1 - ta, xa, pp, *side);  /* over 16 in one step */
+    if (ta < t1) {  /* over 16 crossings in one step */
+        double ua, dua, ub, dub;
+        GS_FN(phasors)(ta, pp, ph); GS_FN(excite)(ta, ph, pp, e);
+        GS_FN(mesh_u2)(xa, pp, e, &ua, &dua);
+        GS_FN(substep_on)(ta, t1 - ta, xa, pp, *side);
+        GS_FN(phasors)(t1, pp, ph); GS_FN(excite)(t1, ph, pp, e);
+        GS_FN(mesh_u2)(xa, pp, e, &ub, &dub);
+        if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
+    }
     return nev;
 }
 
 int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, double *x,
-                          const double *p, double *out, int64_t *n_events)
+                          const double *p, double *out, int64_t *n_events, int64_t n_cs,
+                          double *cs)
 {
     /* the RK4 loop (phasor recurrences, excitations the RHS needs) on the side the state is
        on, the mesh deflection checked at the end of each step; only a step that leaves the
@@ -368,9 +395,10 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
     int side;
     if (!GS_SWITCHED || !(sig > 0.0)) {
         if (n_events) *n_events = 0;
-        return GS_FN(rk4)(t0, h, n_steps, every, x, p, out);
+        return GS_FN(rk4)(t0, h, n_steps, every, x, p, out, n_cs, cs);
     }
     if (every < 1) every = 1;
+    if (!cs) n_cs = 0;
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
@@ -378,6 +406,7 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
     GS_FN(mesh_u2)(x, pp, e0, &ua, &dua);
     side = GS_FN(side_of)(ua, sig);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    if (n_cs > 0) GS_FN(cs_begin_all)(cs, n_cs, t0, ua, dua);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         double c;
@@ -395,10 +424,14 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
         GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
         leaves = GS_FN(side_exit)(side, sig, h, ua, dua, ub, dub, &c, &next) >= 0.0;
         if (leaves) {
-            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, pp, sig, &side);
+            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, pp, sig, &side, n_cs,
+                                     cs);
             GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
         } else {
             memcpy(x, xb, sizeof xb);
+            if (n_cs > 0)
+                GS_FN(cs_sub_all)(cs, n_cs, sig, t, t0 + (double)(n + 1) * h, ua, dua, ub, dub,
+                                  side);
         }
         ua = ub;
         dua = dub;
@@ -438,12 +471,14 @@ void GS_FN(mesh_u_n)(int64_t n, double t0, double h, const double *x, const doub
 #define B_ GS_BLOCK
 GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double t0, double h,
                                           int64_t n_steps, int64_t every, double *x,
-                                          const double *p, double *out, int64_t *status)
+                                          const double *p, double *out, int64_t *status,
+                                          int64_t n_cs, double *cs, int64_t cs_stride)
 {
     double xb[GS_NX * B_];
     double ppb[GS_NPP_ * B_], phb0[GS_NPH_ * B_];
     double rotb[GS_NPH_ * B_], e0[GS_NE_ * B_];
     double pp[GS_NPP_], ph[GS_NPH_], rot[GS_NPH_];
+    double ppm[B_][GS_NPP_], xm[GS_NX], em[GS_NE_], sigm[B_], u, du;
     int64_t alive[B_], n, row = 1, n_dead = 0;
     const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
     int b, i;
@@ -459,8 +494,22 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         alive[b] = (m0 + b < n_members) ? 1 : 0;
         if (m0 + b < n_members && out)
             memcpy(out + m * rows * GS_NX, x + m * GS_NX, sizeof(double) * GS_NX);
+        memcpy(ppm[b], pp, sizeof pp);
+        sigm[b] = p[m * GS_NP + GS_P_sigma];
     }
     GS_FN(excite_block)(t0, phb0, ppb, e0);
+    /* the contact statistics of each member: its mesh deflection after every step */
+#define GS_CS_MEMBER_(b_, t_)                                                           \
+    do {                                                                                \
+        for (i = 0; i < GS_NX; ++i) xm[i] = xb[i * B_ + (b_)];                          \
+        for (i = 0; i < GS_NE; ++i) em[i] = e0[i * B_ + (b_)];                          \
+        GS_FN(cs_u)(xm, ppm[b_], em, &u, &du);                                          \
+    } while (0)
+    if (n_cs > 0)
+        for (b = 0; b < B_ && m0 + b < n_members; ++b) {
+            GS_CS_MEMBER_(b, t0);
+            GS_FN(cs_begin_all)(cs + (m0 + b) * cs_stride, n_cs, t0, u, du);
+        }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -490,6 +539,13 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                     }
                 }
             }
+            if (n_cs > 0)
+                for (b = 0; b < B_; ++b) {
+                    if (!alive[b]) continue;
+                    GS_CS_MEMBER_(b, t + h);
+                    GS_FN(cs_step_all)(cs + (m0 + b) * cs_stride, n_cs, sigm[b],
+                                       t0 + (double)(n + 1) * h, u, du);
+                }
             if (out && (n + 1) % every == 0)
                 for (b = 0; b < B_; ++b) {
                     const int64_t m = m0 + b;
@@ -507,19 +563,25 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         for (i = 0; i < GS_NX; ++i) x[m * GS_NX + i] = xb[i * B_ + b];
     }
 }
+#undef GS_CS_MEMBER_
 #undef B_
 
 int64_t GS_FN(rk4_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,
                             int64_t every, double *x, const double *p, double *out,
-                            int64_t *status, int64_t n_threads)
+                            int64_t *status, int64_t n_threads, int64_t n_cs, double *cs)
 {
-    int64_t blk, n_blocks = (n_members + GS_BLOCK - 1) / GS_BLOCK, ok = 0, m;
+    int64_t blk, n_blocks = (n_members + GS_BLOCK - 1) / GS_BLOCK, ok = 0, m, k;
+    int64_t stride = 0;  /* a member's accumulators: n_cs blocks, the same for every member */
+    double *a = cs;
+    if (!cs) n_cs = 0;
+    for (k = 0; k < n_cs; ++k, a = GS_FN(cs_next)(a)) stride += GS_FN(cs_next)(a) - a;
 #ifdef _OPENMP
     if (n_threads <= 0) n_threads = (int64_t)omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads((int)n_threads)
 #endif
     for (blk = 0; blk < n_blocks; ++blk)
-        GS_FN(block_run)(blk * GS_BLOCK, n_members, t0, h, n_steps, every, x, p, out, status);
+        GS_FN(block_run)(blk * GS_BLOCK, n_members, t0, h, n_steps, every, x, p, out, status,
+                         n_cs, cs, stride);
     (void)n_threads;
     for (m = 0; m < n_members; ++m) if (status[m] == n_steps) ++ok;
     return ok;

@@ -20,7 +20,9 @@ arrays written to are caller-owned and C-contiguous):
 ``out(t, x, p)``                  the model outputs at one point, shape (ny,)
 ``outputs(t, x, p)``              the outputs along a trajectory, shape (n, ny)
 ``mesh_u(t0, h, x, p)``           the mesh deflection at the n states of a uniform grid
-``rk4(t0, h, n, every, x, p, out)``            fixed-step RK4; returns the steps completed
+``rk4(t0, h, n, every, x, p, out, cs)``        fixed-step RK4; returns the steps completed;
+                                               ``cs``: contact-statistics accumulators
+                                               (:mod:`gearsym.backend.cstats`), or None
 ``rk4_events(t0, h, n, every, x, p, out)``     RK4 split at the contact events; returns
                                                ``(steps completed, events located)``
 ``rk4_ensemble(t0, h, n, every, X, P, out, status, n_threads)``  many members at once
@@ -141,20 +143,23 @@ class Backend(ABC):
 
     @abstractmethod
     def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
-            p: np.ndarray, out: np.ndarray | None) -> int:
+            p: np.ndarray, out: np.ndarray | None, cs: np.ndarray | None = None) -> int:
         """``n_steps`` RK4 steps from ``x`` (updated in place); ``out`` (or None) receives x0
-        and every ``every``-th state (``1 + n_steps // every`` rows). Returns the steps
-        completed: fewer than ``n_steps`` when the state became non-finite (``x`` then holds
-        that state)."""
+        and every ``every``-th state (``1 + n_steps // every`` rows); ``cs`` (or None) the
+        contact statistics, shape ``(n_cs, block)`` (:mod:`gearsym.backend.cstats`). Returns
+        the steps completed: fewer than ``n_steps`` when the state became non-finite (``x``
+        then holds that state)."""
 
     @abstractmethod
     def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
-                   p: np.ndarray, out: np.ndarray | None) -> tuple[int, int]: ...
+                   p: np.ndarray, out: np.ndarray | None,
+                   cs: np.ndarray | None = None) -> tuple[int, int]: ...
 
     @abstractmethod
     def rk4_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                      P: np.ndarray, out: np.ndarray, status: np.ndarray,
-                     n_threads: int) -> None: ...
+                     n_threads: int, cs: np.ndarray | None = None) -> None:
+        """Many members; ``cs`` (or None) shape ``(members, n_cs, block)``."""
 
     @abstractmethod
     def monodromy(self, t0: float, period: float, n_steps: int, x: np.ndarray,

@@ -21,7 +21,7 @@ from . import Backend, Sources
 __all__ = ["ABI_VERSION", "CBackend", "ptr"]
 
 #: the version of the generated C ABI this runtime speaks (``<V>_ABI_VERSION`` in the headers)
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _I64P = ctypes.POINTER(ctypes.c_int64)
@@ -38,6 +38,16 @@ def ptr(a: np.ndarray | None) -> Any:
     if a.dtype == np.int64:
         return a.ctypes.data_as(_I64P)
     return a.ctypes.data_as(_DP)
+
+
+def _cs(cs: np.ndarray | None) -> tuple[int, Any]:
+    """``(n_cs, pointer)`` of contact-statistics blocks (last axis: one block; the one before:
+    the run's accumulators), or ``(0, NULL)``."""
+    if cs is None:
+        return 0, None
+    if not (cs.flags.c_contiguous and cs.dtype == np.float64 and cs.ndim >= 2):
+        raise ModelError("contact-statistics blocks must be a C-contiguous float64 array")
+    return int(cs.shape[-2]), ptr(cs)
 
 
 def _abi_table() -> tuple[int, dict[str, tuple[Any, list[Any]]]]:
@@ -175,41 +185,44 @@ class CBackend(Backend):
 
     def rk4_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
                p: np.ndarray, sources: Sources, out: np.ndarray | None,
-               wout: np.ndarray | None) -> int:
+               wout: np.ndarray | None, cs: np.ndarray | None = None) -> int:
         done = int(self.cfunc("rk4_in")(t0, h, n_steps, every, ptr(x), ptr(p),
                                         ptr(sources.src), ptr(sources.tab), ptr(out),
-                                        ptr(wout)))
+                                        ptr(wout), *_cs(cs)))
         if done < 0:
             raise ModelError(f"{self.prefix}_rk4_in refused its source description")
         return done
 
     def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                         P: np.ndarray, sources: list[Sources], out: np.ndarray | None,
-                        wout: np.ndarray | None, status: np.ndarray, n_threads: int) -> None:
+                        wout: np.ndarray | None, status: np.ndarray, n_threads: int,
+                        cs: np.ndarray | None = None) -> None:
         src, tab = _stack_sources(sources)
         self.cfunc("rk4_in_ensemble")(len(X), t0, h, n_steps, every, ptr(X), ptr(P), ptr(src),
                                       ptr(tab), ptr(out), ptr(wout), ptr(status),
-                                      int(n_threads))
+                                      int(n_threads), *_cs(cs))
         if np.any(status < 0):
             raise ModelError(f"{self.prefix}_rk4_in_ensemble refused a source description")
 
     # ------------------------------------------------------------------ integration
     def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
-            p: np.ndarray, out: np.ndarray | None) -> int:
-        return int(self.cfunc("rk4")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out)))
+            p: np.ndarray, out: np.ndarray | None, cs: np.ndarray | None = None) -> int:
+        return int(self.cfunc("rk4")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out),
+                                     *_cs(cs)))
 
     def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
-                   p: np.ndarray, out: np.ndarray | None) -> tuple[int, int]:
+                   p: np.ndarray, out: np.ndarray | None,
+                   cs: np.ndarray | None = None) -> tuple[int, int]:
         nev = ctypes.c_int64(0)
         done = self.cfunc("rk4_events")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out),
-                                        ctypes.byref(nev))
+                                        ctypes.byref(nev), *_cs(cs))
         return int(done), int(nev.value)
 
     def rk4_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                      P: np.ndarray, out: np.ndarray, status: np.ndarray,
-                     n_threads: int) -> None:
+                     n_threads: int, cs: np.ndarray | None = None) -> None:
         self.cfunc("rk4_ensemble")(len(X), t0, h, n_steps, every, ptr(X), ptr(P), ptr(out),
-                                   ptr(status), int(n_threads))
+                                   ptr(status), int(n_threads), *_cs(cs))
 
     def monodromy(self, t0: float, period: float, n_steps: int, x: np.ndarray,
                   p: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:

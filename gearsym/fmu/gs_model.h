@@ -80,7 +80,7 @@ static int gs_rk4_n(gs_data *d, double t, double h, long long n)
         src[3 * k] = GS_SRC_CONST;
         src[3 * k + 1] = k;
     }
-    return GS_RK4_IN(t, h, (int64_t)n, (int64_t)n, d->x, d->p, src, d->w, NULL, NULL)
+    return GS_RK4_IN(t, h, (int64_t)n, (int64_t)n, d->x, d->p, src, d->w, NULL, NULL, 0, NULL)
            == (int64_t)n;
 }
 

@@ -1,0 +1,262 @@
+/* Template: the contact-statistics accumulator of every RK4 loop (gearsym derive appends it to
+ * <v>.c before runtime.c, whose loops call it). GS_FN(name) is <v>_name, GS_NAME <V>_NAME; the
+ * GS_CS_* layout enum is in the header (derivation/cgen/abi.py: CSTAT_FIELDS). Uses
+ * GS_FN(u_core) from the generated part. This comment is not copied.
+ */
+/* ------------------------------------------------------- contact statistics in the loop */
+/* An accumulator is a caller-owned block of doubles: the GS_CS_HEAD header (GS_CS_* fields:
+   inputs t_start, graze_tol, cap; results; the running state, so that a run split into
+   several calls accumulates as one) and then seven buffers of cap values each (impact times,
+   sides, du/dt; separation times, sides; graze times, depths). The loops feed it the mesh
+   deflection u and its rate du/dt at the end of every step (every substep of the event RK4),
+   in constant memory: nothing per step is stored. Counts are always exact; a buffer keeps
+   the first cap entries of its kind.
+
+   Rules (gearsym.contact says them for the user):
+   - sides: +1 drive contact u > sigma, 0 gap |u| <= sigma, -1 back contact u < -sigma;
+   - fixed-step loops (GS_FN(cs_step)): u linear between consecutive steps, as
+     gearsym.contact.contact_diagnostics on u at every step: the time on each side from the
+     crossing of the chord, the crossings where the chord crosses +-sigma, the impact rate
+     the chord's slope (the same operations, so equal to rounding);
+   - the event RK4 (GS_FN(cs_sub), GS_FN(cs_cross)): each substep's time goes to the side it
+     was integrated on, the crossings are the located ones with du/dt there;
+   - a segment (step or substep) counts when it starts at or after t_start;
+   - grazes: on a segment with no crossing, the cubic Hermite of u through u, du/dt at its
+     ends; where its distance g to a boundary of the side (positive inside) has an interior
+     minimum with |g| < graze_tol sigma, a graze at that instant, depth -g/sigma (negative:
+     the boundary was not reached; positive: a crossing pair inside the segment); deeper
+     hidden crossing pairs are counted (GS_CS_HIDDEN), not graded. And an excursion (from a
+     crossing to the next) that returns across the level it left by, having gone less than
+     graze_tol sigma beyond it (the largest |u - level| over its segments' ends and the
+     interior extrema of their cubics), is a shallow contact: a graze at its deepest
+     instant, depth +that distance / sigma. */
+#define GS_CS_BUF(a, k) ((a) + GS_CS_HEAD + (int64_t)(k) * (int64_t)(a)[GS_CS_CAP])
+
+/* the next accumulator block after a */
+static double *GS_FN(cs_next)(double *a)
+{
+    return a + GS_CS_HEAD + 7 * (int64_t)a[GS_CS_CAP];
+}
+
+/* a[f] += v, compensated (Neumaier; the compensation in a[f + 1]) */
+static void GS_FN(cs_add)(double *a, int f, double v)
+{
+    const double s = a[f], t = s + v;
+    a[f + 1] += fabs(s) >= fabs(v) ? (s - t) + v : (v - t) + s;
+    a[f] = t;
+}
+
+/* fraction of the chord u0 -> u1 on which u > level (contact._fraction_above) */
+static double GS_FN(cs_above)(double u0, double u1, double level)
+{
+    const double d = u1 - u0;
+    double s;
+    if (d == 0.0) return u0 > level ? 1.0 : 0.0;
+    s = (level - u0) / d;
+    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    return d > 0.0 ? 1.0 - s : s;
+}
+
+static void GS_FN(cs_graze)(double *a, double t, double depth)
+{
+    const int64_t k = (int64_t)a[GS_CS_GRAZES];
+    if (k < (int64_t)a[GS_CS_CAP]) { GS_CS_BUF(a, 5)[k] = t; GS_CS_BUF(a, 6)[k] = depth; }
+    a[GS_CS_GRAZES] += 1.0;
+}
+
+/* a crossing of the level between sides `from` and `to` (adjacent) at t, du/dt there */
+static void GS_FN(cs_cross)(double *a, double sig, double t, int from, int to, double du)
+{
+    const double c = (from == 1 || to == 1) ? sig : -sig;
+    if (from != 0) {  /* a separation */
+        const int64_t k = (int64_t)(a[GS_CS_SEP_DRIVE] + a[GS_CS_SEP_BACK]);
+        if (k < (int64_t)a[GS_CS_CAP]) { GS_CS_BUF(a, 3)[k] = t; GS_CS_BUF(a, 4)[k] = from; }
+        a[from > 0 ? GS_CS_SEP_DRIVE : GS_CS_SEP_BACK] += 1.0;
+        a[GS_CS_LAST_CONTACT] = t;
+    } else {          /* an impact */
+        const int64_t k = (int64_t)(a[GS_CS_IMP_DRIVE] + a[GS_CS_IMP_BACK]);
+        if (k < (int64_t)a[GS_CS_CAP]) {
+            GS_CS_BUF(a, 0)[k] = t; GS_CS_BUF(a, 1)[k] = to; GS_CS_BUF(a, 2)[k] = du;
+        }
+        a[to > 0 ? GS_CS_IMP_DRIVE : GS_CS_IMP_BACK] += 1.0;
+        if (isnan(a[GS_CS_FIRST_CONTACT])) a[GS_CS_FIRST_CONTACT] = t;
+    }
+    /* the excursion this crossing ends: back across its own level, and shallow? */
+    if (a[GS_CS_EX_ACTIVE] != 0.0 && (double)to == a[GS_CS_EX_ORIGIN] && c == a[GS_CS_EX_LEVEL]
+        && a[GS_CS_EX_DEPTH] < a[GS_CS_GRAZE_TOL] * sig)
+        GS_FN(cs_graze)(a, a[GS_CS_EX_T], a[GS_CS_EX_DEPTH] / sig);
+    a[GS_CS_EX_ACTIVE] = 1.0;
+    a[GS_CS_EX_ORIGIN] = from;
+    a[GS_CS_EX_LEVEL] = c;
+    a[GS_CS_EX_DEPTH] = 0.0;
+    a[GS_CS_EX_T] = t;
+}
+
+/* the excursion's distance beyond its level at u (at time t) */
+static void GS_FN(cs_depth)(double *a, int side, double t, double u)
+{
+    const double c = a[GS_CS_EX_LEVEL];
+    /* the side lies above the level (drive contact above sigma, the gap above -sigma) */
+    const double d = (side == 1 || (side == 0 && c < 0.0)) ? u - c : c - u;
+    if (d > a[GS_CS_EX_DEPTH]) { a[GS_CS_EX_DEPTH] = d; a[GS_CS_EX_T] = t; }
+}
+
+/* a segment [ta, ta + h] on one side with no crossing: the excursion's depth and the grazes,
+   on the cubic Hermite p(s) = ua + A s + B2 s^2 + B3 s^3 of u, s in [0, 1] */
+static void GS_FN(cs_region)(double *a, double sig, double ta, double h, double ua, double dua,
+                             double ub, double dub, int side)
+{
+    const double tol = a[GS_CS_GRAZE_TOL] * sig, A = h * dua, D = h * dub, du = ub - ua;
+    const double B2 = 3.0 * du - 2.0 * A - D, B3 = A + D - 2.0 * du;
+    /* |p - chord| <= 4/27 (|A - du| + |D - du|): no graze when the chord stays that far in */
+    const double bow = (4.0 / 27.0) * (fabs(A - du) + fabs(D - du));
+    const int deep = !(a[GS_CS_EX_ACTIVE] != 0.0 && a[GS_CS_EX_DEPTH] < tol);
+    double sc[2], pc[2], qa = 3.0 * B3, qb = 2.0 * B2;
+    int nc = 0, k, b;
+    if (!deep) GS_FN(cs_depth)(a, side, ta + h, ub);
+    if (deep) {
+        int near = 0;
+        for (b = 0; b < 2; ++b) {
+            const double c = b == 0 ? sig : -sig, sg = (side == 1 || (side == 0 && b == 1))
+                                                           ? 1.0 : -1.0;
+            if (side != 0 && (b == 0) != (side > 0)) continue;
+            if (fmin(sg * (ua - c), sg * (ub - c)) - bow < tol) near = 1;
+        }
+        if (!near) return;
+    }
+    /* the interior critical points of p: p'(s) = A + qb s + qa s^2 = 0 */
+    if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(A))) {
+        if (qb != 0.0) { sc[0] = -A / qb; nc = 1; }
+    } else {
+        const double disc = qb * qb - 4.0 * qa * A;
+        if (disc >= 0.0) {
+            const double q = -0.5 * (qb + copysign(sqrt(disc), qb));
+            sc[nc++] = q / qa;
+            if (q != 0.0) sc[nc++] = A / q;
+        }
+    }
+    for (k = 0; k < nc; ++k) {
+        const double s = sc[k];
+        if (!(s > 0.0 && s < 1.0)) continue;
+        pc[k] = ua + s * (A + s * (B2 + s * B3));
+        if (!deep) GS_FN(cs_depth)(a, side, ta + s * h, pc[k]);
+        for (b = 0; b < 2; ++b) {
+            const double c = b == 0 ? sig : -sig, sg = (side == 1 || (side == 0 && b == 1))
+                                                           ? 1.0 : -1.0;
+            const double g = sg * (pc[k] - c), curv = sg * (2.0 * B2 + 6.0 * B3 * s);
+            if (side != 0 && (b == 0) != (side > 0)) continue;
+            if (!(curv > 0.0) || !(g < tol)) continue;  /* not a minimum of g near 0 */
+            if (g > -tol) GS_FN(cs_graze)(a, ta + s * h, -g / sig);
+            else a[GS_CS_HIDDEN] += 1.0;
+        }
+    }
+}
+
+/* the first point of a run (ignored when the accumulator has one: a run in several calls) */
+static void GS_FN(cs_begin)(double *a, double t, double u, double du)
+{
+    if (a[GS_CS_STARTED] != 0.0) return;
+    a[GS_CS_STARTED] = 1.0;
+    a[GS_CS_PREV_T] = t; a[GS_CS_PREV_U] = u; a[GS_CS_PREV_DU] = du;
+    a[GS_CS_FIRST_CONTACT] = NAN;
+    a[GS_CS_LAST_CONTACT] = NAN;
+}
+
+/* the first segment counted: where the analysed span starts */
+static void GS_FN(cs_open)(double *a, double ta, int side)
+{
+    a[GS_CS_T_FIRST] = ta;
+    if (side != 0) a[GS_CS_FIRST_CONTACT] = ta;
+    if (side == 1) a[GS_CS_HAS_DRIVE] = 1.0;
+    if (side == -1) a[GS_CS_HAS_BACK] = 1.0;
+}
+
+/* the segment of a fixed-step loop from the previous point to (tb, ub, dub), u linear */
+static void GS_FN(cs_step)(double *a, double sig, double tb, double ub, double dub)
+{
+    const double ta = a[GS_CS_PREV_T], ua = a[GS_CS_PREV_U], dua = a[GS_CS_PREV_DU];
+    const double h = tb - ta;
+    int s0, s1;
+    a[GS_CS_PREV_T] = tb; a[GS_CS_PREV_U] = ub; a[GS_CS_PREV_DU] = dub;
+    if (!(ta >= a[GS_CS_T_START])) return;
+    s0 = ua > sig ? 1 : (ua < -sig ? -1 : 0);
+    s1 = ub > sig ? 1 : (ub < -sig ? -1 : 0);
+    if (a[GS_CS_SEGMENTS] == 0.0) GS_FN(cs_open)(a, ta, s0);
+    a[GS_CS_SEGMENTS] += 1.0;
+    a[GS_CS_T_LAST] = tb;
+    GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, h * GS_FN(cs_above)(ua, ub, sig));
+    GS_FN(cs_add)(a, GS_CS_TIME_BACK, h * GS_FN(cs_above)(-ua, -ub, sig));
+    if (s0 == s1) {
+        GS_FN(cs_region)(a, sig, ta, h, ua, dua, ub, dub, s0);
+    } else {
+        const double v = (ub - ua) / h;
+        /* leave s0, then enter s1 (through the gap when the chord jumps across it) */
+        if (s0 != 0) {
+            const double c = s0 > 0 ? sig : -sig;
+            GS_FN(cs_cross)(a, sig, ta + ((c - ua) / (ub - ua)) * (tb - ta), s0, 0, v);
+        }
+        if (s1 != 0) {
+            const double c = s1 > 0 ? sig : -sig;
+            GS_FN(cs_cross)(a, sig, ta + ((c - ua) / (ub - ua)) * (tb - ta), 0, s1, v);
+        }
+        GS_FN(cs_depth)(a, s1, tb, ub);
+    }
+    if (s1 == 1) a[GS_CS_HAS_DRIVE] = 1.0;
+    if (s1 == -1) a[GS_CS_HAS_BACK] = 1.0;
+    if (s1 != 0) a[GS_CS_LAST_CONTACT] = tb;
+}
+
+/* a substep of the event RK4 on `side` from (ta, ua, dua) to (tb, ub, dub) */
+static void GS_FN(cs_sub)(double *a, double sig, double ta, double tb, double ua, double dua,
+                          double ub, double dub, int side)
+{
+    a[GS_CS_PREV_T] = tb; a[GS_CS_PREV_U] = ub; a[GS_CS_PREV_DU] = dub;
+    if (!(ta >= a[GS_CS_T_START])) return;
+    if (a[GS_CS_SEGMENTS] == 0.0) GS_FN(cs_open)(a, ta, side);
+    a[GS_CS_SEGMENTS] += 1.0;
+    a[GS_CS_T_LAST] = tb;
+    if (side == 1) GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, tb - ta);
+    if (side == -1) GS_FN(cs_add)(a, GS_CS_TIME_BACK, tb - ta);
+    if (side != 0) a[GS_CS_LAST_CONTACT] = tb;
+    GS_FN(cs_region)(a, sig, ta, tb - ta, ua, dua, ub, dub, side);
+}
+
+/* every accumulator of a run: n_cs consecutive blocks from cs (none when cs is NULL) */
+static void GS_FN(cs_begin_all)(double *cs, int64_t n_cs, double t, double u, double du)
+{
+    int64_t k;
+    for (k = 0; k < n_cs; ++k, cs = GS_FN(cs_next)(cs)) GS_FN(cs_begin)(cs, t, u, du);
+}
+
+static void GS_FN(cs_step_all)(double *cs, int64_t n_cs, double sig, double t, double u,
+                               double du)
+{
+    int64_t k;
+    for (k = 0; k < n_cs; ++k, cs = GS_FN(cs_next)(cs)) GS_FN(cs_step)(cs, sig, t, u, du);
+}
+
+static void GS_FN(cs_sub_all)(double *cs, int64_t n_cs, double sig, double ta, double tb,
+                              double ua, double dua, double ub, double dub, int side)
+{
+    int64_t k;
+    for (k = 0; k < n_cs; ++k, cs = GS_FN(cs_next)(cs))
+        GS_FN(cs_sub)(cs, sig, ta, tb, ua, dua, ub, dub, side);
+}
+
+static void GS_FN(cs_cross_all)(double *cs, int64_t n_cs, double sig, double t, int from,
+                                int to, double du)
+{
+    int64_t k;
+    for (k = 0; k < n_cs; ++k, cs = GS_FN(cs_next)(cs))
+        if (cs[GS_CS_SEGMENTS] > 0.0) GS_FN(cs_cross)(cs, sig, t, from, to, du);
+}
+
+/* the mesh deflection and its rate at a state (the excitations e of its time) */
+static void GS_FN(cs_u)(const double *x, const double *pp, const double *e, double *u,
+                        double *du)
+{
+    double w[2];
+    GS_FN(u_core)(x, pp, e, w);
+    *u = w[0];
+    *du = w[1];
+}
