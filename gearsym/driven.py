@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from .contact import GRAZE_TOL, in_loop
 from .errors import InputError, SimulationError
 from .inputs.sources import InputPlan
 from .inputs.table import PiecewisePolynomial
@@ -41,7 +42,8 @@ def _steps_stored(n_steps: int, every: int) -> np.ndarray:
 
 
 def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0: float,
-                 dt: float, n_steps: int) -> tuple[int, np.ndarray, np.ndarray]:
+                 dt: float, n_steps: int,
+                 cs: np.ndarray | None = None) -> tuple[int, np.ndarray, np.ndarray]:
     """Every state and input of a run with a Python controller (one C call per interval)."""
     per = int(round(plan.control_interval / dt))
     out = np.empty((n_steps + 1, model.nx))
@@ -57,7 +59,7 @@ def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0
         m = min(per, n_steps - done)
         buf = np.empty((m + 1, model.nx))
         wb = np.empty((m + 1, model.nw))
-        k = model.backend.rk4_in(t, dt, m, 1, x, p, plan.flat(held=cmd), buf, wb)
+        k = model.backend.rk4_in(t, dt, m, 1, x, p, plan.flat(held=cmd), buf, wb, cs)
         out[done + 1: done + 1 + k] = buf[1: k + 1]
         wout[done: done + k + (k == m)] = wb[: k + (k == m)]
         if k < m:
@@ -85,22 +87,35 @@ def divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step:
 
 
 def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
-                  dt: float, n_steps: int, every: int, plan: InputPlan) -> Run:
+                  dt: float, n_steps: int, every: int, plan: InputPlan,
+                  spans: tuple[tuple[float, ...], float] = ((0.0,), GRAZE_TOL)) -> Run:
     """RK4 of ``n_steps`` steps from ``x`` with the sources of ``plan``; samples every
-    ``every``-th step and the last one (as :func:`gearsym.simulate`)."""
+    ``every``-th step and the last one (as :func:`gearsym.simulate`); the contact statistics
+    of the spans ``spans`` (discards, grazing tolerance) accumulated in the loop."""
     idx = _steps_stored(n_steps, every)
     stats: dict[str, Any] = {"n_steps": n_steps, "inputs": plan.provenance()}
     xw = x.copy()
+    res: dict[str, Any] = {}
+
+    def loop(cs: np.ndarray) -> int:
+        xw[:] = x
+        if plan.python_controller:  # run once: room for every entry (a Python controller has
+            res["out"] = _python_loop(model, plan, p, xw, t0, dt, n_steps, cs[0])
+            return res["out"][0]
+        res["out"] = (0, np.empty((rows, model.nx)), np.empty((rows, model.nw)))
+        return model.backend.rk4_in(t0, dt, n_steps, every, xw, p, plan.flat(), res["out"][1],
+                                    res["out"][2], cs[0])
+
+    rows = n_steps // every + 1 + (n_steps % every > 0)
+    # its own state, so the run is not repeated; it stores every step anyway)
+    done, cstats = in_loop(loop, t0, spans[0], spans[1], [float(params["sigma"])], dt,
+                           "steps", cap=4 * n_steps + 4 if plan.python_controller else None)
+    _, out, wout = res["out"]
     if plan.python_controller:
-        done, out, wout = _python_loop(model, plan, p, xw, t0, dt, n_steps)
         xw = out[-1].copy()
         k = 1
     else:
-        k = 1 if (n_steps + 1) * model.nx * 8 <= 256 * 2**20 else every
-        rows = n_steps // k + 1 + (n_steps % k > 0)
-        out = np.empty((rows, model.nx))
-        wout = np.empty((rows, model.nw))
-        done = model.backend.rk4_in(t0, dt, n_steps, k, xw, p, plan.flat(), out, wout)
+        k = every
         if k > 1 and done >= n_steps and n_steps % k:
             out[-1] = xw  # the final state, after the last whole stride (its inputs: wout)
     finished = done >= n_steps
@@ -113,8 +128,8 @@ def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0
     t = t0 + dt * steps
     if not finished:
         raise divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, "rk4", dt)
-    u_steps = model.backend.mesh_u(t0, dt, out, p) if k == 1 else None
-    return Run(t, x_out, model, params, "rk4", dt, stats=stats, u_steps=u_steps, w=w_out)
+    return Run(t, x_out, model, params, "rk4", dt, stats=stats, contact_stats=cstats[0],
+               w=w_out)
 
 
 def replay_arguments(run: Run) -> dict[str, Any]:

@@ -58,7 +58,8 @@ class Run:
     def __init__(self, t: np.ndarray, x: np.ndarray, model: Model | ModelRef, params: Params,
                  method: str = "rk4", dt: float = float("nan"), success: bool = True,
                  message: str = "", stats: dict[str, Any] | None = None,
-                 u_steps: np.ndarray | None = None, w: np.ndarray | None = None) -> None:
+                 contact_stats: dict[float, Any] | None = None,
+                 w: np.ndarray | None = None) -> None:
         self.t = t
         self.x = x
         self.w = w
@@ -76,9 +77,9 @@ class Run:
         self.success = success
         self.message = message
         self.stats: dict[str, Any] = dict(stats or {})
-        #: the mesh deflection u at every step of a fixed-step run, for contact diagnostics
-        #: that do not miss what happens between the stored samples (8 bytes per step)
-        self._u_steps = u_steps
+        #: the contact statistics the integration accumulated (every step, constant memory),
+        #: by the ``discard`` of their span (:class:`gearsym.contact.ContactStats`)
+        self.contact_stats: dict[float, Any] = dict(contact_stats or {})
         self._signals: dict[str, np.ndarray] | None = None
 
     def __repr__(self) -> str:
@@ -143,25 +144,23 @@ class Run:
         """The rates q̇ (the second half of the state)."""
         return self.x[:, self.x.shape[1] // 2:]
 
-    def u_steps(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """``(t, u)`` at every integration step of a fixed-step run, or None (adaptive
-        methods, runs too long to keep every step, CSV files)."""
-        if self._u_steps is None:
-            return None
-        return self.t[0] + self.dt * np.arange(len(self._u_steps)), self._u_steps
-
     def contact(self, discard: float = 0.0) -> Any:
-        """Contact diagnostics (:func:`gearsym.contact.contact_diagnostics`) of the run.
+        """Contact statistics of the run (:class:`gearsym.contact.ContactStats`).
 
-        For fixed-step runs every integration step is analysed, not only the stored samples,
-        so that no contact loss or impact between samples is missed (``resolution`` of the
-        result says what was analysed).
+        A fixed-step run accumulated them inside the integration loop over every step (and
+        every substep of the event RK4) for the spans ``simulate(contact_discard=...)`` asked
+        for (default: the whole run), so no contact loss or impact between stored samples is
+        missed. Any other ``discard`` (and an adaptive run) is analysed from the stored samples
+        (:func:`gearsym.contact.contact_diagnostics`; ``source`` and ``resolution`` of the
+        result say which).
         """
         from .contact import contact_diagnostics
 
-        steps = self.u_steps()
-        t, u = steps if steps is not None else (self.t, self.signal("u"))
-        return contact_diagnostics(t, u, self.params["sigma"], discard=discard)
+        got = self.contact_stats.get(float(discard))
+        if got is not None:
+            return got
+        return contact_diagnostics(self.t, self.signal("u"), self.params["sigma"],
+                                   discard=discard)
 
     def spectrum(self, name: str, discard: float = 0.0, **kw: Any) -> Any:
         """Amplitude spectrum of a signal (uniform sampling required; a shorter last interval,
@@ -200,6 +199,8 @@ class Run:
         """What a saved run stores besides its samples (:meth:`to_dict` and the file format)."""
         meta = self.to_dict(samples=False)
         meta["format"] = _FORMAT
+        if self.contact_stats:
+            meta["contact_stats"] = [[d, c.to_dict()] for d, c in self.contact_stats.items()]
         return meta
 
     def save(self, path: str | Path, outputs: Sequence[str] = ()) -> Path:
@@ -213,8 +214,7 @@ class Run:
         if path.suffix not in (".npz", ".csv", ".parquet"):
             raise InputError(f"cannot save to {path.name!r}: use a .npz, .csv or .parquet "
                              "file name")
-        steps = self.u_steps()
-        nbytes = self.x.nbytes + self.t.nbytes + (0 if steps is None else steps[1].nbytes)
+        nbytes = self.x.nbytes + self.t.nbytes
         nbytes += self.t.nbytes * len(outputs)
         limits.check_disk(path, nbytes * (3 if path.suffix == ".csv" else 1), f"saving {path}")
         if path.suffix == ".csv":
@@ -226,7 +226,7 @@ class Run:
                              "(give outputs for .csv or .parquet)")
         meta = self.file_meta()
         with atomic_write(path) as tmp:
-            extra = {} if steps is None else {"u_steps": steps[1]}
+            extra = {}
             if self.w is not None:
                 extra["w"] = self.w
             np.savez_compressed(tmp, t=self.t, x=self.x, meta=json.dumps(meta), **extra)
@@ -303,14 +303,12 @@ def load_run(path: str | Path) -> Run:
                                      f"{', '.join(z.files) or 'nothing'})")
                 meta = json.loads(str(z["meta"]))
                 t, x = z["t"], z["x"]
-                u_steps = z["u_steps"] if "u_steps" in z.files else None
                 w = z["w"] if "w" in z.files else None
         elif path.suffix in (".csv", ".parquet"):
             from . import export
 
             read = export.read_csv if path.suffix == ".csv" else export.read_parquet
             meta, t, x, w = read(path)
-            u_steps = None
         else:
             raise InputError(f"cannot read {path.name!r}: use a .npz, .csv or .parquet file")
         ref, values = _model_from_meta(meta)
@@ -326,9 +324,16 @@ def load_run(path: str | Path) -> Run:
         raise InputError(f"cannot read run {path}: inconsistent shapes t {t.shape}, x {x.shape}")
     run = Run(t, x, ref, params, meta.get("method", "rk4"), meta.get("dt", float("nan")),
               meta.get("success", True), meta.get("message", ""), meta.get("stats", {}),
-              u_steps=u_steps, w=w)
+              contact_stats=_contact_from_meta(meta), w=w)
     run.state_names = tuple(meta["state_names"])
     return run
+
+
+def _contact_from_meta(meta: dict[str, Any]) -> dict[float, Any]:
+    """The accumulated contact statistics of a saved run (none in files of earlier versions)."""
+    from .contact import ContactStats
+
+    return {float(d): ContactStats.from_dict(c) for d, c in meta.get("contact_stats", ())}
 
 
 def _one_line(err: BaseException) -> str:
@@ -355,8 +360,11 @@ class EnsembleRun:
 
     def __init__(self, t: np.ndarray, x: np.ndarray, p: np.ndarray, status: np.ndarray,
                  model: Model, dt: float, stats: dict[str, Any] | None = None,
-                 params: Sequence[Params] | None = None, w: np.ndarray | None = None) -> None:
+                 params: Sequence[Params] | None = None, w: np.ndarray | None = None,
+                 contact_stats: Sequence[dict[float, Any]] | None = None) -> None:
         self.t, self.x, self.p, self.status = t, x, p, status
+        #: per member, the contact statistics its loop accumulated (see :meth:`Run.contact`)
+        self.contact_stats = list(contact_stats) if contact_stats is not None else None
         self.w = w
         self.model = model
         self.dt = float(dt)
@@ -385,7 +393,9 @@ class EnsembleRun:
         if "inputs" in self.stats:
             stats["inputs"] = self.stats["inputs"][i]
         return Run(self.t, self.x[i], self.model, self.params(i), "rk4", self.dt, ok,
-                   stats=stats, w=None if self.w is None else self.w[i])
+                   stats=stats, w=None if self.w is None else self.w[i],
+                   contact_stats=None if self.contact_stats is None
+                   else self.contact_stats[i])
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (arrays as lists): status, sample times and final states."""

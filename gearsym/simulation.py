@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from . import limits
+from .contact import GRAZE_TOL, check_discards, check_graze_tol, in_loop
 from .driven import divergence as _divergence
 from .driven import fixed_step_in
 from .errors import InputError, SimulationError
@@ -41,10 +42,6 @@ __all__ = ["METHODS", "replay", "simulate", "simulate_ensemble", "solve_referenc
 
 METHODS = ("rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes")
 
-#: a fixed-step run keeps the mesh deflection of every step (for its contact diagnostics)
-#: from a transient buffer of the full states up to this many bytes; longer runs analyse
-#: their samples
-_STEPS_BYTES = 256 * 2**20
 
 
 def _x0(model: Model, x0: Any) -> np.ndarray:
@@ -96,8 +93,6 @@ def _check_size(model: Model, n_steps: int, every: int, members: int = 1,
     n_samples = (n_steps // every + 2) * members
     per_sample = 8 * (model.nx + 1 + len(model.output_names))
     nbytes = n_samples * per_sample * (3 if adaptive else 1)
-    if not adaptive and members == 1:
-        nbytes += min(_STEPS_BYTES, 8 * (model.nx + 1) * (n_steps + 1))
     # measured: ~40 ns per RK4 step of gear4 in C; an order more through CasADi
     per_step = 4e-8 if model.backend.name == "c" else 2e-6
     what = (f"a run of {n_steps:,} steps storing {n_samples:,} samples" if members == 1 else
@@ -111,7 +106,9 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
              every: int = 10, x0: Any = None, t0: float = 0.0, method: str = "rk4",
              rtol: float = 1e-10, atol: float = 1e-12, force: bool = False,
              inputs: Mapping[str, Any] | None = None, controller: Any = None,
-             control_interval: float | None = None) -> Run:
+             control_interval: float | None = None,
+             contact_discard: float | Sequence[float] = 0.0,
+             graze_tol: float = GRAZE_TOL) -> Run:
     """Integrate ``model`` from ``t0`` to ``t_end``.
 
     Parameters
@@ -150,6 +147,15 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     control_interval
         the controller's sampling interval [s] (default: the controller's ``dt``; required for
         a Python callable, a whole number of steps).
+    contact_discard
+        the start(s) of the spans whose contact statistics the fixed-step loops accumulate,
+        after ``t0`` [s] (one number or several; ``run.contact(discard=d)`` for each ``d``,
+        every other ``discard`` is analysed from the stored samples).
+    graze_tol
+        grazing tolerance, a fraction of sigma (:mod:`gearsym.contact`).
+
+    The fixed-step methods keep only the stored samples (memory: the samples); the contact
+    statistics of every step are accumulated inside the loop.
 
     Returns
     -------
@@ -166,6 +172,7 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
     if method not in METHODS:
         raise InputError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
     n_steps, every = _time_grid(t0, t_end, dt, every)
+    spans = (check_discards(contact_discard), check_graze_tol(graze_tol))
     _check_size(model, n_steps, every, adaptive=method not in ("rk4", "rk4-events"),
                 force=force)
     ps = model.as_params(params)
@@ -183,9 +190,9 @@ def simulate(model: Model | str, params: Any, t_end: float = 200.0, dt: float = 
                              f"{method!r}")
     t_start = time.perf_counter()
     if plan is not None and not plan.all_builtin:
-        run = fixed_step_in(model, ps, p, x, float(t0), float(dt), n_steps, every, plan)
+        run = fixed_step_in(model, ps, p, x, float(t0), float(dt), n_steps, every, plan, spans)
     elif method in ("rk4", "rk4-events"):
-        run = _fixed_step(model, ps, p, x, t0, dt, n_steps, every, method)
+        run = _fixed_step(model, ps, p, x, t0, dt, n_steps, every, method, spans)
     else:
         run = _adaptive(model, ps, p, x, t0, dt, _sample_steps(n_steps, every), method,
                         rtol, atol)
@@ -234,35 +241,35 @@ def _sample_steps(n_steps: int, every: int) -> np.ndarray:
 
 
 def _fixed_step(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
-                dt: float, n_steps: int, every: int, method: str) -> Run:
+                dt: float, n_steps: int, every: int, method: str,
+                spans: tuple[tuple[float, ...], float]) -> Run:
     idx = _sample_steps(n_steps, every)
-    keep_all = (n_steps + 1) * model.nx * 8 <= _STEPS_BYTES
-    k = 1 if keep_all else every  # the stride the integrator stores
-    # the integrator stores 1 + n_steps // k rows; one more for the final state if needed
-    out = np.empty((n_steps // k + 1 + (n_steps % k > 0), model.nx))
+    # the integrator stores 1 + n_steps // every rows; one more for the final state if needed
+    out = np.empty((n_steps // every + 1 + (n_steps % every > 0), model.nx))
     xw = x.copy()
     stats: dict[str, Any] = {"n_steps": n_steps}
-    if method == "rk4":
-        done = model.backend.rk4(t0, dt, n_steps, k, xw, p, out)
-    else:
-        done, stats["n_events"] = model.backend.rk4_events(t0, dt, n_steps, k, xw, p, out)
+    sigma = float(params["sigma"])
+    events = method == "rk4-events" and sigma > 0 and model.options.get("backlash") != "smooth"
+
+    def loop(cs: np.ndarray) -> int:
+        xw[:] = x
+        if method == "rk4":
+            return model.backend.rk4(t0, dt, n_steps, every, xw, p, out, cs[0])
+        done, stats["n_events"] = model.backend.rk4_events(t0, dt, n_steps, every, xw, p, out,
+                                                           cs[0])
+        return done
+
+    done, cstats = in_loop(loop, t0, spans[0], spans[1], [sigma], dt,
+                           "events" if events else "steps")
     finished = done >= n_steps
-    if keep_all:
-        steps = idx[idx <= done]
-        # every = 1: the samples are the buffer itself (no copy of a large run)
-        x_out = out[: done + 1] if every == 1 else out[steps]
-    else:
-        steps = idx[idx <= (done if finished else done - done % every)]
-        x_out = out[: len(steps)]
-        if finished and n_steps % every:
-            x_out[-1] = xw  # the final state, after the last whole output interval
+    steps = idx[idx <= (done if finished else done - done % every)]
+    x_out = out[: len(steps)]
+    if finished and n_steps % every:
+        x_out[-1] = xw  # the final state, after the last whole output interval
     t = t0 + dt * steps
     if not finished:
         raise _divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, method, dt)
-    u_steps = None
-    if keep_all:  # u at every step (the full states are not kept: 8 bytes a step, not 8 nx)
-        u_steps = model.backend.mesh_u(t0, dt, out, p)
-    return Run(t, x_out, model, params, method, dt, stats=stats, u_steps=u_steps)
+    return Run(t, x_out, model, params, method, dt, stats=stats, contact_stats=cstats[0])
 
 
 def _adaptive(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
@@ -319,7 +326,9 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
                       n_threads: int = 0, force: bool = False,
                       inputs: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None = None,
                       controller: Any = None,
-                      control_interval: float | None = None) -> EnsembleRun:
+                      control_interval: float | None = None,
+                      contact_discard: float | Sequence[float] = 0.0,
+                      graze_tol: float = GRAZE_TOL) -> EnsembleRun:
     """Integrate many parameter sets and/or initial states in one call (RK4, all cores).
 
     ``params`` is a sequence of parameter sets (or mappings, names), an array (members × np),
@@ -335,6 +344,10 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     call, the members of the loop with input sources on ``n_threads`` OpenMP threads (each
     equals the same :func:`simulate` run bit for bit; no SIMD blocks), or one member after
     the other with Python controllers, and records ``w`` per member.
+
+    ``contact_discard`` and ``graze_tol`` are those of :func:`simulate`: every member's
+    contact statistics are accumulated inside the loop over every step
+    (``ens.member(i).contact()``), equal to the same run alone.
     """
     model = as_model(model)
     plist: list[Params] | None
@@ -373,15 +386,23 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
             raise InputError("x0 must be finite")
     X = np.ascontiguousarray(X)
     n_steps, every = _time_grid(t0, t_end, dt, every)
+    spans = (check_discards(contact_discard), check_graze_tol(graze_tol))
     _check_size(model, n_steps, every, members=nm, force=force)
     if inputs is not None or controller is not None:
         return _ensemble_in(model, plist, P, X, t0, dt, n_steps, every, inputs, controller,
-                            control_interval, int(n_threads))
+                            control_interval, int(n_threads), spans)
     rows = n_steps // every + 1
     out = np.full((nm, rows, model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)
     t_start = time.perf_counter()
-    model.backend.rk4_ensemble(t0, dt, n_steps, every, X, P, out, status, int(n_threads))
+    X0 = X.copy()
+
+    def loop(cs: np.ndarray) -> None:
+        X[:] = X0
+        model.backend.rk4_ensemble(t0, dt, n_steps, every, X, P, out, status, int(n_threads),
+                                   cs)
+
+    _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps")
     wall = time.perf_counter() - t_start
     steps = _sample_steps(n_steps, every)
     if n_steps % every:  # the final state, after the last whole output interval
@@ -390,7 +411,11 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     t = t0 + dt * steps
     return EnsembleRun(t, out, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": wall, "n_threads": n_threads},
-                       params=plist)
+                       params=plist, contact_stats=cstats)
+
+
+def _sigmas(model: Model, P: np.ndarray) -> list[float]:
+    return [float(v) for v in P[:, model.param_names.index("sigma")]]
 
 
 def _per_member(value: Any, nm: int, what: str) -> list[Any]:
@@ -406,7 +431,8 @@ def _per_member(value: Any, nm: int, what: str) -> list[Any]:
 
 def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
                  t0: float, dt: float, n_steps: int, every: int, inputs: Any, controller: Any,
-                 control_interval: float | None, n_threads: int = 0) -> EnsembleRun:
+                 control_interval: float | None, n_threads: int,
+                 spans: tuple[tuple[float, ...], float]) -> EnsembleRun:
     """An ensemble driven by input sources: its members one by one (see simulate_ensemble)."""
     from .inputs.controllers import Controller, make_controller
     from .inputs.sources import resolve
@@ -425,13 +451,13 @@ def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.
                              float(dt)))
     if not any(pl.python_controller for pl in plans):
         return _ensemble_in_loop(model, plist, P, X, t0, dt, n_steps, every, plans, t_start,
-                                 n_threads)
-    xs, ws, status, recs = [], [], np.zeros(nm, dtype=np.int64), []
+                                 n_threads, spans)
+    xs, ws, status, recs, cstats = [], [], np.zeros(nm, dtype=np.int64), [], []
     for m, plan in enumerate(plans):
         ps = plist[m] if plist is not None else model.as_params(P[m])
         try:
             run = fixed_step_in(model, ps, P[m], X[m], float(t0), float(dt), n_steps, every,
-                                plan)
+                                plan, spans)
             status[m] = n_steps
         except SimulationError as err:
             run = err.result
@@ -441,6 +467,7 @@ def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.
         xs.append(run.x)
         ws.append(run.w if run.w is not None else np.full((len(run.t), model.nw), np.nan))
         recs.append(plan.provenance())
+        cstats.append(run.contact_stats)
         X[m] = run.x[-1]
     steps = _sample_steps(n_steps, every)
     n = len(steps)
@@ -451,7 +478,8 @@ def _ensemble_in(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.
         w[m, : len(ws[m])] = ws[m]
     return EnsembleRun(t0 + dt * steps, x, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
-                        "n_threads": 1, "inputs": recs}, params=plist, w=w)
+                        "n_threads": 1, "inputs": recs}, params=plist, w=w,
+                       contact_stats=cstats)
 
 
 def replay(run: Run, **overrides: Any) -> Run:
@@ -466,7 +494,8 @@ def replay(run: Run, **overrides: Any) -> Run:
 
 def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
                       t0: float, dt: float, n_steps: int, every: int, plans: list[Any],
-                      t_start: float, n_threads: int) -> EnsembleRun:
+                      t_start: float, n_threads: int,
+                      spans: tuple[tuple[float, ...], float]) -> EnsembleRun:
     """An ensemble with open-loop sources and built-in controllers: one compiled call, the
     members on OpenMP threads, each the loop with sources alone bit for bit."""
     nm = len(P)
@@ -475,8 +504,15 @@ def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X
     # the inputs at every stored row and at t_end (a row of its own after a partial interval)
     wout = np.full((nm, rows + (n_steps % every > 0), model.nw), np.nan)
     status = np.zeros(nm, dtype=np.int64)
-    model.backend.rk4_in_ensemble(float(t0), float(dt), n_steps, every, X, P,
-                                  [pl.flat() for pl in plans], out, wout, status, n_threads)
+    X0 = X.copy()
+
+    def loop(cs: np.ndarray) -> None:
+        X[:] = X0
+        model.backend.rk4_in_ensemble(float(t0), float(dt), n_steps, every, X, P,
+                                      [pl.flat() for pl in plans], out, wout, status,
+                                      n_threads, cs)
+
+    _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps")
     steps = _sample_steps(n_steps, every)
     if n_steps % every:  # the final state, after the last whole output interval
         last = np.where((status >= n_steps)[:, None], X, np.nan)
@@ -484,4 +520,4 @@ def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X
     return EnsembleRun(t0 + dt * steps, out, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
                         "n_threads": n_threads, "inputs": [pl.provenance() for pl in plans]},
-                       params=plist, w=wout)
+                       params=plist, w=wout, contact_stats=cstats)

@@ -5,6 +5,8 @@ Every loop (trajectory, ensemble member, periodic orbit, monodromy) is the same 
 built as a CasADi function of one output interval (``every`` steps unrolled) and run in chunks
 with ``mapaccum``; a chunk that turns non-finite is redone one step at a time so that the
 failing step is named exactly, as the C loops do. Event-accurate RK4 exists in C only.
+With contact-statistics blocks the loop also returns ``u`` and ``du/dt`` after every step and
+feeds them to :class:`~gearsym.backend.cstats.Twin`, the C accumulator's rules in Python.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 from ..errors import ModelError
 from . import Backend
+from .cstats import Twin
 
 __all__ = ["CasadiBackend", "load_functions"]
 
@@ -112,9 +115,28 @@ class CasadiBackend(Backend):
         return np.asarray(f(t[None, :], x.T, w.T, np.repeat(p[:, None], n, 1)), dtype=float).T
 
     # ------------------------------------------------------------------ integration
+    def _uv(self, t: float, x: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+        """The mesh deflection and its rate at one state."""
+        y = self.out(t, x, p)
+        names = self.entry["outputs"]
+        return float(y[names.index("u")]), float(y[names.index("u_dot")])
+
+    def _twins(self, cs: np.ndarray | None, p: np.ndarray, t0: float,
+               x: np.ndarray) -> list[Twin]:
+        """The accumulators of one run (``cs``: its blocks), begun at ``(t0, x)``."""
+        if cs is None:
+            return []
+        sig = float(p[self.entry["params"].index("sigma")])
+        twins = [Twin(b, sig) for b in cs]
+        u, du = self._uv(t0, x, p)
+        for tw in twins:
+            tw.begin(t0, u, du)
+        return twins
+
     def _loop(self, kind: str, h: float, every: int) -> Any:
         """CasADi function ``(t, z, p) -> z`` advancing ``every`` RK4 steps of ``kind``
-        (``"x"``: the state; ``"var"``: state and variational equations)."""
+        (``"x"``: the state; ``"var"``: state and variational equations; ``"xu"``: the
+        state, and ``u``, ``du/dt`` after each step as two more outputs)."""
         key = (kind, h, every)
         fn = self._loops.get(key)
         if fn is not None:
@@ -124,7 +146,7 @@ class CasadiBackend(Backend):
         fs = self.casadi_functions()
         nx, np_ = self.nx, self.np
         ts, ps = ca.MX.sym("t"), ca.MX.sym("p", np_)
-        if kind == "x":
+        if kind in ("x", "xu"):
             zs = ca.MX.sym("z", nx)
             rhs = ca.Function("f", [ts, zs, ps], [fs["rhs"](ts, zs, ps)])
         else:  # z = [x, vec(Phi) row-major]; dPhi/dt = J Phi
@@ -140,16 +162,26 @@ class CasadiBackend(Backend):
         k4 = rhs(ts + h, zs + h * k3, ps)
         step = ca.Function("step", [ts, zs, ps], [zs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
         acc = zs
+        us: list[Any] = []
+        names = self.entry["outputs"]
         for k in range(every):
             acc = step(ts + k * h, acc, ps)
-        fn = (step, ca.Function("row", [ts, zs, ps], [acc]))
+            if kind == "xu":
+                y = fs["out"](ts + (k + 1) * h, acc, ps)
+                us.append(ca.vertcat(y[names.index("u")], y[names.index("u_dot")]))
+        outs = [acc] if kind != "xu" else [acc, ca.horzcat(*us)]
+        fn = (step, ca.Function("row", [ts, zs, ps], outs))
         self._loops[key] = fn
         return fn
 
     def _integrate(self, kind: str, t0: float, h: float, n_steps: int, every: int,
-                   z: np.ndarray, p: np.ndarray, out: np.ndarray | None) -> int:
+                   z: np.ndarray, p: np.ndarray, out: np.ndarray | None,
+                   twins: list[Twin] | None = None) -> int:
         """RK4 of ``kind`` as the C loops do it: rows of ``every`` steps into ``out``, the
-        remainder after the last whole row, ``z`` updated in place; returns steps done."""
+        remainder after the last whole row, ``z`` updated in place, ``twins`` fed after every
+        step; returns steps done."""
+        if twins:
+            kind = "xu"
         step, row = self._loop(kind, h, every)
         rows = n_steps // every
         if out is not None:
@@ -159,36 +191,54 @@ class CasadiBackend(Backend):
             m = min(_CHUNK, rows - done_rows)
             seq = row.mapaccum("seq", m, [1], [0])
             tgrid = t0 + h * every * (done_rows + np.arange(m))
-            res = np.asarray(seq(tgrid[None, :], z, np.repeat(p[:, None], m, 1)), dtype=float)
+            got = seq(tgrid[None, :], z, np.repeat(p[:, None], m, 1))
+            res = np.asarray(got[0] if twins else got, dtype=float)
             res = res.reshape(len(z), m).T
             finite = np.all(np.isfinite(res), axis=1)
-            if not finite.all():
-                k = int(np.argmin(finite))
+            k = m if finite.all() else int(np.argmin(finite))
+            if twins:
+                uv = np.asarray(got[1], dtype=float).reshape(2, m * every)
+                n0 = done_rows * every
+                for j in range(k * every):
+                    t = t0 + float(n0 + j + 1) * h
+                    for tw in twins:
+                        tw.step(t, float(uv[0, j]), float(uv[1, j]))
+            if k < m:
                 if out is not None:
                     out[done_rows + 1: done_rows + 1 + k] = res[:k]
                 if k:
                     z[:] = res[k - 1]
                 return (done_rows + k) * every + self._steps(
-                    step, t0 + h * every * (done_rows + k), h, every, z, p)
+                    step, t0, (done_rows + k) * every, h, every, z, p, twins)
             if out is not None:
                 out[done_rows + 1: done_rows + 1 + m] = res
             z[:] = res[-1]
             done_rows += m
         rest = n_steps - rows * every
-        return rows * every + self._steps(step, t0 + h * rows * every, h, rest, z, p)
+        return rows * every + self._steps(step, t0, rows * every, h, rest, z, p, twins)
 
-    @staticmethod
-    def _steps(step: Any, t: float, h: float, n: int, z: np.ndarray, p: np.ndarray) -> int:
-        """``n`` single steps from ``z`` (in place); stops at the first non-finite state."""
+    def _steps(self, step: Any, t0: float, n0: int, h: float, n: int, z: np.ndarray,
+               p: np.ndarray, twins: list[Twin] | None = None) -> int:
+        """``n`` single steps from ``z`` at step ``n0`` (in place); stops at the first
+        non-finite state."""
         for j in range(n):
-            z[:] = np.asarray(step(t + j * h, z, p), dtype=float).ravel()
+            z[:] = np.asarray(step(t0 + (n0 + j) * h, z, p), dtype=float).ravel()
             if not np.all(np.isfinite(z)):
                 return j
+            if twins:
+                t = t0 + float(n0 + j + 1) * h
+                u, du = self._uv(t, z, p)
+                for tw in twins:
+                    tw.step(t, u, du)
         return n
 
     def rk4(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
-            p: np.ndarray, out: np.ndarray | None) -> int:
-        return self._integrate("x", t0, h, n_steps, max(1, every), x, p, out)
+            p: np.ndarray, out: np.ndarray | None, cs: np.ndarray | None = None) -> int:
+        twins = self._twins(cs, p, t0, x)
+        done = self._integrate("x", t0, h, n_steps, max(1, every), x, p, out, twins)
+        for tw in twins:
+            tw.close()
+        return done
 
     def _step_in(self, h: float, use: tuple[bool, ...]) -> Any:
         """CasADi ``(t, x, p, w0, wh, w1) -> x`` of one RK4 step whose stage inputs are the
@@ -220,7 +270,7 @@ class CasadiBackend(Backend):
 
     def rk4_in(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
                p: np.ndarray, sources: Any, out: np.ndarray | None,
-               wout: np.ndarray | None) -> int:
+               wout: np.ndarray | None, cs: np.ndarray | None = None) -> int:
         """The C loop ``rk4_in`` with the same rules, in Python: the tables evaluated by
         :class:`~gearsym.inputs.PiecewisePolynomial` at every stage time, the built-in
         controller by its Python reference (a fresh copy) at the start of each step."""
@@ -252,6 +302,13 @@ class CasadiBackend(Backend):
 
         if out is not None:
             out[0] = x
+        twins = self._twins(cs, p, t0, x)
+
+        def close(done: int) -> int:
+            for tw in twins:
+                tw.close()
+            return done
+
         for n in range(n_steps):
             t = t0 + n * h
             if ctl is not None:
@@ -261,33 +318,41 @@ class CasadiBackend(Backend):
                 record(n // every, t, w0)
             x[:] = np.asarray(step(t, x, p, w0, wh, w1), dtype=float).ravel()
             if not np.all(np.isfinite(x)):
-                return n
+                return close(n)
+            if twins:
+                u, du = self._uv(t0 + float(n + 1) * h, x, p)
+                for tw in twins:
+                    tw.step(t0 + float(n + 1) * h, u, du)
             if out is not None and (n + 1) % every == 0:
                 out[(n + 1) // every] = x
         t = t0 + n_steps * h  # the last row (its own when every does not divide n_steps)
         if ctl is not None:
             cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
         record(n_steps // every + (n_steps % every != 0), t, at(t))
-        return n_steps
+        return close(n_steps)
 
     def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                         P: np.ndarray, sources: list[Any], out: np.ndarray | None,
-                        wout: np.ndarray | None, status: np.ndarray, n_threads: int) -> None:
+                        wout: np.ndarray | None, status: np.ndarray, n_threads: int,
+                        cs: np.ndarray | None = None) -> None:
         for m in range(len(X)):
             status[m] = self.rk4_in(t0, h, n_steps, every, X[m], P[m], sources[m],
                                     None if out is None else out[m],
-                                    None if wout is None else wout[m])
+                                    None if wout is None else wout[m],
+                                    None if cs is None else cs[m])
 
     def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
-                   p: np.ndarray, out: np.ndarray | None) -> tuple[int, int]:
+                   p: np.ndarray, out: np.ndarray | None,
+                   cs: np.ndarray | None = None) -> tuple[int, int]:
         raise ModelError("rk4-events needs the C backend (no working C compiler): use "
                          "method 'rk4' with a smaller dt, or 'dop853'")
 
     def rk4_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                      P: np.ndarray, out: np.ndarray, status: np.ndarray,
-                     n_threads: int) -> None:
+                     n_threads: int, cs: np.ndarray | None = None) -> None:
         for m in range(len(X)):
-            status[m] = self.rk4(t0, h, n_steps, every, X[m], P[m], out[m])
+            status[m] = self.rk4(t0, h, n_steps, every, X[m], P[m], out[m],
+                                 None if cs is None else cs[m])
 
     def monodromy(self, t0: float, period: float, n_steps: int, x: np.ndarray,
                   p: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
