@@ -60,7 +60,7 @@ def main() -> None:
 
     def open_loop() -> None:
         x = np.zeros(m.nx)
-        rk4(0.0, DT, n, n, ptr(x), ptr(p), None)
+        rk4(0.0, DT, n, n, ptr(x), ptr(p), None, 0, None)
 
     calls["rk4 (open loop, built-in signals)"] = open_loop
     f = m.cfunc("rk4_in")
@@ -71,7 +71,7 @@ def main() -> None:
 
         def closed(src=src) -> None:
             x = np.zeros(m.nx)
-            f(0.0, DT, n, n, ptr(x), ptr(p), ptr(src.src), ptr(src.tab), None, None)
+            f(0.0, DT, n, n, ptr(x), ptr(p), ptr(src.src), ptr(src.tab), None, None, 0, None)
 
         calls[label] = closed
     samples: dict[str, list[float]] = {k: [] for k in calls}

@@ -125,10 +125,11 @@ int main(int argc, char **argv)
     printf("\n");
     print_row(0.0, x);
     /* gear4_rk4 integrates `chunk` steps in place (x is in/out); with out = NULL it stores
-     * nothing, so the trajectory streams out one row per chunk with no buffer to allocate */
+     * nothing (and with n_cs = 0, cs = NULL it accumulates no contact statistics), so the
+     * trajectory streams out one row per chunk with no buffer to allocate */
     for (n = 0; n < n_steps; n += every) {
         const int64_t chunk = (n_steps - n < every) ? n_steps - n : every;
-        const int64_t done = gear4_rk4((double)n * dt, dt, chunk, chunk, x, p, NULL);
+        const int64_t done = gear4_rk4((double)n * dt, dt, chunk, chunk, x, p, NULL, 0, NULL);
         if (done < chunk) {
             fprintf(stderr, "state became non-finite at t = %g s (step %" PRId64 "): "
                     "dt too large?\n", (double)(n + done + 1) * dt, n + done + 1);

@@ -305,7 +305,7 @@ def test_rk4_step_is_rk4_on_rhs(c_model, start):
 def run_rk4(model, t0, h, n_steps, every, x0, p):
     x = np.array(x0, dtype=float)
     out = np.full((n_steps // every + 1, model.nx), np.nan)
-    done = model.cfunc("rk4")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out))
+    done = model.cfunc("rk4")(t0, h, n_steps, every, ptr(x), ptr(p), ptr(out), 0, None)
     return done, x, out
 
 
@@ -332,7 +332,7 @@ def test_rk4_loop_matches_repeated_steps(c_model, start):
 
 def test_abi_version_and_mesh_index(c_model):
     """The library reports the manifest's ABI version and the output index of u (int64_t)."""
-    assert c_model.cfunc("abi_version")() == _manifest.manifest()["c_abi"]["version"] == 3
+    assert c_model.cfunc("abi_version")() == _manifest.manifest()["c_abi"]["version"] == 4
     assert c_model.cfunc("mesh_index")() == c_model.output_names.index("u")
 
 
@@ -358,7 +358,7 @@ def test_rk4_ensemble_is_bit_identical_to_single_runs(c_model, draw_params, draw
     out = np.full((nm, rows, c_model.nx), np.nan)
     status = np.zeros(nm, dtype=np.int64)
     ok = c_model.cfunc("rk4_ensemble")(nm, t0, DT, n_steps, every, ptr(X), ptr(P), ptr(out),
-                                       status.ctypes.data_as(LP), n_threads)
+                                       status.ctypes.data_as(LP), n_threads, 0, None)
     assert ok == nm
     assert (status == n_steps).all()
     for m in range(nm):
@@ -389,13 +389,14 @@ def test_rk4_ensemble_divergence_of_one_member(c_model, start):
     out = np.zeros((3, n_steps // every + 1, c_model.nx))
     status = np.zeros(3, dtype=np.int64)
     ok = c_model.cfunc("rk4_ensemble")(3, 0.0, DT, n_steps, every, ptr(X), ptr(P), ptr(out),
-                                       status.ctypes.data_as(LP), 1)
+                                       status.ctypes.data_as(LP), 1, 0, None)
     assert ok == 2
     assert status[0] == status[2] == n_steps and status[1] < n_steps
     assert not np.isfinite(X[1]).all() and np.isfinite(X[[0, 2]]).all()
     x1 = X0[1].copy()
     out1 = np.zeros((n_steps // every + 1, c_model.nx))
-    done = c_model.cfunc("rk4")(0.0, DT, n_steps, every, ptr(x1), ptr(P[1]), ptr(out1))
+    done = c_model.cfunc("rk4")(0.0, DT, n_steps, every, ptr(x1), ptr(P[1]), ptr(out1), 0,
+                                None)
     assert done == status[1]
     assert np.array_equal(x1, X[1], equal_nan=True)
     assert np.array_equal(out1, out[1], equal_nan=True)
@@ -411,7 +412,7 @@ def test_rk4_monodromy_is_the_derivative_of_the_rk4_map(c_model, start):
     M = np.empty((nx, nx))
     assert c_model.cfunc("rk4_monodromy")(t0, period, n, ptr(x), ptr(p), ptr(M)) == n
     x_ref = x0.copy()
-    assert c_model.cfunc("rk4")(t0, h, n, n, ptr(x_ref), ptr(p), None) == n
+    assert c_model.cfunc("rk4")(t0, h, n, n, ptr(x_ref), ptr(p), None, 0, None) == n
     assert_close(x, x_ref, 1e-11, 1e-12 * np.abs(x_ref).max(), "monodromy's state")
 
     s = np.maximum(np.abs(x0), 1e-3 * np.abs(x0).max())
@@ -421,7 +422,7 @@ def test_rk4_monodromy_is_the_derivative_of_the_rk4_map(c_model, start):
         for sign in (1.0, -1.0):
             xj = x0.copy()
             xj[j] += sign * 1e-6 * s[j]
-            assert c_model.cfunc("rk4")(t0, h, n, n, ptr(xj), ptr(p), None) == n
+            assert c_model.cfunc("rk4")(t0, h, n, n, ptr(xj), ptr(p), None, 0, None) == n
             cols.append(xj)
         fd[:, j] = (cols[0] - cols[1]) / (2e-6 * s[j])
     # scaled like the Jacobian test: M_ij s_j / S_i, S_i the size of the flow's column sums

@@ -85,7 +85,7 @@ def test_example_trajectory_matches_the_runtime(example, load_c, table1):
     rows, times = [x.copy()], [0.0]
     for n in range(0, n_steps, EVERY):
         assert rk4(n * DT, DT, EVERY, EVERY, x.ctypes.data_as(DP), p.ctypes.data_as(DP),
-                   None) == EVERY
+                   None, 0, None) == EVERY
         rows.append(x.copy())
         times.append((n + EVERY) * DT)
     ref = np.array(rows)

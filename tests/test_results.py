@@ -135,10 +135,10 @@ def test_a_library_of_another_abi_version_is_refused(tmp_path):
     from gearsym import _manifest
     from gearsym.backend import open_backend
 
-    d = _copy_generated(tmp_path, lambda s: s.replace("#define GEAR4_ABI_VERSION 3",
+    d = _copy_generated(tmp_path, lambda s: s.replace("#define GEAR4_ABI_VERSION 4",
                                                       "#define GEAR4_ABI_VERSION 99"))
     entry = _manifest.manifest()["variants"]["gear4"]
-    with pytest.raises(ModelError, match="C ABI version 99, expected 3") as err:
+    with pytest.raises(ModelError, match="C ABI version 99, expected 4") as err:
         open_backend("c", entry, d)
     assert "\n" not in str(err.value)
 

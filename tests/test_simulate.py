@@ -289,7 +289,7 @@ def test_contact_statistics_see_every_step_not_only_the_samples(gear4, table1, t
     # the event RK4 locates each of those threshold crossings once (no double counts)
     ev = simulate(gear4, p, t_end=10.0, dt=0.00125, every=40, method="rk4-events")
     assert ev.stats["n_events"] == ref.impacts + ref.separations
-    # the per-step record survives .npz (not .csv: it has the samples only)
+    # the accumulated statistics survive .npz (in the file's metadata)
     back = load_run(coarse_run.save(tmp_path / "run.npz"))
     assert back.contact().impacts == ref.impacts
 
@@ -349,7 +349,6 @@ def test_per_step_mesh_deflection_equals_the_output_u(name, table1):
     # <v>_mesh_u_n (phasors advanced by rotation) against <v>_out_n (sin/cos evaluated)
     model = gearsym.load_model(name)
     r = simulate(model, table1.replace(sigma=0.01), t_end=20.0, dt=0.001, every=1)
-    t, u = r.u_steps()
-    np.testing.assert_array_equal(t, r.t)
+    u = model.backend.mesh_u(0.0, 0.001, r.x, r.p)
     scale = np.abs(r.signal("u")).max()
     np.testing.assert_allclose(u, r.signal("u"), rtol=0, atol=1e-12 * scale)

@@ -57,7 +57,7 @@ def reference_trajectories(model: Any, p: np.ndarray, n_steps: int,
 
     x = np.zeros(NX)
     out = np.empty((n_steps // every + 1, NX))
-    done = model.cfunc("rk4")(0.0, DT, n_steps, every, ptr(x), ptr(p), ptr(out))
+    done = model.cfunc("rk4")(0.0, DT, n_steps, every, ptr(x), ptr(p), ptr(out), 0, None)
     if done != n_steps:
         raise RuntimeError(f"gearsym's RK4 stopped after {done} of {n_steps} steps")
     run = simulate(model, p, t_end=n_steps * DT, dt=DT, every=every, method="dop853",

@@ -127,12 +127,12 @@ def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
 
     def run(n: int) -> None:
         x = np.zeros(NX)
-        rk4(0.0, DT, n, 1, ptr(x), ptr(pc), None)
+        rk4(0.0, DT, n, 1, ptr(x), ptr(pc), None, 0, None)
 
     def traj(n: int, every: int) -> np.ndarray:
         x = np.zeros(NX)
         out = np.empty((n // every + 1, NX))
-        done = rk4(0.0, DT, n, every, ptr(x), ptr(pc), ptr(out))
+        done = rk4(0.0, DT, n, every, ptr(x), ptr(pc), ptr(out), 0, None)
         if done != n:
             raise RuntimeError(f"gearsym's RK4 stopped after {done} of {n} steps")
         return out
@@ -145,13 +145,14 @@ def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
         def run_e(n: int, nt: int = nt) -> None:
             X = np.zeros((nm, NX))
             status = np.zeros(nm, dtype=np.int64)
-            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, status), nt)
+            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, status), nt, 0, None)
 
         def traj_e(n: int, every: int, nt: int = nt) -> np.ndarray:
             X = np.zeros((nm, NX))
             status = np.zeros(nm, dtype=np.int64)
             res = np.empty((nm, n // every + 1, NX))
-            ens(nm, 0.0, DT, n, every, ptr(X), ptr(P), ptr(res), arg(ens, 8, status), nt)
+            ens(nm, 0.0, DT, n, every, ptr(X), ptr(P), ptr(res), arg(ens, 8, status), nt, 0,
+                None)
             return res
 
         out.append(Contender(f"gearsym-ens{nt}",
