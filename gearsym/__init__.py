@@ -25,6 +25,7 @@ _LAZY = {
     "simulate_ensemble": "gearsym.simulation",
     "solve_reference": "gearsym.simulation",
     "replay": "gearsym.simulation",
+    "twin_divergence": "gearsym.simulation",
     "load_run": "gearsym.run",
     "Run": "gearsym.run",
     "EnsembleRun": "gearsym.run",

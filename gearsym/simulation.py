@@ -38,7 +38,8 @@ from .model import Model, as_model
 from .params import Params
 from .run import EnsembleRun, Run
 
-__all__ = ["METHODS", "replay", "simulate", "simulate_ensemble", "solve_reference"]
+__all__ = ["METHODS", "replay", "simulate", "simulate_ensemble", "solve_reference",
+           "twin_divergence"]
 
 METHODS = ("rk4", "rk4-events", "dop853", "radau", "rk45", "cvodes")
 
@@ -311,6 +312,53 @@ def _adaptive(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: fl
         run.message = f"{method} failed: {sol.message}"
         raise SimulationError(run.message, run)
     return run
+
+
+def twin_divergence(model: Model | str, params: Any, delta: float = 1e-9,
+                    direction: str | None = None, threshold: float = 1e-3,
+                    base: Run | None = None, **simulate_kw: Any) -> dict[str, Any]:
+    """How fast a run and its perturbed twin part: the sensitivity of a trajectory (grazing
+    and impacts amplify small differences; permanent contact does not).
+
+    The twin starts from ``x0 + delta * range * d``: ``range`` the range (max - min) of each
+    state over the run's samples (1 where a state does not move), ``d`` the unit vector of
+    state ``direction`` (a state name) or, by default, 1 in every state. Both runs use
+    :func:`simulate` with ``simulate_kw`` (``t_end``, ``dt``, ``every``, ``method``, ``x0``,
+    …); ``base``: the run itself when it is at hand (made with the same ``simulate_kw``).
+    The divergence at each sample is ``max_i |x_i - x'_i| / range_i``.
+
+    Returns
+    -------
+    dict
+        ``delta``, ``direction``, ``threshold``; ``t`` and ``divergence`` (arrays over the
+        samples); ``max_divergence`` and ``t_max`` (its first instant); ``t_exceed``: the first
+        sample time at which the divergence exceeds ``threshold`` (None if never);
+        ``growth``: ``max_divergence / delta``.
+    """
+    model = as_model(model)
+    delta = _number(delta, "delta")
+    threshold = _number(threshold, "threshold")
+    if not (np.isfinite(delta) and delta > 0) or not (np.isfinite(threshold) and threshold > 0):
+        raise InputError(f"delta and threshold must be positive, got {delta!r}, {threshold!r}")
+    if direction is not None and direction not in model.state_names:
+        raise InputError(f"unknown state {direction!r} for the twin's perturbation (states: "
+                         f"{', '.join(model.state_names)})")
+    if base is None:
+        base = simulate(model, params, **simulate_kw)
+    span = np.ptp(base.x, axis=0)
+    span = np.where(span > 0, span, 1.0)
+    d = (np.ones(model.nx) if direction is None
+         else np.eye(model.nx)[model.state_names.index(direction)])
+    kw = dict(simulate_kw)
+    kw["x0"] = base.x[0] + delta * span * d
+    twin = simulate(model, params, **kw)
+    div = np.max(np.abs(twin.x - base.x) / span, axis=1)
+    k = int(np.argmax(div))
+    over = np.flatnonzero(div > threshold)
+    return {"delta": delta, "direction": direction or "all", "threshold": threshold,
+            "t": base.t, "divergence": div, "max_divergence": float(div[k]),
+            "t_max": float(base.t[k]), "growth": float(div[k] / delta),
+            "t_exceed": float(base.t[over[0]]) if over.size else None}
 
 
 def solve_reference(model: Model | str, params: Any, t_end: float, dt_out: float,

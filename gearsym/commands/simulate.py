@@ -25,6 +25,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="integrator: fixed-step RK4 (default), RK4 split at the contact "
                         "events, or an adaptive reference (SciPy DOP853/Radau/RK45, CasADi "
                         "CVODES)")
+    g.add_argument("--twin", type=float, default=None, metavar="DELTA",
+                   help="also run a twin from the initial state changed by DELTA times each "
+                        "state's range, and report how far and when the two part "
+                        "(gearsym.twin_divergence)")
     g.add_argument("--discard", type=float, default=0.0, metavar="T",
                    help="leave the first T seconds (start-up) out of the contact statistics "
                         "and the summary (default 0)")
@@ -90,10 +94,11 @@ def run(args: argparse.Namespace) -> int:
     model = resolve_model(args)
     outputs = _outputs(args, model)
     inputs, controller = resolve_sources(args, model, 0.0, args.t_end, args.dt)
+    kw = {"t_end": args.t_end, "dt": args.dt, "every": args.every, "x0": parse_x0(args.x0),
+          "method": args.method, "force": args.force, "inputs": inputs,
+          "controller": controller, "contact_discard": args.discard}
     try:
-        r = simulate(model, params, t_end=args.t_end, dt=args.dt, every=args.every,
-                     x0=parse_x0(args.x0), method=args.method, force=args.force,
-                     inputs=inputs, controller=controller)
+        r = simulate(model, params, **kw)
     except SimulationError as err:
         if err.result is not None and args.out:
             err.result.save(args.out, outputs)
@@ -103,9 +108,17 @@ def run(args: argparse.Namespace) -> int:
         r.save(args.out, outputs)
     if args.plot:
         r.plot(args.plot)
+    twin = None
+    if args.twin is not None:
+        from ..simulation import twin_divergence
+
+        twin = twin_divergence(model, params, args.twin, base=r, **kw)
+        twin = {k: v for k, v in twin.items() if k not in ("t", "divergence")}
     if args.json:
         d = r.to_dict()
         d["contact"] = r.contact(discard=args.discard).to_dict()
+        if twin is not None:
+            d["twin"] = twin
         emit_json(d)
         return 0
     c = r.contact(discard=args.discard)
@@ -133,8 +146,14 @@ def run(args: argparse.Namespace) -> int:
                                                    if args.discard else "")
     print(f"mesh, {span}: drive {c.fraction_drive:.1%}, gap {c.fraction_gap:.1%}, "
           f"back {c.fraction_back:.1%}; {c.impacts} impact(s){first}, {c.separations} "
-          f"separation(s) (u analysed every {c.resolution:.3g} s); regime: {c.regime}; "
+          f"separation(s), {c.grazes} graze(s) (u analysed every {c.resolution:.3g} s); "
+          f"regime: {c.regime}; "
           f"max |mesh force| {abs(r.signal('mesh_force')[r.t >= r.t[0] + args.discard]).max():.4g} N")
+    if twin is not None:
+        when = ("never" if twin["t_exceed"] is None else f"first at t = {twin['t_exceed']:g} s")
+        print(f"twin (initial state changed by {twin['delta']:g} x each state's range): largest "
+              f"divergence {twin['max_divergence']:.3g} of the range at t = "
+              f"{twin['t_max']:g} s; above {twin['threshold']:g}: {when}")
     if "lambda2" in model.output_names:
         l2, l3 = abs(r.signal("lambda2")).max(), abs(r.signal("lambda3")).max()
         print(f"no-slip constraint: max axial constraint force |lambda2| {l2:.4g} N, "

@@ -119,7 +119,8 @@ def compute_chunk(task: Mapping[str, Any]) -> dict[str, np.ndarray]:
 
     ens = simulate_ensemble(_model(task["model"]), task["P"], t_end=task["t_end"],
                             dt=task["dt"], every=task["every"], x0=task["x0"], t0=task["t0"],
-                            n_threads=1, force=task["force"])
+                            n_threads=1, force=task["force"],
+                            contact_discard=task["spec"].discard)
     return ensemble_metrics(ens, task["spec"])
 
 
