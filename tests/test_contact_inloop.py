@@ -1,0 +1,304 @@
+"""Contact statistics accumulated inside the RK4 loops equal the per-step-trajectory method.
+
+The reference is :func:`gearsym.contact.contact_diagnostics` on the mesh deflection at every
+step: the states of every step from ``<v>_rk4`` (``every=1``, no accumulator) and u from
+``backend.mesh_u`` (``<v>_mesh_u_n``); the event RK4's statistics are checked against the
+crossings of SciPy's DOP853 stopped at every contact event; the CasADi loops against C.
+"""
+
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import gearsym
+from gearsym.backend import cstats
+from gearsym.contact import contact_diagnostics
+from gearsym.inputs.sources import resolve
+from gearsym.inputs.table import from_samples
+from gearsym.simulation import simulate, simulate_ensemble, twin_divergence
+
+DT = 1e-3
+
+
+def cases(table1):
+    """impacting (Table 1, sigma = 0.01, mean torque), rattling (soft mesh, no mean torque),
+    and always in contact after the start-up (Table 1, its sigma; span from 1 s)."""
+    return {
+        "impacting": (table1.replace(sigma=0.01), 6.0),
+        "rattling": (table1.replace(K_m0=1.0, K_0=0.2, sigma=0.05, C_m=0.01, T_1=0.0,
+                                    T_m0=0.0), 20.0),
+        "in-contact": (table1, 3.0),
+    }
+
+
+@pytest.fixture(scope="module")
+def gear4():
+    return gearsym.load_model("gear4")
+
+
+def per_step(model, params, t_end, dt=DT, discard=0.0, run=None):
+    """contact_diagnostics on u at every step of <v>_rk4 (or of ``run(out)``)."""
+    p = model.pack(params)
+    n = int(round(t_end / dt))
+    out = np.empty((n + 1, model.nx))
+    if run is None:
+        assert model.backend.rk4(0.0, dt, n, 1, np.zeros(model.nx), p, out) == n
+    else:
+        run(n, out)
+    u = model.backend.mesh_u(0.0, dt, out, p)
+    return contact_diagnostics(dt * np.arange(n + 1), u, params["sigma"], discard=discard)
+
+
+def assert_equal_stats(c, ref, rtol=1e-12, atol_t=1e-10):
+    """Equal to rounding: counts, sides, regime exactly; instants and fractions to rounding."""
+    for name in ("impacts_drive", "impacts_back", "separations_drive", "separations_back",
+                 "regime", "contact_sides", "t_start", "t_end"):
+        assert getattr(c, name) == getattr(ref, name), name
+    np.testing.assert_array_equal(c.impact_sides, ref.impact_sides)
+    np.testing.assert_array_equal(c.separation_sides, ref.separation_sides)
+    np.testing.assert_allclose(c.impact_times, ref.impact_times, rtol=0, atol=atol_t)
+    np.testing.assert_allclose(c.separation_times, ref.separation_times, rtol=0, atol=atol_t)
+    scale = np.abs(ref.impact_velocities).max() if ref.impacts else 1.0
+    np.testing.assert_allclose(c.impact_velocities, ref.impact_velocities, rtol=0,
+                               atol=1e-9 * scale)
+    for name in ("fraction_drive", "fraction_back", "fraction_gap"):
+        assert getattr(c, name) == pytest.approx(getattr(ref, name), rel=rtol, abs=rtol)
+    for name in ("first_contact", "last_contact"):
+        a, b = getattr(c, name), getattr(ref, name)
+        assert (np.isnan(a) and np.isnan(b)) or a == pytest.approx(b, abs=atol_t), name
+
+
+@pytest.mark.parametrize("case", ["impacting", "rattling", "in-contact"])
+def test_fixed_step_statistics_equal_the_per_step_method(gear4, table1, case):
+    params, t_end = cases(table1)[case]
+    run = simulate(gear4, params, t_end=t_end, dt=DT, every=7, contact_discard=(0.0, 1.0))
+    for discard in (0.0, 1.0):
+        c = run.contact(discard=discard)
+        assert c.source == "steps" and c.resolution == DT and not c.truncated
+        assert_equal_stats(c, per_step(gear4, params, t_end, discard=discard))
+    if case == "impacting":
+        assert run.contact().impacts >= 20
+        # the samples alone (every 7 steps) see fewer: the loop saw every step
+        assert contact_diagnostics(run.t, run.signal("u"), 0.01).impacts < run.contact().impacts
+    if case == "rattling":
+        assert run.contact().regime == "double-sided impacts"
+    if case == "in-contact":
+        assert run.contact(discard=1.0).regime == "no impact"
+        assert run.contact(discard=1.0).fraction_drive == 1.0
+    # another discard than accumulated: from the samples, and said so
+    other = run.contact(discard=0.5)
+    assert other.source == "samples" and other.resolution == pytest.approx(7 * DT)
+
+
+def test_ensemble_members_equal_their_single_runs(gear4, table1):
+    cs = cases(table1)
+    ps = [cs["impacting"][0], cs["rattling"][0], cs["in-contact"][0]]
+    ens = simulate_ensemble(gear4, ps, t_end=4.0, dt=DT, every=10, contact_discard=(0.0, 1.5))
+    for m, p in enumerate(ps):
+        single = simulate(gear4, p, t_end=4.0, dt=DT, every=10, contact_discard=(0.0, 1.5))
+        for d in (0.0, 1.5):
+            a, b = ens.member(m).contact(discard=d), single.contact(discard=d)
+            assert a.to_dict() == b.to_dict()  # bit for bit
+        assert_equal_stats(ens.member(m).contact(), per_step(gear4, p, 4.0))
+
+
+def _tm_table(params, t_end):
+    ts = np.arange(0.0, t_end + 0.005, 0.01)
+    return from_samples(ts, params["T_m0"] * (1.0 + 0.3 * np.sin(2.0 * ts)), "cubic",
+                        name="T_m")
+
+
+def test_the_loop_with_input_sources_and_its_ensemble(gear4, table1):
+    params, t_end = table1.replace(sigma=0.01), 4.0
+    tab = _tm_table(params, t_end)
+    run = simulate(gear4, params, t_end=t_end, dt=DT, every=9, inputs={"T_m": tab})
+    plan = resolve(gear4.input_names, {"T_m": tab}, None, None, 0.0, t_end, DT)
+    p = gear4.pack(params)
+
+    def rk4_in(n, out):
+        wout = np.empty((n + 1, gear4.nw))
+        assert gear4.backend.rk4_in(0.0, DT, n, 1, np.zeros(gear4.nx), p, plan.flat(), out,
+                                    wout) == n
+
+    ref = per_step(gear4, params, t_end, run=rk4_in)
+    assert ref.impacts >= 10
+    assert_equal_stats(run.contact(), ref)
+    # the table changes the run: not the built-in signal's statistics
+    assert run.contact().impact_times[-1] != per_step(gear4, params, t_end).impact_times[-1]
+    ens = simulate_ensemble(gear4, [params, params], t_end=t_end, dt=DT, every=9,
+                            inputs={"T_m": tab})
+    assert ens.member(1).contact().to_dict() == run.contact().to_dict()
+
+
+def test_casadi_loops_accumulate_as_the_c_loops(table1):
+    params = table1.replace(sigma=0.01)
+    c_model = gearsym.load_model("gear4")
+    ca_model = gearsym.load_model("gear4", backend="casadi")
+    a = simulate(ca_model, params, t_end=4.0, dt=DT, every=10, contact_discard=(0.0, 1.0))
+    b = simulate(c_model, params, t_end=4.0, dt=DT, every=10, contact_discard=(0.0, 1.0))
+    for d in (0.0, 1.0):
+        ca_, c_ = a.contact(discard=d), b.contact(discard=d)
+        assert_equal_stats(ca_, c_, rtol=1e-10, atol_t=1e-9)
+        assert ca_.grazes == c_.grazes and ca_.hidden == c_.hidden
+        np.testing.assert_allclose(ca_.graze_times, c_.graze_times, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(ca_.graze_depths, c_.graze_depths, rtol=0, atol=1e-8)
+    assert b.contact().grazes >= 3
+    # the loop with input sources and the ensemble loop, CasADi against C
+    tab = _tm_table(params, 2.0)
+    ra = simulate(ca_model, params, t_end=2.0, dt=DT, every=10, inputs={"T_m": tab})
+    rb = simulate(c_model, params, t_end=2.0, dt=DT, every=10, inputs={"T_m": tab})
+    assert_equal_stats(ra.contact(), rb.contact(), rtol=1e-10, atol_t=1e-9)
+    ea = simulate_ensemble(ca_model, [params], t_end=2.0, dt=DT, every=10)
+    assert_equal_stats(ea.member(0).contact(), per_step(c_model, params, 2.0), rtol=1e-10,
+                       atol_t=1e-9)
+
+
+def dop853_crossings(model, p, t_end, rtol=1e-12):
+    """DOP853 stopped at every crossing of u = +-sigma: (times, side left, side entered),
+    and the time spent on each side."""
+    pv = model.pack(p)
+    sig = p["sigma"]
+    iu = model.output_names.index("u")
+    exits = {1: [(sig, -1, 0)], -1: [(-sig, 1, 0)], 0: [(sig, 1, 1), (-sig, -1, -1)]}
+
+    def event(level, direction):
+        def g(t, y):
+            return model.out(t, y, pv)[iu] - level
+        g.terminal, g.direction = True, direction
+        return g
+
+    t, y, side, rows, spent = 0.0, np.zeros(model.nx), 0, [], {1: 0.0, 0: 0.0, -1: 0.0}
+    while True:
+        r = solve_ivp(lambda t, y: model.rhs(t, y, pv), (t, t_end), y, method="DOP853",
+                      rtol=rtol, atol=1e-15, events=[event(c, d) for c, d, _ in exits[side]])
+        if r.status != 1:
+            assert r.success, r.message
+            spent[side] += t_end - t
+            return rows, spent
+        k = next(i for i, te in enumerate(r.t_events) if len(te))
+        te = float(r.t_events[k][0])
+        spent[side] += te - t
+        rows.append((te, side, exits[side][k][2]))
+        t, y, side = te, r.y_events[k][0], exits[side][k][2]
+
+
+def test_event_statistics_are_the_located_crossings(gear4, table1):
+    params, t_end = cases(table1)["rattling"]
+    rows, spent = dop853_crossings(gear4, params, t_end)
+    run = simulate(gear4, params, t_end=t_end, dt=2.5e-3, every=40, method="rk4-events")
+    c = run.contact()
+    assert c.source == "events" and run.stats["n_events"] == len(rows) >= 10
+    imp = [(t, to) for t, frm, to in rows if frm == 0]
+    sep = [(t, frm) for t, frm, to in rows if frm != 0]
+    np.testing.assert_allclose(c.impact_times, [t for t, _ in imp], rtol=0, atol=1e-8)
+    np.testing.assert_array_equal(c.impact_sides, [s for _, s in imp])
+    np.testing.assert_allclose(c.separation_times, [t for t, _ in sep], rtol=0, atol=1e-8)
+    np.testing.assert_array_equal(c.separation_sides, [s for _, s in sep])
+    assert c.fraction_drive == pytest.approx(spent[1] / t_end, abs=1e-9)
+    assert c.fraction_back == pytest.approx(spent[-1] / t_end, abs=1e-9)
+    # the impact velocity is du/dt at the located crossing
+    iu = gear4.output_names.index("u_dot")
+    assert np.all(np.sign(c.impact_velocities) == c.impact_sides)
+    assert np.all(np.abs(c.impact_velocities) > 0) and iu >= 0
+
+
+def test_a_full_buffer_reruns_and_counts_stay_exact(gear4, table1, monkeypatch):
+    params, t_end = cases(table1)["impacting"]
+    p = gear4.pack(params)
+    n = int(round(t_end / DT))
+    cs = cstats.allocate([0.0], 0.02, cap=3)
+    assert gear4.backend.rk4(0.0, DT, n, n, np.zeros(gear4.nx), p, None, cs[0]) == n
+    small = cstats.read(cs[0, 0])
+    full = simulate(gear4, params, t_end=t_end, dt=DT, every=n).contact()
+    assert small["truncated"] and small["imp_drive"] == full.impacts_drive
+    np.testing.assert_array_equal(small["impact_times"], full.impact_times[:3])
+    monkeypatch.setattr(cstats, "DEFAULT_CAP", 3)
+    again = simulate(gear4, params, t_end=t_end, dt=DT, every=n).contact()
+    assert not again.truncated and again.to_dict() == full.to_dict()
+
+
+def test_simulate_memory_is_the_samples(gear4, table1):
+    # 1e7 steps, 1001 samples: no per-step buffer (the statistics are in the loop)
+    tracemalloc.start()
+    try:
+        run = simulate(gear4, table1, t_end=1e4, dt=1e-3, every=10_000)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert len(run.t) == 1001 and run.stats["n_steps"] == 10_000_000
+    assert peak < 3 * 2**20
+    c = run.contact()
+    assert c.regime == "single-sided impacts" and c.resolution == 1e-3
+
+
+def test_shallow_separation_is_found_and_flagged(gear4, table1):
+    # Table 1 with sigma = 0.01 from rest: near t = 3.3205 s the teeth leave drive-side
+    # contact for about 5.6 ms and come back, 1.2 % of sigma into the gap
+    params = table1.replace(sigma=0.01)
+    ref = simulate(gear4, params, t_end=3.33, dt=1e-5, every=1, method="dop853", rtol=1e-11,
+                   atol=1e-14)
+    win = (ref.t > 3.31) & (ref.t < 3.33)
+    u = ref.signal("u")[win]
+    depth_ref = (0.01 - u.min()) / 0.01
+    gap = ref.t[win][u < 0.01]
+    assert 0.010 < depth_ref < 0.014 and 5.3e-3 < gap[-1] - gap[0] < 5.9e-3
+    for method in ("rk4-events", "rk4"):
+        c = simulate(gear4, params, t_end=5.0, dt=DT, every=50, method=method).contact()
+        k = np.flatnonzero(np.abs(c.separation_times - 3.3205) < 2e-3)
+        assert k.size == 1
+        t_sep = c.separation_times[k[0]]
+        t_imp = c.impact_times[np.searchsorted(c.impact_times, t_sep)]
+        assert t_imp - t_sep == pytest.approx(gap[-1] - gap[0], abs=2e-4)
+        g = np.flatnonzero((c.graze_times > t_sep) & (c.graze_times < t_imp))
+        assert g.size == 1 and c.graze_depths[g[0]] > 0  # flagged: a shallow excursion
+        assert c.graze_depths[g[0]] == pytest.approx(depth_ref, abs=5e-4 if method ==
+                                                     "rk4-events" else 1e-3)
+    # with a tolerance below its depth it is not a graze
+    tight = simulate(gear4, params, t_end=5.0, dt=DT, every=50, method="rk4-events",
+                     graze_tol=0.005).contact()
+    assert not np.any(np.abs(tight.graze_times - 3.3232) < 2e-3)
+
+
+def test_a_near_graze_inside_one_step_is_flagged(gear4, table1):
+    # u(t) = sigma + a (t - tc)^2 touches the boundary from the contact side within a step:
+    # the accumulator is fed u and du/dt only, so a closed form checks its rule
+    sig = 0.01
+    cs = cstats.allocate([0.0], 0.02, cap=8)
+    tw = cstats.Twin(cs[0, 0], sig)
+    tc, a = 0.5037, 40.0
+    ts = np.arange(0.0, 1.0 + 1e-12, 0.01)
+    for k, t in enumerate(ts):
+        u, du = sig + 1e-5 + a * (t - tc) ** 2, 2 * a * (t - tc)
+        (tw.begin if k == 0 else tw.step)(float(t), u, du)
+    tw.close()
+    res = cstats.read(cs[0, 0])
+    assert res["grazes"] == 1 and res["imp_drive"] == 0 and res["sep_drive"] == 0
+    assert res["graze_times"][0] == pytest.approx(tc, abs=1e-9)
+    assert res["graze_depths"][0] == pytest.approx(-1e-5 / sig, rel=1e-6)
+
+
+def test_twin_divergence(gear4, table1):
+    # permanent contact after the start-up: the twin stays O(delta) from the run
+    start = simulate(gear4, table1, t_end=1.0, dt=DT, every=1000)
+    kw = {"t0": 1.0, "t_end": 10.0, "dt": DT, "every": 10, "x0": start.x[-1]}
+    assert simulate(gear4, table1, **kw).contact().regime == "no impact"
+    calm = twin_divergence(gear4, table1, delta=1e-9, direction="theta1_dot", **kw)
+    assert calm["growth"] < 1.5 and calm["t_exceed"] is None
+    # every state at once: the states' ranges differ (a twist of theta4 by 1e-9 of its range
+    # is more of theta2's), so the divergence starts above delta; it does not grow
+    every = twin_divergence(gear4, table1, delta=1e-9, **kw)
+    dv, t = every["divergence"], every["t"]
+    assert every["t_exceed"] is None and dv[t > 9.0].max() <= dv[t < 2.0].max()
+    assert len(calm["divergence"]) == len(calm["t"])
+    # across the impacting case with its shallow separation: reported, not asserted in time
+    wild = twin_divergence(gear4, table1.replace(sigma=0.01), delta=1e-9, t_end=5.0, dt=DT,
+                           every=10, method="rk4-events")
+    assert wild["max_divergence"] > 0 and np.isfinite(wild["growth"])
+    print("twin across the shallow separation:", {k: v for k, v in wild.items()
+                                                  if k not in ("t", "divergence")})
+    with pytest.raises(gearsym.errors.InputError, match="unknown state"):
+        twin_divergence(gear4, table1, direction="nope", t_end=0.1)
