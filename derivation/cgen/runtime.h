@@ -50,12 +50,22 @@
  * Integrators (classic fixed-step RK4):
  *   GS_FN(rk4_step)(t, h, x, p)
  *       one step in place (sin/cos evaluated directly)
- *   GS_FN(rk4)(t0, h, n_steps, every, x, p, out)
+ *   GS_FN(rk4)(t0, h, n_steps, every, x, p, out, n_cs, cs)
  *       n_steps steps from x (in/out), storing x0 and every every-th state in out
  *       (1 + n_steps/every rows of NX; out may be NULL); returns the number of steps
  *       completed: less than n_steps when the state became non-finite (x then holds that
- *       state).
- *   GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout)
+ *       state). cs (may be NULL, then n_cs is ignored): n_cs contact-statistics accumulators,
+ *       consecutive blocks of doubles, each GS_CS_HEAD header values (the GS_CS_* enum; the
+ *       caller zeroes a block and sets GS_CS_T_START, the start of its analysed span,
+ *       GS_CS_GRAZE_TOL, a fraction of sigma, and GS_CS_CAP) followed by 7 buffers of
+ *       GS_CS_CAP values: impact times, sides, du/dt; separation times, sides; graze times,
+ *       depths. Fed u and du/dt after every step (u linear between steps for the time on
+ *       each side and the crossings; the cubic Hermite of u for the grazes), in constant
+ *       memory; counts exact, a buffer keeps its first GS_CS_CAP entries. The running state
+ *       is in the header, so a run split into several calls accumulates as one. The same
+ *       n_cs, cs in every loop below (per member in the ensembles: member m's blocks follow
+ *       member m-1's, all of one layout).
+ *   GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout, n_cs, cs)
  *       as GS_FN(rk4), every stage's inputs from their sources. src[NSRC] (int64) holds per
  *       input k the triple src[3k..3k+2] = (kind, offset into tab, n intervals): kind
  *       GS_SRC_BUILTIN (the built-in signal), GS_SRC_CONST (the value tab[offset]),
@@ -75,11 +85,11 @@
  *       time on). With every source built in this is GS_FN(rk4) bit for bit. Returns
  *       as GS_FN(rk4), or -1 when src is malformed.
  *   GS_FN(rk4_in_ensemble)(n_members, t0, h, n_steps, every, x, p, src, tab, out, wout,
- *                          status, n_threads)
+ *                          status, n_threads, n_cs, cs)
  *       n_members runs of GS_FN(rk4_in) on OpenMP threads (x, p, src, out, wout per member,
  *       the offsets of every member's src into one tab; status[m] as GS_FN(rk4_in) returns),
  *       each bit-identical to the same run alone. Returns the members that completed.
- *   GS_FN(rk4_events)(t0, h, n_steps, every, x, p, out, n_events)
+ *   GS_FN(rk4_events)(t0, h, n_steps, every, x, p, out, n_events, n_cs, cs)
  *       as GS_FN(rk4), but every step and substep is integrated with the right-hand side of
  *       the side of +-sigma it is on (GS_FN(rhs_side)), and a step in which the mesh
  *       deflection leaves that side is split at the crossing, so that neither the kink of
@@ -89,8 +99,11 @@
  *       and landed on by Newton's method along the RK4 substep. *n_events (if n_events is
  *       not NULL) is the number of crossings located. With sigma <= 0 (no gap: f(u) = u and
  *       the gate 1 on both sides) or when GS_SWITCHED is 0 nothing switches: no event is
- *       located and the run is GS_FN(rk4)'s, bit for bit.
- *   GS_FN(rk4_ensemble)(n_members, t0, h, n_steps, every, x, p, out, status, n_threads)
+ *       located and the run is GS_FN(rk4)'s, bit for bit. Its accumulators take the time of
+ *       each substep for the side it was integrated on and the located crossings (du/dt
+ *       there as the impact velocity).
+ *   GS_FN(rk4_ensemble)(n_members, t0, h, n_steps, every, x, p, out, status, n_threads,
+ *                       n_cs, cs)
  *       n_members independent runs (x: n_members x NX, p: n_members x NP, out: n_members x
  *       rows x NX, status[m] = steps completed); blocks of BLOCK members are integrated as
  *       struct-of-arrays (vectorised) on n_threads OpenMP threads (0 = default); every member

@@ -77,10 +77,10 @@ def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
         lib = ctypes.CDLL(str(lib_path))
         rk4, ens = _like(lib, model, "rk4"), _like(lib, model, "rk4_ensemble")
         xs = np.zeros(NX)
-        rk4(0.0, DT, n_check, 1, ptr(xs), ptr(p), None)
+        rk4(0.0, DT, n_check, 1, ptr(xs), ptr(p), None, 0, None)
         X = np.zeros((nm, NX))
         st = np.zeros(nm, dtype=np.int64)
-        ens(nm, 0.0, DT, n_check, 1, ptr(X), ptr(P), None, arg(ens, 8, st), 1)
+        ens(nm, 0.0, DT, n_check, 1, ptr(X), ptr(P), None, arg(ens, 8, st), 1, 0, None)
         if ref is None:
             ref = xs.copy()
         info[name] = {"flags": " ".join(full), "compile_s": wall,
@@ -89,12 +89,12 @@ def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
 
         def run_single(n: int, rk4: Any = rk4) -> None:
             x = np.zeros(NX)
-            rk4(0.0, DT, n, 1, ptr(x), ptr(p), None)
+            rk4(0.0, DT, n, 1, ptr(x), ptr(p), None, 0, None)
 
         def run_ens(n: int, ens: Any = ens) -> None:
             X = np.zeros((nm, NX))
             s = np.zeros(nm, dtype=np.int64)
-            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, s), 1)
+            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, s), 1, 0, None)
 
         libs[name] = (lib, run_single, run_ens)
         if progress:
