@@ -132,6 +132,12 @@ def test_the_loop_with_input_sources_and_its_ensemble(gear4, table1):
     ens = simulate_ensemble(gear4, [params, params], t_end=t_end, dt=DT, every=9,
                             inputs={"T_m": tab})
     assert ens.member(1).contact().to_dict() == run.contact().to_dict()
+    # a Python controller: one call of the loop per control interval, one accumulation
+    const = simulate(gear4, params, t_end=t_end, dt=DT, every=9, inputs={"T_m": 5.0})
+    held = simulate(gear4, params, t_end=t_end, dt=DT, every=9,
+                    controller=lambda t, y: {"T_m": 5.0}, control_interval=0.05)
+    assert const.contact().impacts >= 10
+    assert_equal_stats(held.contact(), const.contact(), atol_t=1e-9)
 
 
 def test_casadi_loops_accumulate_as_the_c_loops(table1):
@@ -302,3 +308,26 @@ def test_twin_divergence(gear4, table1):
                                                   if k not in ("t", "divergence")})
     with pytest.raises(gearsym.errors.InputError, match="unknown state"):
         twin_divergence(gear4, table1, direction="nope", t_end=0.1)
+
+
+def test_cli_twin_and_grazes_in_the_summary():
+    import json
+    import subprocess
+    import sys
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "gearsym", "simulate", *args],
+                              capture_output=True, text=True, timeout=120, check=False)
+
+    r = cli("--t-end", "4", "--dt", "1e-3", "--set", "sigma=0.01", "--twin", "1e-9", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["twin"]["delta"] == 1e-9 and d["twin"]["max_divergence"] > 0
+    assert d["contact"]["source"] == "steps" and d["contact"]["grazes"] >= 1
+    assert len(d["contact"]["graze_times"]) == d["contact"]["grazes"]
+    text = cli("--t-end", "2", "--twin", "1e-9", "--discard", "1")
+    assert text.returncode == 0, text.stderr
+    assert "twin (initial state changed by 1e-09" in text.stdout and "graze(s)" in text.stdout
+    bad = cli("--t-end", "2", "--twin", "-1")
+    assert bad.returncode == 2 and len(bad.stderr.splitlines()) == 1
+    assert "--twin must be" in bad.stderr and "Traceback" not in bad.stderr

@@ -184,8 +184,13 @@ static void GS_FN(cs_step)(double *a, double sig, double tb, double ub, double d
     if (a[GS_CS_SEGMENTS] == 0.0) GS_FN(cs_open)(a, ta, s0);
     a[GS_CS_SEGMENTS] += 1.0;
     a[GS_CS_T_LAST] = tb;
-    GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, h * GS_FN(cs_above)(ua, ub, sig));
-    GS_FN(cs_add)(a, GS_CS_TIME_BACK, h * GS_FN(cs_above)(-ua, -ub, sig));
+    if (s0 == s1) {
+        /* both ends on one side: the chord's fractions are exactly 1 on it and 0 elsewhere */
+        if (s0 != 0) GS_FN(cs_add)(a, s0 > 0 ? GS_CS_TIME_DRIVE : GS_CS_TIME_BACK, h);
+    } else {
+        GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, h * GS_FN(cs_above)(ua, ub, sig));
+        GS_FN(cs_add)(a, GS_CS_TIME_BACK, h * GS_FN(cs_above)(-ua, -ub, sig));
+    }
     if (s0 == s1) {
         GS_FN(cs_region)(a, sig, ta, h, ua, dua, ub, dub, s0);
     } else {

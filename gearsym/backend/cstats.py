@@ -246,8 +246,12 @@ class Twin:
             self._open(ta, s0)
         a[f["segments"]] += 1.0
         a[f["t_last"]] = tb
-        self._add("time_drive", h * self._above(ua, ub, sig))
-        self._add("time_back", h * self._above(-ua, -ub, sig))
+        if s0 == s1:  # the chord's fractions are exactly 1 on its side, 0 elsewhere
+            if s0 != 0:
+                self._add("time_drive" if s0 > 0 else "time_back", h)
+        else:
+            self._add("time_drive", h * self._above(ua, ub, sig))
+            self._add("time_back", h * self._above(-ua, -ub, sig))
         if s0 == s1:
             self._region(ta, h, ua, dua, ub, dub, s0)
         else:

@@ -90,6 +90,10 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import SimulationError
     from ..simulation import simulate
 
+    if args.twin is not None and not (args.twin > 0 and args.twin < 1):
+        from ..errors import InputError
+
+        raise InputError(f"--twin must be a relative change in (0, 1), got {args.twin:g}")
     params = resolve_params(args)
     model = resolve_model(args)
     outputs = _outputs(args, model)
