@@ -100,9 +100,10 @@ def test_ensemble_members_equal_their_single_runs(gear4, table1):
     ens = simulate_ensemble(gear4, ps, t_end=4.0, dt=DT, every=10, contact_discard=(0.0, 1.5))
     for m, p in enumerate(ps):
         single = simulate(gear4, p, t_end=4.0, dt=DT, every=10, contact_discard=(0.0, 1.5))
+        np.testing.assert_array_equal(ens.x[m], single.x)  # the states, bit for bit
         for d in (0.0, 1.5):
             a, b = ens.member(m).contact(discard=d), single.contact(discard=d)
-            assert a.to_dict() == b.to_dict()  # bit for bit
+            assert a.to_dict() == b.to_dict()  # and the statistics
         assert_equal_stats(ens.member(m).contact(), per_step(gear4, p, 4.0))
 
 
@@ -331,3 +332,13 @@ def test_cli_twin_and_grazes_in_the_summary():
     bad = cli("--t-end", "2", "--twin", "-1")
     assert bad.returncode == 2 and len(bad.stderr.splitlines()) == 1
     assert "--twin must be" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_the_statistics_are_saved_with_the_run(gear4, table1, tmp_path):
+    run = simulate(gear4, table1.replace(sigma=0.01), t_end=3.0, dt=DT, every=50,
+                   contact_discard=(0.0, 1.0))
+    for name in ("run.npz", "run.csv"):
+        back = gearsym.load_run(run.save(tmp_path / name))
+        for d in (0.0, 1.0):
+            assert back.contact(discard=d).to_dict() == run.contact(discard=d).to_dict()
+        assert back.contact(discard=0.5).source == "samples"
