@@ -13,8 +13,9 @@ Modules, by concept: :mod:`.printer` (the strict C99 printer and its CSE blocks)
 side on each side of the contact), :mod:`.ensemble` (the fused SIMD ensemble kernel),
 :mod:`.header` (``v.h``), :mod:`.abi` (the exported signatures, for the header and the
 manifest), :mod:`.template` (the hand-written C, files in this package: the start of every
-source ``prelude.c``, the integrator runtime ``runtime.c``, the model-input entry points and
-the RK4 loop with input sources ``inputs.c``, the entry-point documentation
+source ``prelude.c``, the contact-statistics accumulator of the RK4 loops ``contact.c``, the
+integrator runtime ``runtime.c``, the ensemble loops ``ensemble.c``, the model-input entry
+points and the RK4 loop with input sources ``inputs.c``, the entry-point documentation
 ``runtime.h``).
 
 The state-level code of the right-hand side is emitted once as text with access macros
@@ -81,6 +82,8 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         template.render("contact.c", v),
         "\n",
         template.render("runtime.c", v),
+        "\n",
+        template.render("ensemble.c", v),
         "\n",
         template.render("inputs.c", v),
     ])

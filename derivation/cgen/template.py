@@ -1,7 +1,8 @@
 """The hand-written C of every variant, kept as template files next to this module.
 
-``prelude.c`` (the includes and attributes every source starts with), ``runtime.c`` (the
-integrator runtime), ``inputs.c`` (the model-input entry points and the RK4 loop with input
+``prelude.c`` (the includes and attributes every source starts with), ``contact.c`` (the
+contact-statistics accumulator every RK4 loop feeds), ``runtime.c`` (the integrator runtime),
+``ensemble.c`` (the ensemble loops), ``inputs.c`` (the model-input entry points and the RK4 loop with input
 sources) and ``runtime.h`` (the entry-point documentation of the header) are C in
 which ``GS_FN(name)`` stands for the variant's function ``<v>_name`` and ``GS_NAME`` for its
 constant ``<V>_NAME``; :func:`render` substitutes both, so the generated C names everything
