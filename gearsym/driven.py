@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from .contact import GRAZE_TOL, in_loop
 from .errors import InputError, SimulationError
 from .inputs.sources import InputPlan
 from .inputs.table import PiecewisePolynomial
@@ -45,16 +46,18 @@ def _steps_stored(n_steps: int, every: int) -> np.ndarray:
 
 def _loop(model: Model, method: str, t0: float, dt: float, n_steps: int, every: int,
           x: np.ndarray, p: np.ndarray, sources: Any, out: np.ndarray,
-          wout: np.ndarray) -> tuple[int, int]:
+          wout: np.ndarray, cs: np.ndarray | None) -> tuple[int, int]:
     """One call of the compiled loop with sources: ``(steps completed, events located)``."""
     if method == "rk4-events":
-        return model.backend.rk4_events_in(t0, dt, n_steps, every, x, p, sources, out, wout)
-    return model.backend.rk4_in(t0, dt, n_steps, every, x, p, sources, out, wout), 0
+        return model.backend.rk4_events_in(t0, dt, n_steps, every, x, p, sources, out, wout,
+                                           cs)
+    return model.backend.rk4_in(t0, dt, n_steps, every, x, p, sources, out, wout, cs), 0
 
 
 def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0: float,
                  dt: float, n_steps: int,
-                 method: str = "rk4") -> tuple[int, np.ndarray, np.ndarray, int]:
+                 method: str = "rk4", cs: np.ndarray | None = None
+                 ) -> tuple[int, np.ndarray, np.ndarray, int]:
     """Every state and input of a run with a Python controller (one C call per interval), and
     the events located."""
     per = int(round(plan.control_interval / dt))
@@ -72,7 +75,7 @@ def _python_loop(model: Model, plan: InputPlan, p: np.ndarray, x: np.ndarray, t0
         m = min(per, n_steps - done)
         buf = np.empty((m + 1, model.nx))
         wb = np.empty((m + 1, model.nw))
-        k, nev = _loop(model, method, t, dt, m, 1, x, p, plan.flat(held=cmd), buf, wb)
+        k, nev = _loop(model, method, t, dt, m, 1, x, p, plan.flat(held=cmd), buf, wb, cs)
         n_events += nev
         out[done + 1: done + 1 + k] = buf[1: k + 1]
         wout[done: done + k + (k == m)] = wb[: k + (k == m)]
@@ -102,24 +105,39 @@ def divergence(model: Model, params: Params, t: np.ndarray, x: np.ndarray, step:
 
 def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
                   dt: float, n_steps: int, every: int, plan: InputPlan,
-                  method: str = "rk4") -> Run:
+                  method: str = "rk4",
+                  spans: tuple[tuple[float, ...], float] = ((0.0,), GRAZE_TOL)) -> Run:
     """RK4 (``method`` ``"rk4"``) or the event RK4 (``"rk4-events"``: ``<v>_rk4_events_in``)
     of ``n_steps`` steps from ``x`` with the sources of ``plan``; samples every ``every``-th
-    step and the last one (as :func:`gearsym.simulate`)."""
+    step and the last one (as :func:`gearsym.simulate`); the contact statistics of the spans
+    ``spans`` (discards, grazing tolerance) accumulated in the loop."""
     idx = _steps_stored(n_steps, every)
     stats: dict[str, Any] = {"n_steps": n_steps, "inputs": plan.provenance()}
     xw = x.copy()
+    res: dict[str, Any] = {}
+
+    def loop(cs: np.ndarray) -> int:
+        xw[:] = x
+        if plan.python_controller:  # run once, with room for every entry (see below)
+            res["out"] = _python_loop(model, plan, p, xw, t0, dt, n_steps, method, cs[0])
+            return res["out"][0]
+        out_, wout_ = np.empty((rows, model.nx)), np.empty((rows, model.nw))
+        done_, nev = _loop(model, method, t0, dt, n_steps, every, xw, p, plan.flat(), out_,
+                           wout_, cs[0])
+        res["out"] = (done_, out_, wout_, nev)
+        return done_
+
+    rows = n_steps // every + 1 + (n_steps % every > 0)
+    # a Python controller has its own state, so its run is not repeated; it stores every step
+    done, cstats = in_loop(loop, t0, spans[0], spans[1], [float(params["sigma"])], dt,
+                           "events" if method == "rk4-events" else "steps",
+                           cap=4 * n_steps + 4 if plan.python_controller else None)
+    _, out, wout, n_events = res["out"]
     if plan.python_controller:
-        done, out, wout, n_events = _python_loop(model, plan, p, xw, t0, dt, n_steps, method)
         xw = out[-1].copy()
         k = 1
     else:
-        k = 1 if (n_steps + 1) * model.nx * 8 <= 256 * 2**20 else every
-        rows = n_steps // k + 1 + (n_steps % k > 0)
-        out = np.empty((rows, model.nx))
-        wout = np.empty((rows, model.nw))
-        done, n_events = _loop(model, method, t0, dt, n_steps, k, xw, p, plan.flat(), out,
-                               wout)
+        k = every
         if k > 1 and done >= n_steps and n_steps % k:
             out[-1] = xw  # the final state, after the last whole stride (its inputs: wout)
     if method == "rk4-events":
@@ -134,8 +152,8 @@ def fixed_step_in(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0
     t = t0 + dt * steps
     if not finished:
         raise divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, method, dt)
-    u_steps = model.backend.mesh_u(t0, dt, out, p) if k == 1 else None
-    return Run(t, x_out, model, params, method, dt, stats=stats, u_steps=u_steps, w=w_out)
+    return Run(t, x_out, model, params, method, dt, stats=stats, contact_stats=cstats[0],
+               w=w_out)
 
 
 def replay_arguments(run: Run) -> dict[str, Any]:

@@ -231,15 +231,19 @@ static void GS_FN(inputs_row)(double *wr, const double *x, const double *pp, con
 
 GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_t every,
                                     double *x, const double *p, const int64_t *src,
-                                    const double *tab, double *out, double *wout)
+                                    const double *tab, double *out, double *wout,
+                                    int64_t n_cs, double *cs)
 {
     double pp[GS_NPP_], rot[GS_NPH_], phA[GS_NPH_], phh[GS_NPH_], phB[GS_NPH_];
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_], ws0[GS_NW], wsh[GS_NW], ws1[GS_NW];
     double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap, cmd = 0.0;
     int64_t cur[GS_NW], n, row = 1;
     int use[GS_NW], k, has_ctl;
+    const double sig = p[GS_P_sigma];
+    double u, du;
     GS_FN(ctl_t) ctl;
     if (every < 1) every = 1;
+    if (!cs) n_cs = 0;
     has_ctl = GS_FN(sources_init)(src, tab, use, cur, &ctl);
     if (has_ctl < 0) return -1;
     for (k = 0; k < GS_NW; ++k) ws0[k] = wsh[k] = ws1[k] = 0.0;
@@ -248,6 +252,10 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    if (n_cs > 0) {
+        GS_FN(cs_u)(x, pp, e0, &u, &du);
+        GS_FN(cs_begin_all)(cs, n_cs, t0, u, du);
+    }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -266,6 +274,10 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
             GS_FN(inputs_row)(wout + (n / every) * GS_NW, x, pp, e0, use, ws0);
         GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
         if (!GS_FN(finite)(x)) return n;
+        if (n_cs > 0) {
+            GS_FN(cs_u)(x, pp, e1, &u, &du);
+            GS_FN(cs_step_all)(cs, n_cs, sig, t0 + (double)(n + 1) * h, u, du);
+        }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
         if (out && (n + 1) % every == 0) {
@@ -288,7 +300,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
 GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps, int64_t every,
                                            double *x, const double *p, const int64_t *src,
                                            const double *tab, double *out, double *wout,
-                                           int64_t *n_events)
+                                           int64_t *n_events, int64_t n_cs, double *cs)
 {
     /* the event RK4 (GS_FN(rk4_events) is this loop on the built-in sources) with the
        inputs of GS_FN(rk4_in): every stage's inputs from their sources, the controller
@@ -307,8 +319,9 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
     GS_FN(drive_t) d;
     if (n_events) *n_events = 0;
     if (!GS_SWITCHED || !(sig > 0.0))
-        return GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout);
+        return GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout, n_cs, cs);
     if (every < 1) every = 1;
+    if (!cs) n_cs = 0;
     memset(&d, 0, sizeof d);
     has_ctl = GS_FN(sources_init)(src, tab, d.use, cur, &ctl);
     if (has_ctl < 0) return -1;
@@ -323,6 +336,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
     GS_FN(mesh_u2)(x, pp, e0, &ua, &dua);
     side = GS_FN(side_of)(ua, sig);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    if (n_cs > 0) GS_FN(cs_begin_all)(cs, n_cs, t0, ua, dua);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         double c;
@@ -346,10 +360,14 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
         GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
         leaves = GS_FN(side_exit)(side, sig, h, ua, dua, ub, dub, &c, &next) >= 0.0;
         if (leaves) {
-            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, &d, sig, &side);
+            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, &d, sig, &side, n_cs,
+                                     cs);
             GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
         } else {
             memcpy(x, xb, sizeof xb);
+            if (n_cs > 0)
+                GS_FN(cs_sub_all)(cs, n_cs, sig, t, t0 + (double)(n + 1) * h, ua, dua, ub, dub,
+                                  side);
         }
         ua = ub;
         dua = dub;
@@ -381,11 +399,14 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
 int64_t GS_FN(rk4_in_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,
                                int64_t every, double *x, const double *p, const int64_t *src,
                                const double *tab, double *out, double *wout, int64_t *status,
-                               int64_t n_threads)
+                               int64_t n_threads, int64_t n_cs, double *cs)
 {
     const int64_t ev = every < 1 ? 1 : every;
     const int64_t rows = n_steps / ev + 1, wrows = rows + (n_steps % ev != 0);
-    int64_t m, ok = 0;
+    int64_t m, ok = 0, k, stride = 0;
+    double *a = cs;
+    if (!cs) n_cs = 0;
+    for (k = 0; k < n_cs; ++k, a = GS_FN(cs_next)(a)) stride += GS_FN(cs_next)(a) - a;
 #ifdef _OPENMP
     if (n_threads <= 0) n_threads = (int64_t)omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads((int)n_threads)
@@ -393,7 +414,8 @@ int64_t GS_FN(rk4_in_ensemble)(int64_t n_members, double t0, double h, int64_t n
     for (m = 0; m < n_members; ++m)
         status[m] = GS_FN(rk4_in)(t0, h, n_steps, every, x + m * GS_NX, p + m * GS_NP,
                                   src + m * GS_NSRC, tab, out ? out + m * rows * GS_NX : NULL,
-                                  wout ? wout + m * wrows * GS_NW : NULL);
+                                  wout ? wout + m * wrows * GS_NW : NULL, n_cs,
+                                  n_cs > 0 ? cs + m * stride : NULL);
     (void)n_threads;
     for (m = 0; m < n_members; ++m) if (status[m] == n_steps) ++ok;
     return ok;

@@ -125,18 +125,25 @@ static int GS_FN(finite)(const double *x)
 }
 
 int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *x,
-                   const double *p, double *out)
+                   const double *p, double *out, int64_t n_cs, double *cs)
 {
     double pp[GS_NPP_], rot[GS_NPH_], phA[GS_NPH_], phh[GS_NPH_], phB[GS_NPH_];
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_];
     double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap;  /* swapped, not copied */
+    const double sig = p[GS_P_sigma];
+    double u, du;
     int64_t n, row = 1;
     if (every < 1) every = 1;
+    if (!cs) n_cs = 0;
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
+    if (n_cs > 0) {
+        GS_FN(cs_u)(x, pp, e0, &u, &du);
+        GS_FN(cs_begin_all)(cs, n_cs, t0, u, du);
+    }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -149,6 +156,10 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         GS_FN(stages)(x, pp, e0, eh, e1, h);
         if (!GS_FN(finite)(x)) return n;
+        if (n_cs > 0) {
+            GS_FN(cs_u)(x, pp, e1, &u, &du);
+            GS_FN(cs_step_all)(cs, n_cs, sig, t0 + (double)(n + 1) * h, u, du);
+        }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
         if (out && (n + 1) % every == 0) {
@@ -355,7 +366,7 @@ static double GS_FN(side_exit)(int side, double sig, double hs, double ua, doubl
    of +-sigma (exact sin/cos in the substeps, the inputs as d gives them); returns the number
    of crossings located. The one event step of GS_FN(rk4_events) and GS_FN(rk4_events_in). */
 static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t) *d,
-                                 double sig, int *side)
+                                 double sig, int *side, int64_t n_cs, double *cs)
 {
     const double *pp = d->pp;
     double ph[GS_NPH_], e[GS_NE_], xb[GS_NX], xs[GS_NX];
@@ -374,6 +385,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
         s = GS_FN(side_exit)(*side, sig, hs, ua, dua, ub, dub, &c, &next);
         if (s < 0.0) {  /* the side is not left: the substep stands */
             memcpy(xa, xb, sizeof xb);
+            if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
             return nev;
         }
         ++nev;
@@ -394,16 +406,31 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
                 s += ds;
             }
             memcpy(xa, xs, sizeof xs);
+            if (n_cs > 0)
+                GS_FN(cs_sub_all)(cs, n_cs, sig, ta, ta + s_land * hs, ua, dua, us, dus, *side);
             ta = ta + s_land * hs;
+        } else {
+            us = ua;
+            dus = dua;
         }
+        if (n_cs > 0) GS_FN(cs_cross_all)(cs, n_cs, sig, ta, *side, next, dus);
         *side = next;
     }
-    if (ta < t1) GS_FN(substep_on)(ta, t1 - ta, xa, d, *side);  /* over 16 in one step */
+    if (ta < t1) {  /* over 16 crossings in one step */
+        double ua, dua, ub, dub;
+        GS_FN(phasors)(ta, pp, ph); GS_FN(excite)(ta, ph, pp, e);
+        GS_FN(mesh_u2)(xa, pp, e, &ua, &dua);
+        GS_FN(substep_on)(ta, t1 - ta, xa, d, *side);
+        GS_FN(phasors)(t1, pp, ph); GS_FN(excite)(t1, ph, pp, e);
+        GS_FN(mesh_u2)(xa, pp, e, &ub, &dub);
+        if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
+    }
     return nev;
 }
 
 int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, double *x,
-                          const double *p, double *out, int64_t *n_events)
+                          const double *p, double *out, int64_t *n_events, int64_t n_cs,
+                          double *cs)
 {
     /* the event RK4 with every input built in: the loop of GS_FN(rk4_events_in) (inputs.c)
        on the built-in sources. Without a switch (sigma = 0: f(u) = u and the gate 1 on both
@@ -414,10 +441,11 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
     int k;
     if (!GS_SWITCHED || !(p[GS_P_sigma] > 0.0)) {
         if (n_events) *n_events = 0;
-        return GS_FN(rk4)(t0, h, n_steps, every, x, p, out);
+        return GS_FN(rk4)(t0, h, n_steps, every, x, p, out, n_cs, cs);
     }
     for (k = 0; k < GS_NSRC; ++k) src[k] = 0;  /* GS_SRC_BUILTIN, no controller */
-    return GS_FN(rk4_events_in)(t0, h, n_steps, every, x, p, src, tab, out, NULL, n_events);
+    return GS_FN(rk4_events_in)(t0, h, n_steps, every, x, p, src, tab, out, NULL, n_events,
+                                n_cs, cs);
 }
 
 /* the mesh deflection along a trajectory on the step grid t0 + i h (phasors advanced by
@@ -438,97 +466,6 @@ void GS_FN(mesh_u_n)(int64_t n, double t0, double h, const double *x, const doub
         GS_FN(rotate)(ph, rot, ph1);
         memcpy(ph, ph1, sizeof ph);
     }
-}
-
-/* ---------------------------------------------------------------- ensembles */
-#define B_ GS_BLOCK
-GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double t0, double h,
-                                          int64_t n_steps, int64_t every, double *x,
-                                          const double *p, double *out, int64_t *status)
-{
-    double xb[GS_NX * B_];
-    double ppb[GS_NPP_ * B_], phb0[GS_NPH_ * B_];
-    double rotb[GS_NPH_ * B_], e0[GS_NE_ * B_];
-    double pp[GS_NPP_], ph[GS_NPH_], rot[GS_NPH_];
-    int64_t alive[B_], n, row = 1, n_dead = 0;
-    const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
-    int b, i;
-    if (every < 1) every = 1;
-    for (b = 0; b < B_; ++b) {
-        const int64_t m = (m0 + b < n_members) ? m0 + b : n_members - 1;
-        GS_FN(prepare)(p + m * GS_NP, pp);
-        GS_FN(rotations)(pp, 0.5 * h, rot);
-        GS_FN(phasors)(t0, pp, ph);
-        for (i = 0; i < GS_NPP; ++i) ppb[i * B_ + b] = pp[i];
-        for (i = 0; i < GS_NPH; ++i) { phb0[i * B_ + b] = ph[i]; rotb[i * B_ + b] = rot[i]; }
-        for (i = 0; i < GS_NX; ++i) xb[i * B_ + b] = x[m * GS_NX + i];
-        alive[b] = (m0 + b < n_members) ? 1 : 0;
-        if (m0 + b < n_members && out)
-            memcpy(out + m * rows * GS_NX, x + m * GS_NX, sizeof(double) * GS_NX);
-    }
-    GS_FN(excite_block)(t0, phb0, ppb, e0);
-    for (n = 0; n < n_steps; ++n) {
-        const double t = t0 + (double)n * h;
-        if (n % GS_RESYNC == 0 && n > 0) {
-            for (b = 0; b < B_; ++b) {
-                for (i = 0; i < GS_NPP; ++i) pp[i] = ppb[i * B_ + b];
-                GS_FN(phasors)(t, pp, ph);
-                for (i = 0; i < GS_NPH; ++i) phb0[i * B_ + b] = ph[i];
-            }
-            GS_FN(excite_block)(t, phb0, ppb, e0);
-        }
-        GS_FN(step_block)(xb, ppb, rotb, phb0, e0, t, h);
-        {
-            /* cheap vectorisable test first: any non-finite value in the block? */
-            int bad = 0;
-            for (i = 0; i < GS_NX * B_; ++i) bad |= !(fabs(xb[i]) <= DBL_MAX);
-            if (bad || n_dead) {
-                for (b = 0; b < B_; ++b) {
-                    const int64_t m = m0 + b;
-                    int ok = 1;
-                    if (!alive[b]) continue;
-                    for (i = 0; i < GS_NX; ++i) if (!isfinite(xb[i * B_ + b])) ok = 0;
-                    if (!ok) {
-                        alive[b] = 0;
-                        ++n_dead;
-                        status[m] = n;
-                        for (i = 0; i < GS_NX; ++i) x[m * GS_NX + i] = xb[i * B_ + b];
-                    }
-                }
-            }
-            if (out && (n + 1) % every == 0)
-                for (b = 0; b < B_; ++b) {
-                    const int64_t m = m0 + b;
-                    if (!alive[b]) continue;
-                    for (i = 0; i < GS_NX; ++i)
-                        out[(m * rows + row) * GS_NX + i] = xb[i * B_ + b];
-                }
-        }
-        if ((n + 1) % every == 0) ++row;
-    }
-    for (b = 0; b < B_; ++b) {
-        const int64_t m = m0 + b;
-        if (!alive[b]) continue;
-        status[m] = n_steps;
-        for (i = 0; i < GS_NX; ++i) x[m * GS_NX + i] = xb[i * B_ + b];
-    }
-}
-#undef B_
-
-int64_t GS_FN(rk4_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,
-                            int64_t every, double *x, const double *p, double *out,
-                            int64_t *status, int64_t n_threads)
-{
-    int64_t blk, n_blocks = (n_members + GS_BLOCK - 1) / GS_BLOCK, ok = 0, m;
-#ifdef _OPENMP
-    if (n_threads <= 0) n_threads = (int64_t)omp_get_max_threads();
-#pragma omp parallel for schedule(dynamic, 1) num_threads((int)n_threads)
-#endif
-    for (blk = 0; blk < n_blocks; ++blk)
-        GS_FN(block_run)(blk * GS_BLOCK, n_members, t0, h, n_steps, every, x, p, out, status);
-    (void)n_threads;
-    for (m = 0; m < n_members; ++m) if (status[m] == n_steps) ++ok;
-    return ok;
 }
 
 /* ------------------------------------------------------- variational equations (Floquet) */

@@ -68,7 +68,7 @@ static long long gs_rk4_n(gs_data *d, double t, double h, long long n)
     int64_t src[GS_NSRC];
     gs_held_sources(src);
     return (long long)GS_RK4_IN(t, h, (int64_t)n, (int64_t)n, d->x, d->p, src, d->w, NULL,
-                                NULL);
+                                NULL, 0, NULL);
 }
 
 /* n event-located RK4 steps of length h by the generated <prefix>_rk4_events_in, the inputs
@@ -80,7 +80,7 @@ static long long gs_rk4_events_n(gs_data *d, double t, double h, long long n)
     int64_t src[GS_NSRC], nev = 0, done;
     gs_held_sources(src);
     done = GS_RK4_EVENTS_IN(t, h, (int64_t)n, (int64_t)n, d->x, d->p, src, d->w, NULL, NULL,
-                            &nev);
+                            &nev, 0, NULL);
     d->n_events += (long long)nev;
     return (long long)done;
 }

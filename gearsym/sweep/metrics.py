@@ -19,14 +19,15 @@ On request (:class:`MetricSpec`): the largest Lyapunov exponent and the response
 perturbed twin per point (:mod:`gearsym.sweep.twin`).
 
 A point whose state became non-finite (``status < n_steps``), or whose metrics cannot be
-computed, is *failed*: its metrics are NaN (text metrics empty) and ``message`` says why. An
-ensemble member has only its stored samples, so the contact statistics see every
-``every``-th step: use ``every=1`` to count every impact.
+computed, is *failed*: its metrics are NaN (text metrics empty) and ``message`` says why. The
+contact statistics are the ones the RK4 loop accumulated over every step after ``discard``
+(the engine asks the ensemble for that span); an ensemble without them (another discard, a
+file) falls back to the stored samples, which see every ``every``-th step only.
 
 The cheap metrics are computed for the whole chunk at once: one output evaluation per member
 (in C, on the samples the metrics use), the RMS and ranges as NumPy reductions over the
-(members × samples) arrays, the contact statistics by :func:`gearsym.contact.contact_counts`
-on them; the spectrum and its peaks per member.
+(members × samples) arrays (the sample fallback of the contact statistics by
+:func:`gearsym.contact.contact_counts`); the spectrum and its peaks per member.
 """
 
 from __future__ import annotations
@@ -311,6 +312,12 @@ def base_metrics(rec: Record, members: Sequence[int]) -> dict[str, np.ndarray]:
         Y = np.stack([rec.signal(i, s) for i in idx])
         out[f"rms_{s}"][rows] = np.sqrt(np.mean(np.square(Y), axis=1))
         out[f"p2p_{s}"][rows] = np.max(Y, axis=1) - np.min(Y, axis=1)
+    loop = _loop_stats(ens, idx, float(spec.discard))
+    if loop is not None:  # accumulated in the loop over every step
+        for name in CONTACT_METRICS:
+            out[name][rows] = [getattr(st, name) for st in loop]
+        out["regime"][rows] = [st.regime for st in loop]
+        return out
     try:
         c = contact_counts(rec.t_keep, np.stack([rec.signal(i, "u") for i in idx]),
                            np.array([rec.param(i, "sigma") for i in idx]))
@@ -322,6 +329,16 @@ def base_metrics(rec: Record, members: Sequence[int]) -> dict[str, np.ndarray]:
         out[name][rows] = c[name]
     out["regime"][rows] = c["regime"]
     return out
+
+
+def _loop_stats(ens: Any, members: Sequence[int], discard: float) -> list[Any] | None:
+    """The members' contact statistics accumulated in the loop for ``discard``, or None when
+    the ensemble has none for that span (then the stored samples are analysed)."""
+    per = getattr(ens, "contact_stats", None)
+    if per is None:
+        return None
+    got = [per[i].get(discard) if per[i] else None for i in members]
+    return None if any(g is None for g in got) else got
 
 
 def ensemble_metrics(ens: Any, spec: MetricSpec) -> dict[str, np.ndarray]:
