@@ -2,20 +2,23 @@
 
 Usage::
 
-    python benchmarks/profile_hot_loop.py [--out FILE.md] [--keep DIR]
+    python benchmarks/profile_hot_loop.py [--model gear4|gear6|...] [--out FILE.md] [--keep DIR]
 
 Builds, in a temporary directory, a ``main()`` (``profile_driver.c``) around
 
-* gearsym's generated ``gear4_rk4`` (``generated/gear4.c``) with the runtime's flags
-  (``gearsym.build.flags()``), and once more with ``-O3`` alone;
-* the two C contenders of ``gearsym bench``: the plain SymPy CSE print at ``-O2`` and CasADi's
-  generated C at ``-O3``, each driven by the contenders' C RK4 loop (``contenders/rk4_loop.c``);
+* gearsym's generated ``<v>_rk4`` (``generated/<v>.c``, default ``gear4``) with the runtime's
+  flags (``gearsym.build.flags()``), and once more with ``-O3`` alone;
+* for gear4 only, the two C contenders of ``gearsym bench``: the plain SymPy CSE print at
+  ``-O2`` and CasADi's generated C at ``-O3``, each driven by the contenders' C RK4 loop
+  (``contenders/rk4_loop.c``);
 
 runs each under ``valgrind --tool=callgrind --branch-sim=yes`` for N1 and N2 steps (Table 1,
 from rest) and reports instructions, conditional branches and mispredictions per step from
 the difference (start-up cancels). For gearsym it also splits the instructions of the loop by
 the generated function each source line belongs to (inlined code keeps its line numbers), and
-lists the hottest lines.
+lists the hottest lines. The floating-point arithmetic instructions and flops per step of
+gearsym's builds are counted too (``fp_count.py``: callgrind's per-instruction counts joined with
+the disassembly; packed instructions count their lanes as flops).
 
 Valgrind 3.19 cannot decode AVX-512 (EVEX) instructions, so ``-mno-avx512f`` is appended
 where ``-march=native`` selects AVX-512: the scalar loop is then VEX-encoded (AVX2/FMA), with
@@ -55,6 +58,8 @@ def _callgrind(exe: Path, n: int, out: Path, params: list[str]) -> dict[str, int
                        capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"valgrind failed on {exe.name}:\n{r.stderr[-3000:]}")
+    if r.stdout.split()[:1] != [str(n)]:
+        sys.exit(f"{exe.name}: the run stopped early (non-finite state): {r.stdout.strip()}")
     totals = None
     for line in out.read_text().splitlines():
         if line.startswith("totals:") or line.startswith("summary:"):
@@ -135,6 +140,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", help="write the markdown summary here too")
     ap.add_argument("--keep", help="build in this directory and keep it")
+    ap.add_argument("--model", default="gear4", help="the generated model (default gear4)")
+    ap.add_argument("--dt", type=float, default=0.01,
+                    help="the step (default 0.01; gear6 needs 1e-5 for its axial modes)")
     args = ap.parse_args(argv)
     if shutil.which("valgrind") is None:
         sys.exit("valgrind is not installed")
@@ -146,31 +154,36 @@ def main(argv: list[str] | None = None) -> int:
     from gearsym.model import load_model
     from gearsym.params import load_params
 
-    model = load_model("gear4", backend="c")
+    model = load_model(args.model, backend="c")
+    v = model.c_source.stem
     p = model.pack(load_params("table1"))
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="gearsym-prof-"))
     work.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(model.c_source, work / "gear4.c")
-    shutil.copy2(model.c_source.with_suffix(".h"), work / "gear4.h")
+    src = work / f"{v}.c"
+    shutil.copy2(model.c_source, src)
+    shutil.copy2(model.c_source.with_suffix(".h"), work / f"{v}.h")
     cc = build.compiler()
     runtime = [f for f in build.flags(cc) if f not in ("-fPIC", "-shared")]
     if "-march=native" in runtime:
         runtime.append("-mno-avx512f")
-    params = [repr(float(v)) for v in p]
+    params = [repr(float(val)) for val in p]
 
     def driver(loop: str) -> list[str]:
-        return [f"-DRK4_LOOP={loop}", str(DRIVER)]
+        return [f"-DRK4_LOOP={loop}", f"-DNX={model.nx}", f"-DDT={args.dt!r}", str(DRIVER)]
 
     print("building drivers in", work, file=sys.stderr)
     builds: dict[str, tuple[Path, str]] = {}
+    runtime_name = f"gearsym {v}_rk4, runtime flags"
     exe = work / "gearsym_runtime"
-    _cc([*cc, *runtime, "-g", str(work / "gear4.c"), *driver("gear4_rk4"), "-o", str(exe),
-         "-lm"])
-    builds["gearsym gear4_rk4, runtime flags"] = (exe, " ".join(runtime))
+    _cc([*cc, *runtime, "-g", "-no-pie", str(src), *driver(f"{v}_rk4"), "-o", str(exe), "-lm"])
+    builds[runtime_name] = (exe, " ".join(runtime))
     exe = work / "gearsym_O3"
     fl = ["-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno"]
-    _cc([*cc, *fl, "-g", str(work / "gear4.c"), *driver("gear4_rk4"), "-o", str(exe), "-lm"])
-    builds["gearsym gear4_rk4, -O3 only"] = (exe, " ".join(fl))
+    _cc([*cc, *fl, "-g", "-no-pie", str(src), *driver(f"{v}_rk4"), "-o", str(exe), "-lm"])
+    builds[f"gearsym {v}_rk4, -O3 only"] = (exe, " ".join(fl))
+    gearsym_builds = list(builds)
+    if v != "gear4":   # the contenders are gear4's
+        return _report(args, work, builds, gearsym_builds, params, src, runtime_name)
     setup_probe(str(work))   # writes sympy_rhs.c
     exe = work / "sympy_c"
     _cc([*cc, *sympy_c.FLAGS, "-g", *c_loop.loop_options("sympy_rhs.c", include=[work]),
@@ -183,11 +196,25 @@ def main(argv: list[str] | None = None) -> int:
          *c_loop.loop_options("casadi_rhs.c", include=[work], defines=defines),
          *driver("bench_rk4"), "-o", str(exe), "-lm"])
     builds["CasADi C, C RK4 loop"] = (exe, " ".join(casadi_sx.FLAGS))
+    return _report(args, work, builds, gearsym_builds, params, src, runtime_name)
+
+
+def _report(args: argparse.Namespace, work: Path, builds: dict[str, tuple[Path, str]],
+            gearsym_builds: list[str], params: list[str], src: Path, runtime_name: str) -> int:
+    from fp_count import run_fp_count
 
     lines = ["| code | flags | instructions / step | cond. branches / step | "
              "mispredicted / step | top functions (share of all instructions, 11 000 steps) |",
              "|---|---|---:|---:|---:|---|"]
     per_step: dict[str, float] = {}
+    fp_rows = []
+    for name in gearsym_builds:
+        exe = builds[name][0]
+        print("callgrind (fp):", name, file=sys.stderr)
+        a = run_fp_count(exe, [str(N1), *params], work / f"{exe.name}.fp.{N1}.out")
+        b = run_fp_count(exe, [str(N2), *params], work / f"{exe.name}.fp.{N2}.out")
+        fp_rows.append(f"| {name} | {(b['fp_instructions'] - a['fp_instructions']) / (N2 - N1):.1f}"
+                       f" | {(b['flops'] - a['flops']) / (N2 - N1):.1f} |")
     for name, (exe, flags) in builds.items():
         print("callgrind:", name, file=sys.stderr)
         a = _callgrind(exe, N1, work / f"{exe.name}.{N1}.out", params)
@@ -201,19 +228,22 @@ def main(argv: list[str] | None = None) -> int:
 
     # where gearsym's instructions go, by generated function (inlined code keeps its lines)
     diff_costs: dict[int, int] = defaultdict(int)
-    big = _line_costs(work / f"gearsym_runtime.{N2}.out", "gear4.c")
-    small = _line_costs(work / f"gearsym_runtime.{N1}.out", "gear4.c")
+    big = _line_costs(work / f"gearsym_runtime.{N2}.out", src.name)
+    small = _line_costs(work / f"gearsym_runtime.{N1}.out", src.name)
     for ln in set(big) | set(small):
         diff_costs[ln] = big.get(ln, 0) - small.get(ln, 0)
-    ranges = _function_ranges(work / "gear4.c")
+    ranges = _function_ranges(src)
     by_fn: dict[str, float] = defaultdict(float)
     for ln, ir in diff_costs.items():
         owner = next((nm for a_, b_, nm in ranges if a_ <= ln <= b_), f"line {ln}")
         by_fn[owner] += ir / (N2 - N1)
     total = sum(by_fn.values())
-    src_lines = (work / "gear4.c").read_text().splitlines()
-    lines += ["", f"gearsym (runtime flags): {per_step['gearsym gear4_rk4, runtime flags']:.0f} "
-              f"instructions per step; of those in gear4.c ({total:.0f}), by the generated "
+    src_lines = src.read_text().splitlines()
+    lines += ["", "Floating-point arithmetic per step (executed add/sub/mul/div/sqrt, scalar and "
+              "packed; flops count the lanes of packed ones):", "",
+              "| code | FP instructions / step | flops / step |", "|---|---:|---:|", *fp_rows]
+    lines += ["", f"gearsym (runtime flags): {per_step[runtime_name]:.0f} "
+              f"instructions per step; of those in {src.name} ({total:.0f}), by the generated "
               "function their source line belongs to:", "",
               "| generated function | instructions / step | share |", "|---|---:|---:|"]
     for nm, ir in sorted(by_fn.items(), key=lambda kv: -kv[1]):

@@ -17,6 +17,7 @@ import sympy as sp
 from . import backlash as bl
 from .lagrange import EquationsOfMotion
 from .physics import Options, builtin_inputs
+from .shared_terms import share_backlash_terms
 from .structure import KEY, Lifter, compact
 from .symbols import COORDS4, COORDS6, CORE_PARAMS, P, W, input_names, t
 
@@ -169,6 +170,9 @@ class Lowered:
     ``excitation``: list of (symbol, expression in t, phasor and prepared symbols);
     ``intermediates``: list of (symbol, expression) — the backlash arguments (mesh
     deflections) computed once at the state level;
+    ``shared``: list of (symbol, expression) — the backlash terms several rows of ``rhs_in``
+    share (the mesh force, :mod:`derivation.shared_terms`), computed once at the state level
+    after the intermediates; ``rhs_in`` uses them, every other expression is written out;
     ``rhs``, ``jac`` (dense list of lists), ``outputs`` (name → expression) at the state level;
     the same with the model inputs (symbols ``inputs``) in place of their built-in signals:
     ``rhs_in``, ``jac_in`` (∂/∂x at fixed w), ``jacw_in`` (∂/∂w, nx × nw), ``outputs_in``; and
@@ -197,6 +201,7 @@ class Lowered:
     builtin_plain: list[sp.Expr] = field(default_factory=list)
     rhs_in_plain: list[sp.Expr] = field(default_factory=list)
     outputs_in_plain: dict[str, sp.Expr] = field(default_factory=dict)
+    shared: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
 
 
 def _intermediate_args(exprs: list[sp.Expr]) -> list[sp.Expr]:
@@ -220,6 +225,9 @@ def lower(spec: ModelSpec) -> Lowered:
     jac = jacobian(rhs, states)
     outs = {k: compact(v, states) for k, v in spec.outputs.items()}
     rhs_in = [compact(e, states) for e in spec.rhs_in]
+    # the rows of rhs_in as printed: the mesh force they share computed once
+    rhs_in_rows, shared = share_backlash_terms(spec.rhs_in, states, ws, spec.params,
+                                               BACKLASH_FUNCS)
     jac_in, jacw_in = jacobian(rhs_in, states), jacobian(rhs_in, ws)
     outs_in = {k: compact(v, states) for k, v in spec.outputs_in.items()}
     builtin = [compact(e, states) for e in spec.builtin]
@@ -250,7 +258,8 @@ def lower(spec: ModelSpec) -> Lowered:
     rhs_l = [lift(e) for e in rhs]
     jac_l = [[lift(e) for e in row] for row in jac]
     outs_l = {k: lift(v) for k, v in outs.items()}
-    rhs_in_l = [lift(e) for e in rhs_in]
+    shared_l = [(sym, lift(e)) for sym, e, _ in shared]
+    rhs_in_l = [lift(e) for e in rhs_in_rows]
     jac_in_l = [[lift(e) for e in row] for row in jac_in]
     jacw_in_l = [[lift(e) for e in row] for row in jacw_in]
     outs_in_l = {k: lift(v) for k, v in outs_in.items()}
@@ -262,4 +271,5 @@ def lower(spec: ModelSpec) -> Lowered:
                    outs_l, [plain(e) for e in rhs], [[plain(e) for e in row] for row in jac],
                    {k: plain(v) for k, v in outs.items()}, list(ws), builtin_l, rhs_in_l,
                    jac_in_l, jacw_in_l, outs_in_l, [plain(e) for e in builtin],
-                   [plain(e) for e in rhs_in], {k: plain(v) for k, v in outs_in.items()})
+                   [plain(e) for e in rhs_in], {k: plain(v) for k, v in outs_in.items()},
+                   shared_l)

@@ -15,7 +15,7 @@ import sympy as sp
 
 from ..spec import Lowered
 from .printer import c_comment, cse_block, enum_name, macro_function, mapping, printer, state_body
-from .sides import SIDES, one_sided, sides_differ
+from .sides import SIDES, one_sided_rhs_in, sides_differ
 
 #: restrict-qualified input array (the generated bodies never alias their arguments)
 CX = "const double *restrict"
@@ -76,9 +76,11 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one p
                           for n, e in zip(inputs, lo.builtin, strict=True)], "wb",
                      [f"{n}, built in" for n in inputs])
     # each side of the contact with the inputs w, fed the built-in ones (as the right-hand side)
-    rhs_side = {side: state_body(lo, [(f"OUT({i})", e) for i, e in
-                                      enumerate(one_sided(lo, lo.rhs_in, side))], "w")
-                for side in SIDES}
+    rhs_side = {}
+    for side in SIDES:
+        rows, terms = one_sided_rhs_in(lo, side)
+        rhs_side[side] = state_body(lo, [(f"OUT({i})", e) for i, e in enumerate(rows)], "w",
+                                    shared=terms)
     jac = dense(lo.jac, states)
     out = state_body(lo, out_t, "w")
     jac_in = dense(lo.jac_in, states)
@@ -96,7 +98,7 @@ def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one p
     used = set().union(*[e.free_symbols for e in lo.rhs_in + lo.builtin],
                        lo.outputs["u"].free_symbols,
                        lo.outputs["u_dot"].free_symbols,
-                       *[e.free_symbols for _, e in lo.intermediates])
+                       *[e.free_symbols for _, e in lo.intermediates + lo.shared])
     excite_rhs = cse_block([(names[s], e) for s, e in lo.excitation if s in used],
                            printer(lo), "z")
     pr = printer(lo)

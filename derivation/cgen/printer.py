@@ -143,14 +143,26 @@ def printer(lo: Lowered) -> Printer:
 
 
 def state_body(lo: Lowered, targets: list[tuple[str, sp.Expr]], tmp: str,
-               comments: list[str] | None = None) -> list[str]:
-    """Statements computing ``targets`` at the state level (the backlash arguments first)."""
+               comments: list[str] | None = None,
+               shared: list[tuple[sp.Symbol, sp.Expr]] | None = None) -> list[str]:
+    """Statements computing ``targets`` at the state level.
+
+    First the backlash arguments the targets need, then the shared backlash terms they use
+    (``shared``, default ``lo.shared``: the mesh force, one CSE block of its own), then the
+    targets (one CSE block).
+    """
     pr = printer(lo)
     lines = []
     used = set().union(*[e.free_symbols for _, e in targets]) if targets else set()
+    terms = [(s, e) for s, e in (lo.shared if shared is None else shared) if s in used]
+    for _, e in terms:
+        used |= e.free_symbols
     for s, e in lo.intermediates:
-        if s in used or any(s in e2.free_symbols for _, e2 in targets):
+        if s in used:
             lines.append(f"    const double {s} = {pr.doprint(e)};  /* backlash argument */")
+    if terms:
+        lines += cse_block([(f"const double {s}", e) for s, e in terms], pr, "m",
+                           comments=["backlash terms (mesh force) shared by the rows"] * len(terms))
     return lines + cse_block(targets, pr, tmp, comments=comments)
 
 

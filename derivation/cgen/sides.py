@@ -58,6 +58,19 @@ def one_sided(lo: Lowered, exprs: list[sp.Expr], side: int) -> list[sp.Expr]:
     return [fix(sp.sympify(e)) for e in exprs]
 
 
+def one_sided_rhs_in(lo: Lowered, side: int
+                     ) -> tuple[list[sp.Expr], list[tuple[sp.Symbol, sp.Expr]]]:
+    """``lo.rhs_in`` and its shared backlash terms ``lo.shared`` on ``side``.
+
+    A shared term that is a number on that side (zero in the gap) is put into the rows.
+    """
+    terms = list(zip([s for s, _ in lo.shared], one_sided(lo, [e for _, e in lo.shared], side),
+                     strict=True))
+    numbers = {s: e for s, e in terms if e.is_Number}
+    rows = [r.xreplace(numbers) for r in one_sided(lo, lo.rhs_in, side)]
+    return rows, [(s, e) for s, e in terms if s not in numbers]
+
+
 def sides_differ(lo: Lowered) -> bool:
     """Whether the right-hand side has a branch at all (False for the smooth backlash)."""
     ref = one_sided(lo, lo.rhs, SIDES[0])

@@ -1,0 +1,119 @@
+"""Nonlinear terms that several equations share, computed once.
+
+In every variant the backlash terms (the dead-zone force ``f(u)`` and the gated mesh damping
+``h(u)·(…)``) enter each equation of motion they appear in as the same mesh force scaled by a
+constant: the row of the equation in the inverse mass matrix times the lever arm of the mesh.
+Collected per equation (:func:`~derivation.structure.compact`), each equation carries its own
+copy of that force with its own coefficients, and the generated code evaluates the copies one
+by one. :func:`share_backlash_terms` finds the rows whose backlash parts are proportional
+(rank one: row ``i`` is ``g_i`` times a shared part, ``g_i`` a function of the parameters
+alone, checked exactly by polynomial cancellation), names the shared part once (a symbol
+``N0``, ``N1`` …) and rewrites each row as its other terms plus ``g_i·N0``.
+Rows whose backlash parts are not proportional to any other row (a printed error of the
+paper's equations, say) keep their own terms.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .structure import KEY, compact
+
+Coeffs = dict[tuple[sp.Expr, sp.Expr], sp.Expr]
+
+
+def _backlash_parts(expr: sp.Expr, funcs: tuple[type, ...],
+                    linear_in: list[sp.Symbol]) -> tuple[sp.Expr, Coeffs] | None:
+    """``expr`` as (the rest, {(backlash atom, variable or 1): coefficient}).
+
+    None when a backlash part is not linear in ``linear_in`` with coefficients free of them.
+    """
+    e = sp.expand(expr)
+    atoms = sorted({a for fn in funcs for a in e.atoms(fn)}, key=KEY)
+    if not atoms:
+        return e, {}
+    parts = sp.collect(e, atoms, evaluate=False)
+    rest = sp.Add(*[v * k for k, v in parts.items() if k not in atoms])
+    coeffs: Coeffs = {}
+    lin = set(linear_in)
+    for a in atoms:
+        if a not in parts:
+            continue
+        for var, c in sp.collect(sp.expand(parts[a]), linear_in, evaluate=False).items():
+            if c.free_symbols & lin or (var != 1 and var not in lin) or any(
+                    c.has(fn) for fn in funcs):
+                return None
+            coeffs[(a, var)] = c
+    return rest, coeffs
+
+
+def _proportional(ci: Coeffs, cr: Coeffs, params: set) -> bool:
+    """Whether ``ci == g * cr`` term by term with ``g`` in the parameters alone."""
+    if set(ci) != set(cr) or not cr:
+        return False
+    k0 = sorted(cr, key=KEY)[0]
+    if not sp.cancel(ci[k0] / cr[k0]).free_symbols <= params:
+        return False
+    return all(sp.cancel(sp.together(ci[k] * cr[k0] - ci[k0] * cr[k])) == 0 for k in cr)
+
+
+def _divides(den: sp.Expr, by: sp.Expr) -> bool:
+    """Whether the polynomial ``den`` divides ``by`` (no new denominator)."""
+    return sp.fraction(sp.cancel(by / den))[1] == 1
+
+
+def _normalise(coeffs: list[Coeffs], params: set) -> tuple[list[sp.Expr], Coeffs] | None:
+    """Factors ``g_i`` and the shared coefficients ``h`` with ``coeffs[i] == g_i * h``.
+
+    ``g_i`` is row ``i``'s coefficient of one backlash term divided by the greatest common
+    divisor of that coefficient over the rows (the mesh stiffness, say): a lever arm over a
+    mass. Only a normalisation that brings in no denominator the rows did not have is taken
+    (so no new division by zero for any admissible parameters); None when there is none.
+    """
+    cr = coeffs[0]
+    for k0 in sorted(cr, key=KEY):
+        common = coeffs[0][k0]
+        for c in coeffs[1:]:
+            common = sp.gcd(sp.together(common), sp.together(c[k0]))
+        g = [sp.factor(sp.cancel(c[k0] / common)) for c in coeffs]
+        if not all(gi.free_symbols <= params for gi in g):
+            continue
+        if not all(_divides(sp.fraction(gi)[1], sp.fraction(sp.together(c[k0]))[1])
+                   for gi, c in zip(g, coeffs, strict=True)):
+            continue
+        h = {k: sp.factor(sp.cancel(v / g[0])) for k, v in cr.items()}
+        if all(_divides(sp.fraction(h[k])[1], sp.fraction(sp.together(cr[k]))[1]) for k in cr):
+            return g, h
+    return None
+
+
+def share_backlash_terms(rows: list[sp.Expr], states: list[sp.Symbol],
+                         inputs: list[sp.Symbol], params: list[sp.Symbol],
+                         funcs: tuple[type, ...], prefix: str = "N"
+                         ) -> tuple[list[sp.Expr], list[tuple[sp.Symbol, sp.Expr, list[int]]]]:
+    """Rows (compacted) with their shared backlash parts named once.
+
+    Returns the rows, in which a shared part appears as ``g_i·N<k>``, and ``(N<k>, its
+    expression (compacted), the rows that use it)``. A row
+    whose backlash part is shared with no other row is returned compacted as it was.
+    """
+    pset = set(params)
+    linear_in = list(states) + list(inputs)
+    split = [_backlash_parts(r, funcs, linear_in) for r in rows]
+    out = [compact(r, states) for r in rows]
+    defs: list[tuple[sp.Symbol, sp.Expr, list[int]]] = []
+    todo = [i for i, s in enumerate(split) if s is not None and s[1]]
+    while todo:
+        r, rest_rows = todo[0], todo[1:]
+        group = [r] + [i for i in rest_rows if _proportional(split[i][1], split[r][1], pset)]
+        todo = [i for i in rest_rows if i not in group]
+        norm = _normalise([split[i][1] for i in group], pset) if len(group) > 1 else None
+        if norm is None:
+            continue
+        g, h = norm
+        sym = sp.Symbol(f"{prefix}{len(defs)}", real=True)
+        value = sp.Add(*[c * a * var for (a, var), c in sorted(h.items(), key=KEY)])
+        defs.append((sym, compact(value, states), group))
+        for i, gi in zip(group, g, strict=True):
+            out[i] = compact(split[i][0], states) + gi * sym
+    return out, defs
