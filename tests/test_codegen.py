@@ -55,6 +55,7 @@ class SympyModel:
         assert spec.param_names == entry["params"]
         args = [t, *spec.states, *spec.params]
         self.nx = len(spec.states)
+        self.args, self.rhs_plain = args, lo.rhs_plain
         self._rhs = sp.lambdify(args, lo.rhs_plain, "numpy", cse=True)
         self._jac = sp.lambdify(args, [e for row in lo.jac_plain for e in row], "numpy",
                                 cse=True)
@@ -187,6 +188,28 @@ def test_c_casadi_sympy_agree(seed, c_model, ca_model, sympy_model, draw_params,
         assert_agree(c_eval(c_model, what, T, X, P), ref[what], f"C {what} vs SymPy")
     for what, key in (("rhs", "rhs"), ("jac_x", "jac"), ("out", "out")):
         assert_agree(ca_eval(ca_model, what, T, X, P), ref[key], f"CasADi {what} vs SymPy")
+
+
+def test_c_rhs_is_the_derivation_in_mpmath(c_model, sympy_model, draw_params, draw_states):
+    """The C right-hand side against the derivation's concrete expressions evaluated in
+    mpmath at 40 digits (no rounding of the oracle at all), to 1e-13 of each component's
+    scale: the prepared parameters, the phasors and the shared mesh force change only the
+    rounding. A component's scale is the largest |value| it takes over the batch (a few
+    ulps of the terms that cancel in it, as in ``assert_agree``)."""
+    import mpmath
+
+    T, X, P = draw_batch(c_model, draw_params, draw_states, 5, 64)
+    f = sp.lambdify(sympy_model.args, sympy_model.rhs_plain, "mpmath")
+    with mpmath.workdps(40):
+        ref = np.array([[float(v) for v in f(mpmath.mpf(float(T[i])),
+                                             *[mpmath.mpf(float(v)) for v in X[i]],
+                                             *[mpmath.mpf(float(v)) for v in P[i]])]
+                        for i in range(len(T))])
+    got = c_eval(c_model, "rhs", T, X, P)
+    scale = np.abs(ref).max(axis=0)
+    err = np.abs(got - ref)
+    bad = err > 1e-13 * (np.abs(ref) + scale)
+    assert not bad.any(), (np.argwhere(bad)[:5], (err / np.maximum(scale, 1e-300)).max())
 
 
 def test_model_methods_are_the_c_functions(c_model, ca_model, table1):

@@ -57,6 +57,16 @@ class Printer(C99CodePrinter):
             return f"(1.0/(({self._print(b)})*sqrt({self._print(b)})))"
         return super()._print_Pow(expr)
 
+    def _print_Mul(self, expr: sp.Mul) -> str:  # noqa: N802
+        # a product with an indicator (a Piecewise of 0 and 1: the damping gate) is a select
+        # of the other factors, not a multiplication: (c ? rest : 0)
+        for k, a in enumerate(expr.args):
+            if isinstance(a, sp.Piecewise) and all(v in (0, 1) for v, _ in a.args):
+                rest = sp.Mul(*(expr.args[:k] + expr.args[k + 1:]))
+                return self._print(sp.Piecewise(*[(rest if v == 1 else sp.Integer(0), c)
+                                                  for v, c in a.args]))
+        return super()._print_Mul(expr)
+
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:  # noqa: N802
         if expr.args[-1].cond != True:  # noqa: E712 (SymPy boolean)
             raise ValueError("Piecewise without a default branch cannot be printed")

@@ -45,10 +45,13 @@ def casadi_op_counts(fn: Any) -> dict[str, int]:
 
 
 def gearsym_op_counts(lo: Any) -> dict[str, Any]:
-    """gearsym's per-step work, counted on the lowered levels it prints (``lower(spec)``)."""
+    """gearsym's per-step work, counted on the lowered levels it prints (``lower(spec)``): the
+    backlash arguments, the shared backlash terms (the mesh force), the right-hand side with
+    inputs and the built-in inputs it is fed with."""
     import sympy as sp
 
-    state_exprs = [e for _, e in lo.intermediates] + list(lo.rhs)
+    state_exprs = ([e for _, e in lo.intermediates] + [e for _, e in lo.shared]
+                   + list(lo.rhs_in) + list(lo.builtin))
     reps, red = sp.cse(state_exprs)
     ops_state = sympy_op_counts([e for _, e in reps] + list(red))
     used: set = set()
