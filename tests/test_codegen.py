@@ -55,7 +55,7 @@ class SympyModel:
         assert spec.param_names == entry["params"]
         args = [t, *spec.states, *spec.params]
         self.nx = len(spec.states)
-        self.args, self.rhs_plain = args, lo.rhs_plain
+        self.args, self.rhs_plain, self.lowered = args, lo.rhs_plain, lo
         self._rhs = sp.lambdify(args, lo.rhs_plain, "numpy", cse=True)
         self._jac = sp.lambdify(args, [e for row in lo.jac_plain for e in row], "numpy",
                                 cse=True)
@@ -210,6 +210,20 @@ def test_c_rhs_is_the_derivation_in_mpmath(c_model, sympy_model, draw_params, dr
     err = np.abs(got - ref)
     bad = err > 1e-13 * (np.abs(ref) + scale)
     assert not bad.any(), (np.argwhere(bad)[:5], (err / np.maximum(scale, 1e-300)).max())
+
+
+def test_state_level_has_no_unfolded_coefficient(sympy_model):
+    """Every parameter-only (or time-only) factor of a product at the state level is one
+    prepared value or excitation: no product of two of them, of a number and one of them, is
+    left for the per-stage work (the backlash arguments, the shared mesh force, every row)."""
+    lo = sympy_model.lowered
+    state = set(lo.spec.states) | set(lo.inputs) | {s for s, _ in lo.intermediates + lo.shared}
+    exprs = [e for _, e in lo.intermediates + lo.shared] + list(lo.rhs_in) + list(lo.builtin)
+    for e in exprs:
+        for m in sp.preorder_traversal(e):
+            if isinstance(m, sp.Mul):
+                const = [a for a in m.args if not (a.free_symbols & state)]
+                assert len(const) <= 1, (m, const)
 
 
 def test_model_methods_are_the_c_functions(c_model, ca_model, table1):
