@@ -91,16 +91,16 @@ def share_backlash_terms(rows: list[sp.Expr], states: list[sp.Symbol],
                          inputs: list[sp.Symbol], params: list[sp.Symbol],
                          funcs: tuple[type, ...], prefix: str = "N"
                          ) -> tuple[list[sp.Expr], list[tuple[sp.Symbol, sp.Expr, list[int]]]]:
-    """Rows (compacted) with their shared backlash parts named once.
+    """Rows with their shared backlash parts named once.
 
-    Returns the rows, in which a shared part appears as ``g_i·N<k>``, and ``(N<k>, its
-    expression (compacted), the rows that use it)``. A row
-    whose backlash part is shared with no other row is returned compacted as it was.
+    Returns the rows, in which a shared part appears as ``g_i·N<k>`` (its other terms
+    compacted), and ``(N<k>, its expression (compacted), the rows that use it)``. A row whose
+    backlash part is shared with no other row is returned as it was given.
     """
     pset = set(params)
     linear_in = list(states) + list(inputs)
     split = [_backlash_parts(r, funcs, linear_in) for r in rows]
-    out = [compact(r, states) for r in rows]
+    out = list(rows)
     defs: list[tuple[sp.Symbol, sp.Expr, list[int]]] = []
     todo = [i for i, s in enumerate(split) if s is not None and s[1]]
     while todo:

@@ -226,8 +226,7 @@ def lower(spec: ModelSpec) -> Lowered:
     outs = {k: compact(v, states) for k, v in spec.outputs.items()}
     rhs_in = [compact(e, states) for e in spec.rhs_in]
     # the rows of rhs_in as printed: the mesh force they share computed once
-    rhs_in_rows, shared = share_backlash_terms(spec.rhs_in, states, ws, spec.params,
-                                               BACKLASH_FUNCS)
+    rhs_in_rows, shared = share_backlash_terms(rhs_in, states, ws, spec.params, BACKLASH_FUNCS)
     jac_in, jacw_in = jacobian(rhs_in, states), jacobian(rhs_in, ws)
     outs_in = {k: compact(v, states) for k, v in spec.outputs_in.items()}
     builtin = [compact(e, states) for e in spec.builtin]
