@@ -40,8 +40,11 @@ def _backlash_parts(expr: sp.Expr, funcs: tuple[type, ...],
         if a not in parts:
             continue
         for var, c in sp.collect(sp.expand(parts[a]), linear_in, evaluate=False).items():
-            if c.free_symbols & lin or (var != 1 and var not in lin) or any(
-                    c.has(fn) for fn in funcs):
+            # a coefficient may depend on the state through a function (the mesh stiffness
+            # K_m0 + K_0 sin^2(z2 theta2) of the rotating mesh), not polynomially
+            inner = {f_: sp.Dummy() for f_ in c.atoms(sp.Function) if f_.free_symbols & lin}
+            if (c.xreplace(inner).free_symbols & lin or (var != 1 and var not in lin)
+                    or any(c.has(fn) for fn in funcs)):
                 return None
             coeffs[(a, var)] = c
     return rest, coeffs

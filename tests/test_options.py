@@ -16,6 +16,8 @@ from gearsym.errors import InputError, ModelError
 @pytest.mark.parametrize("opts", [
     {"mesh_damping": "always", "generator": "position"},
     {"turbine": "aero"},
+    {"mesh": "rotation"},         # the shared mesh force depends on theta2 through sin/cos
+    {"constraint": "mirrored"},
 ])
 def test_on_demand_option_sets_match_sympy(opts, table1):
     model = gearsym.load_model("gear4", options=opts)

@@ -23,6 +23,9 @@ CASES = [
     ("gear6", Options(), ["theta2_dot", "theta3_dot", "x2_dot", "x3_dot"]),
     ("gear4-torsional", Options(), ["theta2_dot", "theta3_dot"]),
     ("gear4-paper", Options(), ["theta2_dot", "theta3_dot"]),
+    # the rotating mesh: K_m and e follow z2 theta2, so the shared force depends on theta2
+    # through sin/cos, not polynomially
+    ("gear6", Options(mesh="rotation"), ["theta2_dot", "theta3_dot", "x2_dot", "x3_dot"]),
 ]
 
 
@@ -31,7 +34,7 @@ def _has_backlash(e: sp.Expr) -> bool:
 
 
 @pytest.mark.parametrize(("variant", "opts", "rows"), CASES,
-                         ids=[f"{v}-{o.backlash}" for v, o, _ in CASES])
+                         ids=[f"{v}-{o.backlash}-{o.mesh}" for v, o, _ in CASES])
 def test_rows_with_the_shared_terms_put_back_are_the_rows(variant, opts, rows):
     spec = build_spec(variant, opts)
     new, defs = share_backlash_terms(spec.rhs_in, spec.states, spec.inputs, spec.params,
@@ -69,7 +72,7 @@ def _denominator_factors(e: sp.Expr) -> set:
 
 
 @pytest.mark.parametrize(("variant", "opts", "rows"), CASES,
-                         ids=[f"{v}-{o.backlash}" for v, o, _ in CASES])
+                         ids=[f"{v}-{o.backlash}-{o.mesh}" for v, o, _ in CASES])
 def test_sharing_divides_by_nothing_the_rows_did_not(variant, opts, rows):
     """No new division: a factor taken out of the rows (say r2 (sin beta + cos beta), which
     vanishes at the admissible beta = -pi/4) must never end up in a denominator, or the
