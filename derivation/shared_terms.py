@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .structure import KEY, compact
+from .structure import KEY, _linear_collect, _nonlinear_atoms, compact
 
 Coeffs = dict[tuple[sp.Expr, sp.Expr], sp.Expr]
 
@@ -90,6 +90,22 @@ def _normalise(coeffs: list[Coeffs], params: set) -> tuple[list[sp.Expr], Coeffs
     return None
 
 
+def _collected(h: Coeffs, states: list[sp.Symbol]) -> sp.Expr:
+    """The shared term as the sum over its backlash atoms of a linear form in the states times
+    the atom (``K_m f(u) + (C_m u_dot) h(u)``), arguments collected as ``compact`` does."""
+    by_atom: dict[sp.Expr, list[sp.Expr]] = {}
+    for (a, var), c in h.items():
+        by_atom.setdefault(a, []).append(c * var)
+    sset = set(states)
+    out = sp.Integer(0)
+    for a in sorted(by_atom, key=KEY):
+        coef = _linear_collect(sp.Add(*by_atom[a]), states)
+        rep = {b: b.func(*[_linear_collect(x, states) for x in b.args])
+               for b in [a, *_nonlinear_atoms(coef, sset)]}
+        out += coef.xreplace(rep) * a.xreplace(rep)
+    return out
+
+
 def share_backlash_terms(rows: list[sp.Expr], states: list[sp.Symbol],
                          inputs: list[sp.Symbol], params: list[sp.Symbol],
                          funcs: tuple[type, ...], prefix: str = "N"
@@ -115,8 +131,7 @@ def share_backlash_terms(rows: list[sp.Expr], states: list[sp.Symbol],
             continue
         g, h = norm
         sym = sp.Symbol(f"{prefix}{len(defs)}", real=True)
-        value = sp.Add(*[c * a * var for (a, var), c in sorted(h.items(), key=KEY)])
-        defs.append((sym, compact(value, states), group))
+        defs.append((sym, _collected(h, states), group))
         for i, gi in zip(group, g, strict=True):
             out[i] = compact(split[i][0], states) + gi * sym
     return out, defs

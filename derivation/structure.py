@@ -43,18 +43,24 @@ def _linear_collect(expr: sp.Expr, states: list) -> sp.Expr:
     sset = set(states)
     if e.free_symbols.isdisjoint(sset):
         return sp.factor(e)
-    present = [s for s in states if e.has(s)]
+    # a non-polynomial function of the states (sin(z2 theta2) of the rotating mesh) is held
+    # as an opaque factor of its term: the terms are still collected by the states they are
+    # linear in
+    opaque = {a: sp.Dummy() for a in _nonlinear_atoms(e, sset)}
+    em = e.xreplace(opaque)
+    present = [s for s in states if em.has(s)]
     try:
-        poly = sp.Poly(e, *present)
+        poly = sp.Poly(em, *present)
         poly_ok = all(sum(m) <= 1 for m in poly.monoms())
     except sp.PolynomialError:
         poly_ok = False
     if not poly_ok:
         return e
-    parts = sp.collect(e, states, evaluate=False)
+    parts = sp.collect(em, states, evaluate=False)
+    back = {d: a for a, d in opaque.items()}
     out = sp.Integer(0)
     for k in sorted(parts, key=KEY):
-        out += sp.factor(parts[k]) * k
+        out += sp.factor(parts[k]).xreplace(back) * k
     return out
 
 
@@ -70,7 +76,8 @@ def compact(expr: sp.Expr, states: list) -> sp.Expr:
     parts = sp.collect(e, atoms, evaluate=False)
     out = sp.Integer(0)
     for k in sorted(parts, key=KEY):
-        out += _linear_collect(parts[k], states) * k.xreplace(rep)
+        # (a coefficient can hold an atom too: K_0 sin^2(z2 theta2) f(u) of the rotating mesh)
+        out += _linear_collect(parts[k], states).xreplace(rep) * k.xreplace(rep)
     return out
 
 
