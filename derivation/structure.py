@@ -46,7 +46,7 @@ def _linear_collect(expr: sp.Expr, states: list) -> sp.Expr:
     # a non-polynomial function of the states (sin(z2 theta2) of the rotating mesh) is held
     # as an opaque factor of its term: the terms are still collected by the states they are
     # linear in
-    opaque = {a: sp.Dummy() for a in _nonlinear_atoms(e, sset)}
+    opaque = {a: sp.Symbol(f"_opaque{k}") for k, a in enumerate(_nonlinear_atoms(e, sset))}
     em = e.xreplace(opaque)
     present = [s for s in states if em.has(s)]
     try:
