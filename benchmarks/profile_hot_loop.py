@@ -2,7 +2,8 @@
 
 Usage::
 
-    python benchmarks/profile_hot_loop.py [--model gear4|gear6|...] [--out FILE.md] [--keep DIR]
+    python benchmarks/profile_hot_loop.py [--model NAME] [--dt H] [--out FILE.md] [--keep DIR]
+    python benchmarks/profile_hot_loop.py --model gear6 --dt 1e-5   # gear6 needs the small step
 
 Builds, in a temporary directory, a ``main()`` (``profile_driver.c``) around
 
@@ -13,7 +14,7 @@ Builds, in a temporary directory, a ``main()`` (``profile_driver.c``) around
   (``contenders/rk4_loop.c``);
 
 runs each under ``valgrind --tool=callgrind --branch-sim=yes`` for N1 and N2 steps (Table 1,
-from rest) and reports instructions, conditional branches and mispredictions per step from
+from rest, step ``--dt``; a run that stops early is an error) and reports instructions, conditional branches and mispredictions per step from
 the difference (start-up cancels). For gearsym it also splits the instructions of the loop by
 the generated function each source line belongs to (inlined code keeps its line numbers), and
 lists the hottest lines. The floating-point arithmetic instructions and flops per step of
