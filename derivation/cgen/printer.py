@@ -57,6 +57,16 @@ class Printer(C99CodePrinter):
             return f"(1.0/(({self._print(b)})*sqrt({self._print(b)})))"
         return super()._print_Pow(expr)
 
+    def _print_Mul(self, expr: sp.Mul) -> str:  # noqa: N802
+        # a product with an indicator (a Piecewise of 0 and 1: the damping gate) is a select
+        # of the other factors, not a multiplication: (c ? rest : 0)
+        for k, a in enumerate(expr.args):
+            if isinstance(a, sp.Piecewise) and all(v in (0, 1) for v, _ in a.args):
+                rest = sp.Mul(*(expr.args[:k] + expr.args[k + 1:]))
+                return self._print(sp.Piecewise(*[(rest if v == 1 else sp.Integer(0), c)
+                                                  for v, c in a.args]))
+        return super()._print_Mul(expr)
+
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:  # noqa: N802
         if expr.args[-1].cond != True:  # noqa: E712 (SymPy boolean)
             raise ValueError("Piecewise without a default branch cannot be printed")
@@ -143,14 +153,26 @@ def printer(lo: Lowered) -> Printer:
 
 
 def state_body(lo: Lowered, targets: list[tuple[str, sp.Expr]], tmp: str,
-               comments: list[str] | None = None) -> list[str]:
-    """Statements computing ``targets`` at the state level (the backlash arguments first)."""
+               comments: list[str] | None = None,
+               shared: list[tuple[sp.Symbol, sp.Expr]] | None = None) -> list[str]:
+    """Statements computing ``targets`` at the state level.
+
+    First the backlash arguments the targets need, then the shared backlash terms they use
+    (``shared``, default ``lo.shared``: the mesh force, one CSE block of its own), then the
+    targets (one CSE block).
+    """
     pr = printer(lo)
     lines = []
     used = set().union(*[e.free_symbols for _, e in targets]) if targets else set()
+    terms = [(s, e) for s, e in (lo.shared if shared is None else shared) if s in used]
+    for _, e in terms:
+        used |= e.free_symbols
     for s, e in lo.intermediates:
-        if s in used or any(s in e2.free_symbols for _, e2 in targets):
+        if s in used:
             lines.append(f"    const double {s} = {pr.doprint(e)};  /* backlash argument */")
+    if terms:
+        lines += cse_block([(f"const double {s}", e) for s, e in terms], pr, "m",
+                           comments=["backlash terms (mesh force) shared by the rows"] * len(terms))
     return lines + cse_block(targets, pr, tmp, comments=comments)
 
 
