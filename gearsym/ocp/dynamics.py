@@ -14,16 +14,13 @@ default options (``T_j sin(w_j t)`` back-EMF) this is exact. When the manifest p
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
 from ..model import Model
 
-__all__ = ["INPUT_NAMES", "disturbance", "dynamics_in", "input_names", "outputs_in",
-           "substitute_inputs"]
+__all__ = ["INPUT_NAMES", "dynamics_in", "input_names", "outputs_in", "substitute_inputs"]
 
 #: the inputs for the constant-torque turbine and for the aerodynamic turbine
 INPUT_NAMES = {"constant": ("T_t", "T_m"), "aero": ("v_wind", "T_m")}
@@ -90,31 +87,3 @@ def outputs_in(model: Model) -> Any:
     w, p = ca.SX.sym("w", 2), ca.SX.sym("p", model.np)
     y = fs["out"](t, x, substitute_inputs(model, p, w))
     return ca.Function("out_in", [t, x, w, p], [y], ["t", "x", "w", "p"], ["y"])
-
-
-def disturbance(spec: dict[str, Any], p: np.ndarray, model: Model) -> Any:
-    """The first input (``T_t`` or ``v_wind``) as a function of time ``t`` (CasADi or float).
-
-    ``{"kind": "builtin"}``: the parameter set's gust ``T_1 + T_0 sin(2π f_i t)`` (or the
-    constant ``v_wind`` of the aerodynamic turbine); ``{"kind": "constant", "value": v}``.
-    """
-    kind = spec.get("kind", "builtin")
-    names = input_names(model)
-    if kind == "constant":
-        value = float(spec["value"])
-        return lambda t: value + 0 * t
-    if kind != "builtin":
-        raise InputError(f"unknown disturbance kind {kind!r} (known: builtin, constant)")
-    if names[0] == "v_wind":
-        v = float(p[_index(model, "v_wind")])
-        return lambda t: v + 0 * t
-    T1, T0, fi = (float(p[_index(model, n)]) for n in ("T_1", "T_0", "f_i"))
-
-    def tt(t: Any) -> Any:
-        import casadi as ca
-
-        s = ca.sin(2 * math.pi * fi * t) if isinstance(t, (ca.SX, ca.MX)) \
-            else np.sin(2 * math.pi * fi * t)
-        return T1 + T0 * s
-
-    return tt

@@ -96,7 +96,7 @@ def _closed_loop(ctx: Context, name: str, controls: list[float], times: list[flo
     rep = replay(ctx.exact, ctx.p_exact, ctx.x0, pr.t0, pr.control_interval, substeps,
                  np.array(controls), weights=pr.weights, scales=pr.scales,
                  omega_op=ctx.omega_op, F_op=ctx.F_op, Tm_op=ctx.Tm_op, u_prev=ctx.u_prev,
-                 sigma=ctx.sigma)
+                 sigma=ctx.sigma, disturbance=ctx.dist.source)
     return ClosedLoop(name=name, t=np.array(times), u=np.array(controls), trajectory=rep,
                       metrics=rep.metrics(ctx.omega_op, ctx.F_op, ctx.Tm_op),
                       solve_times=np.array(solve_times), stats=stats)
@@ -136,7 +136,7 @@ def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
     """NMPC from ``problem.t0`` to ``t_end`` (the problem's horizon and intervals are the
     controller's prediction; its control interval is the loop's; the plant takes
     ``plant_substeps`` RK4 steps per interval, default the problem's ``substeps``)."""
-    ctx = Context(problem)
+    ctx = Context(problem, t_end)
     pr = problem
     ns = plant_substeps or pr.substeps
     n = _n_intervals(pr, t_end)
@@ -178,7 +178,7 @@ def run_mpc(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
         guess = {"x0": raw["x"], "lam_x0": raw["lam_x"], "lam_g0": raw["lam_g"]}
         controls.append(uk)
         times.append(t)
-        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, ns, uk)
+        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, ns, uk, ctx.dist.source)
         x_old, x = x, X[-1].copy()
         t = pr.t0 + (j + 1) * H
         u_prev = uk
@@ -209,7 +209,7 @@ def run_reference(problem: Problem, t_end: float, name: str,
                   spec: dict[str, Any] | None = None, ctx: Context | None = None,
                   plant_substeps: int | None = None) -> ClosedLoop:
     """A reference law (``constant`` or a controller mapping) on the exact plant."""
-    ctx = ctx or Context(problem)
+    ctx = ctx or Context(problem, t_end)
     pr = problem
     ns = plant_substeps or pr.substeps
     n = _n_intervals(pr, t_end)
@@ -222,7 +222,7 @@ def run_reference(problem: Problem, t_end: float, name: str,
         uk = ctx.u_prev if law is None else float(law(t, {"theta4_dot": x[i_w4]})["T_m"])
         controls.append(uk)
         times.append(t)
-        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, ns, uk)
+        _, X = advance(ctx.exact, ctx.p_exact, x, t, H, ns, uk, ctx.dist.source)
         x = X[-1].copy()
     return _closed_loop(ctx, name, controls, times, [0.0] * n,
                         {"controller": spec or {"type": "constant", "T_m": ctx.u_prev}}, ns)
@@ -232,7 +232,7 @@ def compare(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
             progress: bool = False, plant_substeps: int | None = None
             ) -> dict[str, ClosedLoop]:
     """NMPC and the reference laws on the same gust and plant (name -> :class:`ClosedLoop`)."""
-    ctx = Context(problem)
+    ctx = Context(problem, t_end)
     ns = plant_substeps
     runs = {"nmpc-rti" if rti else "nmpc": run_mpc(problem, t_end, rti=rti, compiled=compiled,
                                                    progress=progress, plant_substeps=ns)}

@@ -2,7 +2,10 @@
 
 The control is the generator torque ``T_m``, piecewise constant on ``intervals`` equal
 intervals of the horizon ``[t0, t0 + horizon]``; the disturbance is the first input
-(``T_t``, default: the parameter set's built-in gust ``T_1 + T_0 sin(2π f_i t)``). The
+(``T_t``, or ``v_wind`` with the aerodynamic turbine) from any source of the inputs package
+— default the parameter set's built-in gust ``T_1 + T_0 sin(2π f_i t)``; a table (CSV, NPZ,
+OpenFAST, turbulent wind) or an IEC gust, stored completely in the problem's JSON
+(:mod:`gearsym.ocp.disturbance`). The
 prediction model is the model with smooth backlash of width ``epsilon``; the replay model
 (:mod:`gearsym.ocp.replay`) is the same model with the exact backlash.
 
@@ -78,7 +81,9 @@ class Problem:
     margin : float
         contact margin [m].
     disturbance : dict
-        ``{"kind": "builtin"}`` or ``{"kind": "constant", "value": v}``.
+        the first input's source as data (:func:`gearsym.ocp.disturbance.to_spec`): given as
+        ``"builtin"``, a number, a :class:`~gearsym.inputs.PiecewisePolynomial`, a
+        :class:`~gearsym.inputs.wind.Gust` or a specification dict, stored as the dict.
     params_name : str
         the name of the parameter set the values came from (a label).
     """
@@ -103,7 +108,7 @@ class Problem:
     rate_max: float | None = 200.0
     rattle_free: bool = False
     margin: float = 0.0
-    disturbance: dict[str, Any] = field(default_factory=lambda: {"kind": "builtin"})
+    disturbance: Any = field(default_factory=lambda: {"kind": "builtin"})
     params_name: str = "custom"
 
     def __post_init__(self) -> None:
@@ -137,6 +142,9 @@ class Problem:
             problems.append("margin must be finite")
         if problems:
             raise InputError("OCP problem: " + "; ".join(problems))
+        from .disturbance import to_spec
+
+        self.disturbance = to_spec(self.disturbance)
         self.weights = {**DEFAULT_WEIGHTS, **{k: float(v) for k, v in self.weights.items()}}
         self.scales = {**DEFAULT_SCALES, **{k: float(v) for k, v in self.scales.items()}}
 

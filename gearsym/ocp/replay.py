@@ -1,10 +1,16 @@
 """Replay of a piecewise-constant generator torque on the exact model, in C.
 
-Each control interval is integrated with :func:`gearsym.simulate` on the model with the exact
-(non-smooth) backlash and gated damping: ``T_m0 := u_k``, ``T_j := 0`` for the interval, the
-state carried over, the built-in gust left as it is (the disturbance of the prediction). This
-is exact for a piecewise-constant ``T_m``; with tabulated inputs in the generated code it
-becomes one call.
+One :func:`gearsym.simulate` run on the model with the exact (non-smooth) backlash and gated
+damping: the disturbance from its source (built-in, table, IEC gust: the values the
+prediction used) and ``T_m`` from the zero-order-hold table of the optimal torques, held over
+each control interval. The compiled loop ``<v>_rk4_in`` integrates one control interval per
+call with ``T_m`` held constant and the state carried over (simulate's path for a Python
+controller), so every RK4 step sees the interval's torque at all four stages.
+
+Why not the zoh table as an input table of the loop: a table is evaluated at every RK4 stage
+time and is right-continuous, and the last stage of an interval's last step falls on the
+next breakpoint, so it would see the next interval's torque (a first-order error at each
+switch, not a rounding one).
 """
 
 from __future__ import annotations
@@ -14,10 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from ..inputs.table import PiecewisePolynomial, from_samples
 from ..model import Model
 from ..simulation import simulate
 
-__all__ = ["Replay", "replay", "separations"]
+__all__ = ["HeldTorque", "Replay", "advance", "replay", "separations", "torque_table"]
 
 
 def separations(u: np.ndarray, sigma: float) -> int:
@@ -88,59 +95,65 @@ class Replay:
                 "separations": self.separations(), "stats": dict(self.stats)}
 
 
-def interval_params(model: Model, p: np.ndarray, u: float) -> np.ndarray:
-    """``p`` with ``T_m0 := u``, ``T_j := 0`` (the generator torque held at ``u``)."""
-    q = p.copy()
-    q[model.param_names.index("T_m0")] = u
-    q[model.param_names.index("T_j")] = 0.0
-    return q
+def torque_table(t0: float, H: float, controls: np.ndarray) -> PiecewisePolynomial:
+    """The zero-order-hold table ``T_m`` of the controls on ``t0 + k H``, ``k = 0..N``."""
+    u = np.asarray(controls, dtype=float)
+    t = t0 + H * np.arange(len(u) + 1)
+    return from_samples(t, np.append(u, u[-1]), "zoh", name="T_m")
+
+
+class HeldTorque:
+    """The torque table played back per control interval: ``T_m`` of the interval holding
+    ``t`` (read at the interval's middle, so that rounding of the start time cannot pick the
+    neighbour); from ``t0 + N H`` on, the last torque."""
+
+    def __init__(self, table: PiecewisePolynomial, H: float) -> None:
+        self.table, self.H = table, float(H)
+
+    def __call__(self, t: float, y: Any = None) -> dict[str, float]:
+        tm = min(float(t) + 0.5 * self.H, self.table.t_end)
+        return {"T_m": float(self.table(tm))}
+
+
+def _inputs(model: Model, disturbance: Any) -> dict[str, Any] | None:
+    if disturbance is None or (isinstance(disturbance, str) and disturbance == "builtin"):
+        return None
+    return {model.input_names[0]: disturbance}
 
 
 def advance(model: Model, p: np.ndarray, x: np.ndarray, t0: float, H: float, substeps: int,
-            u: float, method: str = "rk4") -> tuple[np.ndarray, np.ndarray]:
-    """One control interval of the exact model: ``(t at every step, states)``."""
-    run = simulate(model, interval_params(model, p, u), t_end=t0 + H, dt=H / substeps,
-                   every=1, x0=x, t0=t0, method=method)
+            u: float, disturbance: Any = "builtin") -> tuple[np.ndarray, np.ndarray]:
+    """One control interval of the exact model under ``T_m = u`` and the disturbance source
+    (through ``<v>_rk4_in``): ``(t at every step, states)``."""
+    ins = {**(_inputs(model, disturbance) or {}), "T_m": float(u)}
+    run = simulate(model, p, t_end=t0 + H, dt=H / substeps, every=1, x0=x, t0=t0,
+                   inputs=ins)
     return run.t, run.x
 
 
 def replay(model: Model, p: np.ndarray, x0: np.ndarray, t0: float, H: float, substeps: int,
            controls: np.ndarray, *, weights: dict[str, float], scales: dict[str, float],
            omega_op: float, F_op: float, Tm_op: float, u_prev: float, sigma: float,
-           method: str = "rk4") -> Replay:
-    """Integrate ``model`` (the exact one) under the piecewise-constant ``controls``.
+           disturbance: Any = "builtin") -> Replay:
+    """Integrate ``model`` (the exact one) under the piecewise-constant ``controls`` and the
+    ``disturbance`` source (``"builtin"``, a number or a table) in one
+    :func:`gearsym.simulate` run (see the module docstring).
 
     The cost terms use the problem's weights and scales; the integrals by the trapezoidal
     rule on every RK4 step.
     """
-    ts, xs, ums = [], [], []
-    x = np.asarray(x0, dtype=float)
-    bounds = [x.copy()]
-    i_w4 = model.state_names.index("theta4_dot")
-    for k, uk in enumerate(np.asarray(controls, dtype=float)):
-        tk = t0 + k * H
-        t, X = advance(model, p, x, tk, H, substeps, float(uk), method)
-        sl = slice(0 if k == 0 else 1, None)
-        ts.append(t[sl])
-        xs.append(X[sl])
-        ums.append(np.full(len(t[sl]), uk))
-        x = X[-1].copy()
-        bounds.append(x.copy())
-    t = np.concatenate(ts)
-    X = np.concatenate(xs)
-    Tm = np.concatenate(ums)
-    # the step at an interval boundary belongs to the next interval for the torque
-    for k in range(1, len(controls)):
-        Tm[k * substeps] = controls[k]
-    u_mesh = np.empty(len(t))
-    F = np.empty(len(t))
-    iu, iF = model.output_names.index("u"), model.output_names.index("mesh_force")
-    for k, uk in enumerate(controls):
-        a, b = k * substeps, (k + 1) * substeps + 1
-        y = model.backend.outputs(t[a:b], X[a:b], interval_params(model, p, float(uk)))
-        u_mesh[a:b], F[a:b] = y[:, iu], y[:, iF]
-    wg = -X[:, i_w4]
-
+    controls = np.asarray(controls, dtype=float)
+    N = len(controls)
+    table = torque_table(t0, H, controls)
+    run = simulate(model, p, t_end=t0 + N * H, dt=H / substeps, every=1, x0=x0, t0=t0,
+                   inputs=_inputs(model, disturbance), controller=HeldTorque(table, H),
+                   control_interval=H)
+    t, X = run.t, run.x
+    Tm = np.asarray(run.signal("T_m"), dtype=float)
+    u_mesh = np.asarray(run.signal("u"), dtype=float)
+    F = np.asarray(run.signal("mesh_force"), dtype=float)
+    wg = -X[:, model.state_names.index("theta4_dot")]
+    bounds = X[::substeps]
     def integral(v: np.ndarray) -> float:
         return float(np.sum((v[1:] + v[:-1]) * np.diff(t)) / 2)
 
@@ -154,4 +167,5 @@ def replay(model: Model, p: np.ndarray, x0: np.ndarray, t0: float, H: float, sub
                                                         / scales["torque"]) ** 2),
              "rate": weights["rate"] * float(np.sum((du / scales["torque"]) ** 2)) / H}
     return Replay(t=t, x=X, u_mesh=u_mesh, mesh_force=F, omega_g=wg, T_m=Tm,
-                  boundaries=np.array(bounds), cost_terms=terms, method=method, sigma=sigma)
+                  boundaries=bounds, cost_terms=terms, method="rk4", sigma=sigma,
+                  stats={"T_m": table.to_dict(), "inputs": run.stats.get("inputs")})

@@ -153,7 +153,8 @@ def verify_solution(ctx: Context, sol: Solution) -> Verification:
     """Replay ``sol`` on the exact model and compare (see :class:`Verification`)."""
     pr = ctx.problem
     kw = {"weights": pr.weights, "scales": pr.scales, "omega_op": ctx.omega_op,
-          "F_op": ctx.F_op, "Tm_op": ctx.Tm_op, "u_prev": ctx.u_prev, "sigma": ctx.sigma}
+          "F_op": ctx.F_op, "Tm_op": ctx.Tm_op, "u_prev": ctx.u_prev, "sigma": ctx.sigma,
+          "disturbance": ctx.dist.source}
     rep = replay(ctx.exact, ctx.p_exact, ctx.x0, pr.t0, pr.control_interval, pr.substeps,
                  sol.u, **kw)
     const = replay(ctx.exact, ctx.p_exact, ctx.x0, pr.t0, pr.control_interval, pr.substeps,

@@ -4,15 +4,20 @@ Both transcriptions share the decision variables' layout idea: states are deviat
 reference ``x0 + (t − t0)·v_op`` (the operating point's rates, zero for a static equilibrium;
 this keeps the large rotation angles of a rotating drivetrain out of the variables), the
 controls ``U_k`` are the generator torque per interval. The NLP parameters are
-``P = [t0, x0, u_prev]`` so that one NLP serves every start of a receding horizon.
+``P = [t0, x0, u_prev, W]`` so that one NLP serves every start of a receding horizon: ``W``
+holds the disturbance (the first input, :mod:`gearsym.ocp.disturbance`) at every time the
+transcription evaluates the dynamics, so any source — the built-in gust, a table, an IEC
+gust — enters the generated ``rhs_in`` the same way and the NLP does not depend on it.
 
 ``shooting``
     direct multiple shooting: one node state per interval boundary, the interval integrated
     with ``substeps`` classic RK4 steps (the simulator's scheme) with the cost integrand as
-    quadrature states; path constraints at every RK4 step end.
+    quadrature states; path constraints at every RK4 step end; ``W``: the disturbance at
+    every half step of each interval (``2 substeps + 1`` values).
 ``collocation``
     direct collocation: ``elements`` finite elements per interval, Radau points of degree
-    ``degree``; the cost by the Radau quadrature; path constraints at every collocation point.
+    ``degree``; the cost by the Radau quadrature; path constraints at every collocation point;
+    ``W``: the disturbance at every collocation point.
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from ..model import Model, load_model
-from .dynamics import disturbance, dynamics_in, outputs_in
+from .disturbance import Disturbance
+from .dynamics import dynamics_in, input_names, outputs_in
 from .problem import Problem
 
 __all__ = ["Context", "Transcription", "transcribe"]
@@ -48,9 +54,15 @@ def _load(variant: str, options: dict[str, str], switches: dict[str, float]) -> 
 
 
 class Context:
-    """The models, parameter vectors and references of a problem (built once)."""
+    """The models, parameter vectors, disturbance and references of a problem (built once).
 
-    def __init__(self, problem: Problem) -> None:
+    ``t_end``: the last start of a receding horizon (NMPC); the disturbance must cover
+    ``[t0, t_end + horizon]``. The operating point (start state and cost references) is the
+    built-in disturbance's, or that of any other disturbance's value at ``t0``
+    (:meth:`~gearsym.ocp.disturbance.Disturbance.operating_params`).
+    """
+
+    def __init__(self, problem: Problem, t_end: float | None = None) -> None:
         from ..linear import operating_point
 
         self.problem = problem
@@ -61,7 +73,11 @@ class Context:
                                   problem.switches)
         self.p_smooth = self.smooth.pack(problem.params)
         self.p_exact = self.exact.pack(problem.params)
-        op = operating_point(self.exact, problem.params)
+        last = max(problem.t0, problem.t0 if t_end is None else t_end) + problem.horizon
+        self.dist = Disturbance(problem.disturbance, input_names(self.exact)[0],
+                                problem.params, problem.t0, last)
+        op = operating_point(self.exact, self.dist.operating_params(problem.params,
+                                                                    problem.t0))
         self.op = op
         nx = self.exact.nx
         n = nx // 2
@@ -87,10 +103,12 @@ class Context:
 
     def parameters(self, t0: float | None = None, x0: np.ndarray | None = None,
                    u_prev: float | None = None) -> np.ndarray:
-        """The NLP parameter vector ``[t0, x0, u_prev]`` (defaults: the problem's)."""
-        return np.concatenate([[self.problem.t0 if t0 is None else t0],
-                               self.x0 if x0 is None else x0,
-                               [self.u_prev if u_prev is None else u_prev]])
+        """The NLP parameter vector ``[t0, x0, u_prev, W]`` (defaults: the problem's); ``W``
+        the disturbance at the transcription's evaluation times after ``t0``."""
+        t0 = self.problem.t0 if t0 is None else float(t0)
+        return np.concatenate([[t0], self.x0 if x0 is None else x0,
+                               [self.u_prev if u_prev is None else u_prev],
+                               self.dist(t0 + self.w_offsets)])
 
     def integrand(self, t: Any, x: Any, u: Any, w_tt: Any) -> tuple[Any, Any]:
         """(cost integrand (3,), mesh deflection) of the smooth model at one point."""
@@ -108,7 +126,19 @@ class Context:
     def functions(self) -> None:
         self._f = dynamics_in(self.smooth)
         self._out = outputs_in(self.smooth)
-        self._tt = disturbance(self.problem.disturbance, self.p_smooth, self.smooth)
+
+    def disturbance_offsets(self) -> np.ndarray:
+        """The times after ``t0`` at which the transcription evaluates the disturbance, in
+        the order of ``W``: per control interval (shooting) or finite element
+        (collocation), its half steps or collocation points."""
+        pr = self.problem
+        if pr.transcription == "shooting":
+            return (pr.control_interval * np.arange(pr.intervals)[:, None]
+                    + 0.5 * pr.step * np.arange(2 * pr.substeps + 1)[None, :]).ravel()
+        he = pr.control_interval / pr.elements
+        tau, _, _ = _radau(pr.degree)
+        return (he * np.arange(pr.intervals * pr.elements)[:, None]
+                + he * tau[1:][None, :]).ravel()
 
 
 @dataclass
@@ -130,43 +160,46 @@ class Transcription:
 
 
 def _rk4_step(ctx: Context, h: float) -> Any:
-    """SX function (t, x, q, u) -> (x+, q+, mesh deflection at the step end)."""
+    """SX function (t, x, q, u, w0, wh, w1) -> (x+, q+, mesh deflection at the step end);
+    ``w0, wh, w1`` the disturbance at ``t``, ``t + h/2``, ``t + h``."""
     import casadi as ca
 
     nx = ctx.smooth.nx
     t, x, u = ca.SX.sym("t"), ca.SX.sym("x", nx), ca.SX.sym("u")
     q = ca.SX.sym("q", NQ)
+    w0, wh, w1 = ca.SX.sym("w0"), ca.SX.sym("wh"), ca.SX.sym("w1")
     f, p = ctx._f, ctx.p_smooth
 
-    def rhs(tt: Any, xx: Any) -> tuple[Any, Any]:
-        wt = ctx._tt(tt)
+    def rhs(tt: Any, xx: Any, wt: Any) -> tuple[Any, Any]:
         L, _ = ctx.integrand(tt, xx, u, wt)
         return f(tt, xx, ca.vertcat(wt, u), p), L
 
-    k1, l1 = rhs(t, x)
-    k2, l2 = rhs(t + h / 2, x + h / 2 * k1)
-    k3, l3 = rhs(t + h / 2, x + h / 2 * k2)
-    k4, l4 = rhs(t + h, x + h * k3)
+    k1, l1 = rhs(t, x, w0)
+    k2, l2 = rhs(t + h / 2, x + h / 2 * k1, wh)
+    k3, l3 = rhs(t + h / 2, x + h / 2 * k2, wh)
+    k4, l4 = rhs(t + h, x + h * k3, w1)
     xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     qn = q + h / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
-    _, un = ctx.integrand(t + h, xn, u, ctx._tt(t + h))
-    return ca.Function("rk4_step", [t, x, q, u], [xn, qn, un])
+    _, un = ctx.integrand(t + h, xn, u, w1)
+    return ca.Function("rk4_step", [t, x, q, u, w0, wh, w1], [xn, qn, un])
 
 
 def _shooting_interval(ctx: Context) -> Any:
-    """(t_k, x_k, u_k) -> (x_{k+1}, q over the interval, mesh deflection at each RK4 step)."""
+    """(t_k, x_k, u_k, W_k) -> (x_{k+1}, q over the interval, mesh deflection at each RK4
+    step); ``W_k`` the disturbance at the interval's half steps."""
     import casadi as ca
 
     pr = ctx.problem
     step = _rk4_step(ctx, pr.step)
     nx = ctx.smooth.nx
     t, x, u = ca.MX.sym("t"), ca.MX.sym("x", nx), ca.MX.sym("u")
+    W = ca.MX.sym("W", 2 * pr.substeps + 1)
     q = ca.MX.zeros(NQ)
     xs, path = x, []
     for i in range(pr.substeps):
-        xs, q, ui = step(t + i * pr.step, xs, q, u)
+        xs, q, ui = step(t + i * pr.step, xs, q, u, W[2 * i], W[2 * i + 1], W[2 * i + 2])
         path.append(ui)
-    return ca.Function("interval", [t, x, u], [xs, q, ca.vertcat(*path)])
+    return ca.Function("interval", [t, x, u, W], [xs, q, ca.vertcat(*path)])
 
 
 def _radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -188,7 +221,8 @@ def _radau(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _collocation_element(ctx: Context) -> Any:
-    """(t_e, x_start, Z (nx×d), u) -> (defects nx×d, q, mesh deflection at the d points)."""
+    """(t_e, x_start, Z (nx×d), u, W_e) -> (defects nx×d, q, mesh deflection at the d
+    points); ``W_e`` the disturbance at the d points."""
     import casadi as ca
 
     pr = ctx.problem
@@ -197,17 +231,19 @@ def _collocation_element(ctx: Context) -> Any:
     tau, C, B = _radau(d)
     t, xs, u = ca.SX.sym("t"), ca.SX.sym("xs", nx), ca.SX.sym("u")
     Z = ca.SX.sym("Z", nx, d)
+    W = ca.SX.sym("W", d)
     pts = [xs] + [Z[:, j] for j in range(d)]
     defects, q, path = [], ca.SX.zeros(NQ), []
     for r in range(1, d + 1):
         tr = t + tau[r] * h
-        wt = ctx._tt(tr)
+        wt = W[r - 1]
         xp = sum(C[j, r] * pts[j] for j in range(d + 1))
         defects.append(h * ctx._f(tr, pts[r], ca.vertcat(wt, u), ctx.p_smooth) - xp)
         L, um = ctx.integrand(tr, pts[r], u, wt)
         q = q + B[r] * h * L
         path.append(um)
-    return ca.Function("element", [t, xs, Z, u], [ca.vertcat(*defects), q, ca.vertcat(*path)])
+    return ca.Function("element", [t, xs, Z, u, W],
+                       [ca.vertcat(*defects), q, ca.vertcat(*path)])
 
 
 def transcribe(ctx: Context, probe: bool = False, expand: bool = True) -> Transcription:
@@ -220,8 +256,11 @@ def transcribe(ctx: Context, probe: bool = False, expand: bool = True) -> Transc
     ctx.functions()
     pr = ctx.problem
     N, H, nx = pr.intervals, pr.control_interval, ctx.smooth.nx
-    P = ca.MX.sym("P", 2 + nx)
+    ctx.w_offsets = ctx.disturbance_offsets()
+    nw = len(ctx.w_offsets)
+    P = ca.MX.sym("P", 2 + nx + nw)
     t0, x0, u_prev = P[0], P[1:1 + nx], P[1 + nx]
+    Wd = P[2 + nx:]
     vel = ca.DM(ctx.vel)
     U = ca.MX.sym("U", N)
     tk = [t0 + k * H for k in range(N + 1)]
@@ -237,7 +276,7 @@ def transcribe(ctx: Context, probe: bool = False, expand: bool = True) -> Transc
         F = _shooting_interval(ctx)
         F = (F.expand() if expand else F).map(N)
         Tk = ca.horzcat(*tk[:N])
-        Xe, Q, PATH = F(Tk, Xb[:, :N], U.T)
+        Xe, Q, PATH = F(Tk, Xb[:, :N], U.T, ca.reshape(Wd, 2 * pr.substeps + 1, N))
         g.append(ca.vec(Xe - Xb[:, 1:]))
         ptimes = (np.arange(N)[:, None] * H + pr.step * np.arange(1, pr.substeps + 1)[None, :])
         pathv = ca.vec(PATH)           # column k = interval k: substep order within
@@ -258,7 +297,8 @@ def transcribe(ctx: Context, probe: bool = False, expand: bool = True) -> Transc
         starts = [x0] + [Zs[e][:, d - 1] for e in range(NE - 1)]
         G = _collocation_element(ctx).map(NE)
         Ue = ca.vec(ca.repmat(U.T, E, 1)).T      # control of each element
-        DEF, Q, PATH = G(ca.horzcat(*te), ca.horzcat(*starts), ca.horzcat(*Zs), Ue)
+        DEF, Q, PATH = G(ca.horzcat(*te), ca.horzcat(*starts), ca.horzcat(*Zs), Ue,
+                         ca.reshape(Wd, d, NE))
         g.append(ca.vec(DEF))
         Xb = ca.horzcat(x0, *[Zs[(k + 1) * E - 1][:, d - 1] for k in range(N)])
         ptimes = (np.arange(NE)[:, None] * he + tau[1:][None, :] * he)
