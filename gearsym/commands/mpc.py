@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--horizon {args.horizon:g} must be a whole number of control "
                          f"intervals ({args.control_interval:g} s)")
     args.intervals = n
-    pr = problem_from_args(args)
+    pr = problem_from_args(args, args.t_end)
     if args.plant_substeps is not None and args.plant_substeps < 1:
         raise InputError("--plant-substeps must be a positive integer")
     runs = compare(pr, args.t_end, rti=args.rti, compiled=args.compiled, progress=True,

@@ -7,7 +7,15 @@ import json
 import sys
 from pathlib import Path
 
-from . import add_model_options, emit_json, parse_switches, resolve_params, to_jsonable
+from . import (
+    add_model_options,
+    emit_json,
+    parse_options,
+    parse_switches,
+    resolve_params,
+    to_jsonable,
+)
+from .sources import add_source_arguments, resolve_sources
 
 
 def add_problem_options(parser: argparse.ArgumentParser, horizon: float,
@@ -44,9 +52,34 @@ def add_problem_options(parser: argparse.ArgumentParser, horizon: float,
                    help="compile the NLP's functions to C (cached; slow the first time)")
     g.add_argument("--plot", metavar="FILE.png", help="write a figure")
     g.add_argument("--out", metavar="FILE.json", help="write the problem and result as JSON")
+    add_source_arguments(parser, controllers=False,
+                         title="disturbance (the first input T_t or v_wind; default: the "
+                               "parameter set's built-in gust)")
 
 
-def problem_from_args(args: argparse.Namespace):  # noqa: ANN201 - Problem
+def disturbance_from_args(args: argparse.Namespace, t_end: float, dt: float):  # noqa: ANN201
+    """The disturbance source of ``--input``/``--wind`` (parsed as ``gearsym simulate``
+    does; an EOG/ECD kept as its definition), or ``"builtin"``."""
+    from types import SimpleNamespace
+
+    from ..errors import InputError
+    from ..ocp.dynamics import INPUT_NAMES
+
+    options = parse_options(args.option) or {}
+    names = INPUT_NAMES.get(options.get("turbine", "constant"), INPUT_NAMES["constant"])
+    model = SimpleNamespace(name=args.model, input_names=names)
+    inputs, _ = resolve_sources(args, model, 0.0, t_end, dt, gust_definition=True)
+    inputs = inputs or {}
+    if "T_m" in inputs:
+        raise InputError("T_m is the control of the problem, not a disturbance: give "
+                         f"--input {names[0]}=FILE")
+    return inputs.get(names[0], "builtin")
+
+
+def problem_from_args(args: argparse.Namespace, t_end: float | None = None
+                      ):  # noqa: ANN201 - Problem
+    """The problem of the parsed options; ``t_end``: the end of a closed-loop run (the
+    disturbance then covers ``t_end + horizon``)."""
     from ..errors import InputError
     from ..ocp import Problem
 
@@ -61,7 +94,10 @@ def problem_from_args(args: argparse.Namespace):  # noqa: ANN201 - Problem
         if not sep:
             raise InputError(f"bad --weight {item!r}: use TERM=NUMBER")
     intervals = args.intervals or max(1, round(args.horizon / 0.05))
+    span = args.horizon + (t_end or 0.0)
+    dist = disturbance_from_args(args, span, args.horizon / intervals / args.substeps)
     return Problem.create(args.model, resolve_params(args), horizon=args.horizon,
+                          options=parse_options(args.option) or {}, disturbance=dist,
                           intervals=intervals, substeps=args.substeps,
                           transcription=args.transcription, degree=args.degree,
                           elements=args.elements, T_max=args.T_max,
@@ -91,6 +127,10 @@ def check_paths(args: argparse.Namespace) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_problem_options(parser, horizon=2.0)
+    parser.add_argument("--compare", action="store_true",
+                        help="also run constant torque, k w^2 and the PI law on the exact "
+                             "model under the same disturbance: objective and figures beside "
+                             "the optimum's replay")
     parser.add_argument("--problem", metavar="FILE.json",
                         help="re-solve a saved problem (--out/--json of an earlier run); the "
                              "model and problem options are then taken from the file")
@@ -119,12 +159,48 @@ def run(args: argparse.Namespace) -> int:
     bar(2)
     sol.verification = verify_solution(solver.ctx, sol)
     bar(3)
+    result = sol.to_dict()
+    table = comparison(solver.ctx, sol) if args.compare else None
+    if table is not None:
+        result["comparison"] = table
     if args.plot:
         sol.plot(args.plot)
     if args.out:
-        Path(args.out).write_text(json.dumps(to_jsonable(sol.to_dict()), indent=1) + "\n")
+        Path(args.out).write_text(json.dumps(to_jsonable(result), indent=1) + "\n")
     if args.json:
-        emit_json(sol.to_dict())
+        emit_json(result)
     else:
         print(sol.summary())
+        if table is not None:
+            print(format_comparison(table))
     return 0 if sol.success else 1
+
+
+#: the closed-loop figures of the comparison table
+FIGURES = ("separations", "mesh_force_rms", "speed_rms", "effort_rms", "mean_power_W")
+
+
+def comparison(ctx, sol) -> dict:  # noqa: ANN001
+    """The optimum's replay beside constant torque and the reference laws on the exact model
+    (name -> objective, its terms and the closed-loop figures)."""
+    from ..ocp.mpc import reference_runs
+
+    pr = ctx.problem
+    rep = sol.verification.replay
+    out = {"optimum": {"cost": rep.cost, "cost_terms": dict(rep.cost_terms),
+                       "metrics": rep.metrics(ctx.omega_op, ctx.F_op, ctx.Tm_op)}}
+    for name, r in reference_runs(pr, ctx=ctx).items():
+        out[name] = {"cost": r.trajectory.cost, "cost_terms": dict(r.trajectory.cost_terms),
+                     "metrics": dict(r.metrics), "controller": r.stats.get("controller")}
+    return out
+
+
+def format_comparison(table: dict) -> str:
+    """The comparison as a text table."""
+    cols = ["cost", "speed", "mesh", "effort", "rate", *FIGURES]
+    lines = ["on the exact model:", f"{'':<9}" + "".join(f"{c:>15}" for c in cols)]
+    for name, r in table.items():
+        vals = [r["cost"], *(r["cost_terms"][k] for k in ("speed", "mesh", "effort", "rate")),
+                *(r["metrics"][k] for k in FIGURES)]
+        lines.append(f"{name:<9}" + "".join(f"{v:>15.6g}" for v in vals))
+    return "\n".join(lines)

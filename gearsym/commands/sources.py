@@ -17,9 +17,12 @@ from ..errors import InputError
 __all__ = ["add_source_arguments", "resolve_sources"]
 
 
-def add_source_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the options of the model inputs to a verb's parser."""
-    g = parser.add_argument_group("model inputs (replace the built-in T_t, T_m or v_wind)")
+def add_source_arguments(parser: argparse.ArgumentParser, controllers: bool = True,
+                         title: str = "model inputs (replace the built-in T_t, T_m or "
+                                      "v_wind)") -> None:
+    """Add the options of the model inputs to a verb's parser (``controllers``: also the
+    ``--controller`` options)."""
+    g = parser.add_argument_group(title)
     g.add_argument("--input", action="append", default=[], metavar="NAME=FILE[:COLUMN]",
                    help="drive input NAME (T_t, T_m, v_wind) by a CSV, NPZ or OpenFAST .out "
                         "series (COLUMN defaults to NAME; .out: the channel name); repeatable")
@@ -34,6 +37,8 @@ def add_source_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--hub-height", type=float, default=None, help="hub height [m]")
     g.add_argument("--gust-start", type=float, default=0.0, help="gust start time [s]")
     g.add_argument("--seed", type=int, default=0, help="seed of the Kaimal turbulence")
+    if not controllers:
+        return
     g.add_argument("--controller", choices=["kw2", "pi", "pi+damper"], default=None,
                    help="generator-torque controller driving T_m (parameters: the "
                         "[controller] table of the --params file and --controller-set)")
@@ -77,7 +82,8 @@ def _controller(args: argparse.Namespace) -> Any:
     return make_controller(spec)
 
 
-def _wind(args: argparse.Namespace, t0: float, t_end: float, dt: float) -> Any:
+def _wind(args: argparse.Namespace, t0: float, t_end: float, dt: float,
+          gust_definition: bool = False) -> Any:
     from ..inputs import wind
 
     missing = [o for o, v in (("--v-hub", args.v_hub), ("--rotor-diameter", args.rotor_diameter),
@@ -89,12 +95,15 @@ def _wind(args: argparse.Namespace, t0: float, t_end: float, dt: float) -> Any:
     if args.wind == "kaimal":
         return wind.kaimal_wind(args.v_hub, site, t0, t_end, min(dt * 10, 0.05), args.seed)
     gust = (wind.eog if args.wind == "eog" else wind.ecd)(args.v_hub, site, args.gust_start)
-    return gust.table(t0, t_end)
+    return gust if gust_definition else gust.table(t0, t_end)
 
 
 def resolve_sources(args: argparse.Namespace, model: Any, t0: float, t_end: float,
-                    dt: float) -> tuple[dict[str, Any] | None, Any]:
-    """``(inputs, controller)`` for :func:`gearsym.simulate` from the parsed options."""
+                    dt: float, gust_definition: bool = False
+                    ) -> tuple[dict[str, Any] | None, Any]:
+    """``(inputs, controller)`` for :func:`gearsym.simulate` from the parsed options
+    (``model``: anything with ``name`` and ``input_names``); ``gust_definition``: an EOG or
+    ECD as its :class:`~gearsym.inputs.wind.Gust` rather than its table."""
     from ..inputs.files import load_input, parse_input_spec
 
     inputs: dict[str, Any] = {}
@@ -113,7 +122,10 @@ def resolve_sources(args: argparse.Namespace, model: Any, t0: float, t_end: floa
                              "add --option turbine=aero")
         if "v_wind" in inputs:
             raise InputError("v_wind is given both by --input and by --wind")
-        inputs["v_wind"] = _wind(args, t0, t_end, dt).renamed(f"IEC {args.wind}")
+        w = _wind(args, t0, t_end, dt, gust_definition)
+        inputs["v_wind"] = w.renamed(f"IEC {args.wind}") if hasattr(w, "renamed") else w
+    if not hasattr(args, "controller"):
+        return inputs or None, None
     controller = _controller(args) if args.controller else None
     if controller is None and (args.controller_set or args.control_interval is not None):
         raise InputError("--controller-set and --control-interval need --controller")

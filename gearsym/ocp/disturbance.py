@@ -37,7 +37,7 @@ from ..errors import InputError
 from ..inputs.table import KINDS, PiecewisePolynomial, from_samples
 from ..inputs.wind import Gust
 
-__all__ = ["DISTURBANCE_KINDS", "Disturbance", "to_spec"]
+__all__ = ["DISTURBANCE_KINDS", "Disturbance", "describe", "to_spec"]
 
 DISTURBANCE_KINDS = ("builtin", "constant", "table", "iec-gust")
 #: sampling step and interpolation of a tabulated gust (those of Gust.table)
@@ -150,6 +150,25 @@ def to_spec(source: Any) -> dict[str, Any]:
                      f"specification, not {type(source).__name__}")
 
 
+def describe(spec: Mapping[str, Any]) -> str:
+    """One line: what drives the disturbance of a specification."""
+    kind = spec.get("kind", "builtin")
+    if kind == "builtin":
+        return "the parameter set's built-in signal"
+    if kind == "constant":
+        return f"constant {spec['value']:g}"
+    if kind == "iec-gust":
+        g = spec["gust"]
+        return (f"IEC {g['kind']} at v_hub = {g['v_hub']:g} m/s, amplitude "
+                f"{g['amplitude']:.4g} m/s, from t = {g['t_start']:g} s for "
+                f"{g['duration']:g} s")
+    if "table" in spec:
+        tab = spec["table"]
+        return (f"table {tab.get('name', '')!r} ({tab.get('kind', 'custom')}, "
+                f"{len(tab['breakpoints']) - 1} intervals)")
+    return f"table {spec.get('name', '')!r} ({spec['interp']}, {len(spec['t'])} samples)"
+
+
 class Disturbance:
     """A disturbance specification made concrete for one model and parameter vector.
 
@@ -225,17 +244,3 @@ class Disturbance:
         else:
             out["T_1"], out["T_0"] = w0, 0.0
         return out
-
-    def describe(self) -> str:
-        """One line: what drives the disturbance."""
-        if self.kind == "builtin":
-            return f"{self.name}: the parameter set's built-in signal"
-        if self.kind == "constant":
-            return f"{self.name} = {self.spec['value']:g}"
-        if self.kind == "iec-gust":
-            g = self.spec["gust"]
-            return (f"{self.name}: IEC {g['kind']} at v_hub = {g['v_hub']:g} m/s, amplitude "
-                    f"{g['amplitude']:.4g} m/s from t = {g['t_start']:g} s")
-        tab = self.table
-        return (f"{self.name}: table {self.spec.get('name', tab.name)!r} ({tab.kind}, "
-                f"{tab.n_intervals} intervals)")

@@ -1,5 +1,6 @@
 """Receding-horizon NMPC of the generator torque: controller on the smooth model, plant the
-exact model integrated in C one control interval at a time.
+exact model integrated in C one control interval at a time (``<v>_rk4_in``: the disturbance
+from the problem's source — built-in gust, table, IEC wind — and ``T_m`` held).
 
 The parametric NLP (``P = [t, x, u_prev]``) is built once and re-solved each control
 interval, warm-started from the previous solution shifted by one interval. Two modes:
@@ -30,7 +31,8 @@ from .replay import Replay, advance, replay
 from .solver import OCPSolver
 from .transcription import Context
 
-__all__ = ["ClosedLoop", "compare", "reference_controllers", "run_mpc", "run_reference"]
+__all__ = ["ClosedLoop", "compare", "reference_controllers", "reference_runs", "run_mpc",
+           "run_reference"]
 
 
 @dataclass
@@ -228,6 +230,19 @@ def run_reference(problem: Problem, t_end: float, name: str,
                         {"controller": spec or {"type": "constant", "T_m": ctx.u_prev}}, ns)
 
 
+def reference_runs(problem: Problem, t_end: float | None = None, ctx: Context | None = None,
+                   plant_substeps: int | None = None) -> dict[str, ClosedLoop]:
+    """Constant torque and the reference laws (:func:`reference_controllers`) on the exact
+    plant under the problem's disturbance, to ``t_end`` (default: the end of the horizon);
+    each with its objective on the replay (``trajectory.cost_terms``)."""
+    t_end = problem.t0 + problem.horizon if t_end is None else t_end
+    ctx = ctx or Context(problem, t_end)
+    runs = {"constant": run_reference(problem, t_end, "constant", None, ctx, plant_substeps)}
+    for name, spec in reference_controllers(ctx).items():
+        runs[name] = run_reference(problem, t_end, name, spec, ctx, plant_substeps)
+    return runs
+
+
 def compare(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool = False,
             progress: bool = False, plant_substeps: int | None = None
             ) -> dict[str, ClosedLoop]:
@@ -236,8 +251,6 @@ def compare(problem: Problem, t_end: float, *, rti: bool = False, compiled: bool
     ns = plant_substeps
     runs = {"nmpc-rti" if rti else "nmpc": run_mpc(problem, t_end, rti=rti, compiled=compiled,
                                                    progress=progress, plant_substeps=ns)}
-    runs["constant"] = run_reference(problem, t_end, "constant", None, ctx, ns)
-    for name, spec in reference_controllers(ctx).items():
-        runs[name] = run_reference(problem, t_end, name, spec, ctx, ns)
+    runs.update(reference_runs(problem, t_end, ctx, ns))
     return runs
 

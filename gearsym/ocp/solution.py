@@ -104,9 +104,13 @@ class Solution:
     def summary(self) -> str:
         """A few readable lines."""
         pr = self.problem
-        lines = [f"{pr.model}, {pr.transcription}, {pr.intervals} intervals over "
-                 f"{pr.horizon:g} s{' (rattle-free)' if pr.rattle_free else ''}: {self.status}"
-                 f" — {self.message}",
+        from .disturbance import describe
+
+        opts = ", ".join(f"{k}={v}" for k, v in pr.options.items())
+        lines = [f"{pr.model}{f' ({opts})' if opts else ''}, {pr.transcription}, "
+                 f"{pr.intervals} intervals over {pr.horizon:g} s"
+                 f"{' (rattle-free)' if pr.rattle_free else ''}: {self.status} — {self.message}",
+                 f"disturbance: {describe(pr.disturbance)}",
                  f"cost {self.cost:.6g} = " + " + ".join(f"{k} {v:.4g}"
                                                        for k, v in self.cost_terms.items()),
                  f"{self.stats.get('iterations')} iterations, "
