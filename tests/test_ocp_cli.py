@@ -83,3 +83,62 @@ def test_every_option_has_help(verb):
 def test_bad_input_is_one_line():
     r = cli("mpc", "--horizon", "0.12", "--control-interval", "0.05")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "whole number" in r.stderr
+
+
+AERO = ["--model", "gear6", "--option", "turbine=aero", "--set", "v_wind=8", "--set",
+        "T_m0=2", "--set", "T_0=0", "--set", "K_m0=1000", "--set", "K_0=200", "--T-max", "20",
+        "--rate-max", "0"]
+EOG = ["--wind", "eog", "--v-hub", "8", "--rotor-diameter", "2", "--hub-height", "20",
+       "--gust-start", "0.5"]
+
+
+def test_ocp_cli_iec_gust_is_saved_by_its_definition_and_re_solves(tmp_path):
+    out = tmp_path / "aero.json"
+    r = cli("ocp", *AERO, *EOG, "--horizon", "2", "--intervals", "4", "--substeps", "25",
+            "--compare", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "IEC EOG" in r.stdout and "pi" in r.stdout
+    saved = json.loads(out.read_text())
+    dist = saved["problem"]["disturbance"]
+    assert dist["kind"] == "iec-gust" and dist["gust"]["kind"] == "EOG"
+    assert saved["problem"]["options"] == {"turbine": "aero"}
+    assert set(saved["comparison"]) == {"optimum", "constant", "kw2", "pi"}
+    r2 = cli("ocp", "--problem", str(out), "--json")
+    assert r2.returncode == 0, r2.stderr
+    assert json.loads(r2.stdout)["solution"]["cost"] == pytest.approx(
+        saved["solution"]["cost"], rel=1e-9)
+
+
+def test_ocp_cli_table_disturbance_from_a_csv(tmp_path):
+    csv = tmp_path / "tt.csv"
+    csv.write_text("t,torque\n0,50\n0.1,60\n0.3,60\n")
+    r = cli("ocp", "--model", "gear4", "--params", "table2", "--horizon", "0.3",
+            "--intervals", "6", "--substeps", "10", "--input", f"T_t={csv}:torque",
+            "--interp", "zoh", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    dist = d["problem"]["disturbance"]
+    assert dist["kind"] == "table" and dist["interp"] == "zoh"
+    assert dist["t"] == [0.0, 0.1, 0.3] and dist["y"][:2] == [50.0, 60.0]
+    assert d["verification"]["replay"]["stats"]["inputs"]["T_t"]["source"] == "table"
+
+
+def test_mpc_cli_takes_the_wind():
+    r = cli("mpc", *AERO, *EOG, "--horizon", "0.5", "--control-interval", "0.25", "--t-end",
+            "1", "--substeps", "12", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["problem"]["disturbance"]["kind"] == "iec-gust"
+    assert set(d["runs"]) == {"nmpc", "constant", "kw2", "pi"}
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--input", "T_m=x.csv"], "control"),
+    (["--wind", "eog", "--v-hub", "8", "--rotor-diameter", "2", "--hub-height", "20"],
+     "turbine=aero"),
+    (["--option", "turbine=aero", "--wind", "eog"], "--v-hub"),
+    (["--input", "T_t=missing.csv"], "no such input file"),
+])
+def test_bad_disturbance_is_one_line(args, words):
+    r = cli("ocp", "--model", "gear4", *args)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and words in r.stderr, r.stderr

@@ -63,16 +63,17 @@ def disturbance_from_args(args: argparse.Namespace, t_end: float, dt: float):  #
     from types import SimpleNamespace
 
     from ..errors import InputError
+    from ..inputs.files import parse_input_spec
     from ..ocp.dynamics import INPUT_NAMES
 
     options = parse_options(args.option) or {}
     names = INPUT_NAMES.get(options.get("turbine", "constant"), INPUT_NAMES["constant"])
     model = SimpleNamespace(name=args.model, input_names=names)
-    inputs, _ = resolve_sources(args, model, 0.0, t_end, dt, gust_definition=True)
-    inputs = inputs or {}
-    if "T_m" in inputs:
+    if any(parse_input_spec(text).name == "T_m" for text in args.input):
         raise InputError("T_m is the control of the problem, not a disturbance: give "
                          f"--input {names[0]}=FILE")
+    inputs, _ = resolve_sources(args, model, 0.0, t_end, dt, gust_definition=True)
+    inputs = inputs or {}
     return inputs.get(names[0], "builtin")
 
 
