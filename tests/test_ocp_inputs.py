@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 
 from gearsym.errors import InputError
 from gearsym.inputs import PiecewisePolynomial, from_samples
-from gearsym.inputs.wind import eog, iec_site
+from gearsym.inputs.wind import ecd, eog, iec_site, kaimal_wind
 from gearsym.ocp import Problem, solve
 from gearsym.ocp.disturbance import Disturbance, to_spec
 from gearsym.ocp.mpc import compare, reference_runs
@@ -106,14 +106,16 @@ def test_disturbances_round_trip_through_the_problem_json():
     gust = eog(8.0, site, t_start=0.5)
     custom = PiecewisePolynomial([0.0, 0.3, 0.6], [[50, 1, 0.5, 0], [51, -2, 0, 0.25]],
                                  name="custom")
+    turbulent = kaimal_wind(8.0, site, 0.0, 0.6, 0.05, seed=3)
     for source, kind in ((torque_table(), "table"), (custom, "table"), (gust, "iec-gust"),
+                         (ecd(8.0, site, 0.1), "iec-gust"), (turbulent, "table"),
                          (42.0, "constant"), ("builtin", "builtin")):
         spec = to_spec(source)
         assert spec["kind"] == kind
         pr = gust_problem(disturbance=source)
         again = Problem.from_dict(json.loads(json.dumps(pr.to_dict())))
         assert again.disturbance == pr.disturbance
-        name = "v_wind" if kind == "iec-gust" else "T_t"
+        name = "v_wind" if kind == "iec-gust" or source is turbulent else "T_t"
         ts = np.linspace(0.0, 0.6, 37)
         a = Disturbance(pr.disturbance, name, pr.params, 0.0, 0.6)(ts)
         b = Disturbance(again.disturbance, name, again.params, 0.0, 0.6)(ts)
@@ -168,6 +170,19 @@ def test_aero_gust_transcriptions_agree(aero_solution):
     assert coll.success
     assert abs(coll.cost - shoot.cost) < 1e-2 * shoot.cost
     assert np.max(np.abs(coll.u - shoot.u)) < 0.03 * np.ptp(shoot.u)
+
+
+def test_aero_turbulent_wind_optimum_beats_constant_torque():
+    """Kaimal turbulence (a linear table) on v_wind: the optimum and its replay see the same
+    table, and the replay beats constant torque."""
+    site = iec_site("I", "A", z_hub=20.0, diameter=2.0)
+    wind = kaimal_wind(8.0, site, 0.0, 2.0, 0.05, seed=1)
+    sol = solve(aero_problem(disturbance=wind, horizon=2.0, intervals=4))
+    v = sol.verification
+    assert sol.success and v.holds_on_exact_model
+    assert v.replay_cost < v.constant_torque_cost
+    seen = v.replay.stats["inputs"]["v_wind"]
+    assert seen["source"] == "table" and seen["sha256"] == wind.digest()
 
 
 def test_nmpc_with_a_table_disturbance_on_the_rk4_in_plant():
