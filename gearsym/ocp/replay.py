@@ -154,6 +154,7 @@ def replay(model: Model, p: np.ndarray, x0: np.ndarray, t0: float, H: float, sub
     F = np.asarray(run.signal("mesh_force"), dtype=float)
     wg = -X[:, model.state_names.index("theta4_dot")]
     bounds = X[::substeps]
+
     def integral(v: np.ndarray) -> float:
         return float(np.sum((v[1:] + v[:-1]) * np.diff(t)) / 2)
 

@@ -100,6 +100,7 @@ class Context:
         self.T_max = 3.0 * self.Tm_op if problem.T_max is None else float(problem.T_max)
         outs = self.smooth.output_names
         self.i_u, self.i_F = outs.index("u"), outs.index("mesh_force")
+        self.w_offsets = self.disturbance_offsets()
 
     def parameters(self, t0: float | None = None, x0: np.ndarray | None = None,
                    u_prev: float | None = None) -> np.ndarray:
