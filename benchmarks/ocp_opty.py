@@ -40,7 +40,20 @@ def gearsym_problem():
 
 
 def opty_solve(pr, ctx, nodes: int = NODES):
-    """``(T_m at the nodes, objective, solve seconds, node times)`` of opty's optimum."""
+    """``(T_m at the nodes, objective, solve seconds, node times, status)`` of opty's optimum.
+
+    opty sets SymPy's global time symbol (``dynamicsymbols._t``) to its own; the
+    derivation's is restored afterwards (a later derivation in the process needs it)."""
+    import sympy.physics.mechanics as me
+
+    saved = me.dynamicsymbols._t
+    try:
+        return _opty_solve(pr, ctx, nodes)
+    finally:
+        me.dynamicsymbols._t = saved
+
+
+def _opty_solve(pr, ctx, nodes: int):
     from opty import Problem as OptyProblem
 
     from derivation.backlash import concretize
@@ -51,8 +64,8 @@ def opty_solve(pr, ctx, nodes: int = NODES):
 
     eom = gear4(Options(backlash="smooth"), inputs=True)
     tt = sp.Symbol("t_opty")
-    fx = [sp.Function(s.name)(tt) for s in eom.states]
-    Tm, Tt, tau = (sp.Function(n)(tt) for n in ("T_m", "T_t", "tau"))
+    fx = [sp.Function(f"opty_{s.name}")(tt) for s in eom.states]
+    Tm, Tt, tau = (sp.Function(f"opty_{n}")(tt) for n in ("T_m", "T_t", "tau"))
     sub = {**dict(zip(eom.states, fx, strict=True)), W["T_m"]: Tm, W["T_t"]: Tt,
            t_sym: tau}
     rhs = concretize(eom.rhs, "smooth").xreplace(sub)
