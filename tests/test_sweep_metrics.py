@@ -227,3 +227,22 @@ def test_plots_of_the_new_metrics(serial, tmp_path):
 def test_bad_metric_settings_are_refused_before_anything_runs(kw, fragment):
     with pytest.raises(InputError, match=fragment):
         run_sweep(grid_design(["beta=0.3:0.5:2"]), serial=True, **BASE, **kw)
+
+
+def test_grazes_column_is_the_loops_count_and_flags_the_shallow_separation():
+    """Table 1 at sigma = 0.01 from rest has a shallow separation near t = 3.32 s (see
+    tests/test_contact_inloop.py, checked there against DOP853): the sweep's ``grazes`` of that
+    point is the single run's in-loop count (>= 1), and a point without it counts none."""
+    ds = run_sweep(grid_design(["sigma=0.01:0.02:2"]), serial=True, chunk=2, model="gear4",
+                   params="table1", t_end=5.0, dt=1e-3, every=50, discard=3.0,
+                   progress=False).dataset
+    for sigma in (0.01, 0.02):
+        p = gearsym.load_params("table1").replace(sigma=sigma)
+        c = gearsym.simulate("gear4", p, t_end=5.0, dt=1e-3, every=50,
+                             contact_discard=3.0).contact(discard=3.0)
+        assert c.source != "samples"
+        got = float(ds["grazes"].sel(sigma=sigma).values)
+        assert got == c.grazes
+        assert int(ds["impacts_drive"].sel(sigma=sigma).values) == c.impacts_drive
+    shallow = ds["grazes"].sel(sigma=0.01).values
+    assert shallow >= 1

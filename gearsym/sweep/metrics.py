@@ -46,11 +46,11 @@ __all__ = ["CONTACT_METRICS", "METRIC_SIGNALS", "TEXT_METRICS", "MetricSpec",
 
 #: signals whose RMS and peak-to-peak are metrics
 METRIC_SIGNALS = ("theta1_dot", "theta4_dot", "mesh_force")
-#: contact statistics kept (attributes of :class:`gearsym.contact.ContactStats`). When the
-#: contact statistics count grazing contacts in the loop, their ``grazes`` joins this tuple
-#: (and :data:`gearsym.sweep.twin.TWIN_COUNTS`).
+#: contact statistics kept (attributes of :class:`gearsym.contact.ContactStats`); ``grazes``
+#: (near-grazing and shallow contacts, see :mod:`gearsym.contact`) comes from the statistics
+#: accumulated in the loop only: NaN when the stored samples are analysed instead
 CONTACT_METRICS = ("fraction_drive", "fraction_gap", "fraction_back", "impacts_drive",
-                   "impacts_back", "separations_drive", "separations_back")
+                   "impacts_back", "separations_drive", "separations_back", "grazes")
 #: metrics stored as text (variable-length strings in the file)
 TEXT_METRICS = ("regime", "message", "response_class", "twin_regime")
 
@@ -326,7 +326,7 @@ def base_metrics(rec: Record, members: Sequence[int]) -> dict[str, np.ndarray]:
             _fail(out, r, "metrics failed: " + " ".join(str(err).split()))
         return out
     for name in CONTACT_METRICS:
-        out[name][rows] = c[name]
+        out[name][rows] = c[name] if name in c else np.nan
     out["regime"][rows] = c["regime"]
     return out
 

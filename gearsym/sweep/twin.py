@@ -15,13 +15,14 @@ and change the response. The twin measures it directly:
   stored samples after the transient (infinite when only the twin diverged);
 * ``twin_rms_change``: the largest relative change ``|a − b| / max(|a|, |b|)`` of the RMS
   metrics;
-* ``twin_regime``, ``twin_impacts_drive``, ``twin_impacts_back``: the twin's regime and
-  impact counts;
-* ``sensitive``: the twin's regime or an impact count differs from the point's, or an RMS
-  changes by more than ``twin_rtol``, or the twin diverged.
+* ``twin_regime``, ``twin_impacts_drive``, ``twin_impacts_back``, ``twin_grazes``: the
+  twin's regime, impact counts and the grazes its loop counted;
+* ``sensitive``: the twin's regime, an impact count or the graze count differs from the
+  point's, or an RMS changes by more than ``twin_rtol``, or the twin diverged.
 
-The grazes counted in the loop, when the contact statistics have them, belong to
-:data:`TWIN_COUNTS` (compared like the impacts).
+Beside the twin, every point's ``grazes`` (near-grazing and shallow contacts counted in the
+RK4 loop, :mod:`gearsym.contact`) flags where the response is close to a grazing bifurcation
+even when the twin happens not to cross it.
 """
 
 from __future__ import annotations
@@ -35,8 +36,8 @@ __all__ = ["TWIN_COUNTS", "TWIN_METRICS", "TWIN_SEED", "compare_twins", "twin_di
 
 #: seed of the perturbation direction
 TWIN_SEED = 20190401
-#: counts compared between a point and its twin (add ``grazes`` with the in-loop counts)
-TWIN_COUNTS = ("impacts_drive", "impacts_back")
+#: counts compared between a point and its twin (``grazes``: where the loop counted them)
+TWIN_COUNTS = ("impacts_drive", "impacts_back", "grazes")
 TWIN_METRICS = {
     "sensitive": ("bool", "the perturbed twin's regime, impact counts or RMS differ from the "
                   "point's (grazing sensitivity)", ""),
@@ -87,6 +88,7 @@ def compare_twins(rec: Any, out: dict[str, np.ndarray], twin: dict[str, np.ndarr
     sens |= both & (out["regime"] != twin["regime"])
     for c in TWIN_COUNTS:
         out[f"twin_{c}"][both] = twin[c][both]
-        sens |= both & (out[c] != twin[c])
+        counted = np.isfinite(out[c]) & np.isfinite(twin[c])
+        sens |= both & counted & (out[c] != twin[c])
     out["twin_regime"][both] = twin["regime"][both]
     out["sensitive"][:] = sens | (ok & ~twin_ok)
