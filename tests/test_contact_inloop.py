@@ -213,6 +213,22 @@ def test_event_statistics_are_the_located_crossings(gear4, table1):
     assert np.all(np.abs(c.impact_velocities) > 0) and iu >= 0
 
 
+@pytest.mark.parametrize("case", ["impacting", "rattling", "in-contact"])
+def test_event_statistics_classify_like_an_independent_reference(gear4, table1, case):
+    # the sides visited and the regime of rk4-events against contact_diagnostics on a tight
+    # DOP853 record (the impacting case starts from rest in the gap: its contact sides come
+    # from the substeps, not from the first point)
+    params, t_end = cases(table1)[case]
+    ref = simulate(gear4, params, t_end=t_end, dt=1e-4, every=1, method="dop853", rtol=1e-10,
+                   atol=1e-13)
+    want = contact_diagnostics(ref.t, ref.signal("u"), float(params["sigma"]))
+    got = simulate(gear4, params, t_end=t_end, dt=2.5e-3, every=40,
+                   method="rk4-events").contact()
+    assert got.source == "events"
+    assert (got.contact_sides, got.regime) == (want.contact_sides, want.regime)
+    assert (got.impacts, got.separations) == (want.impacts, want.separations)
+
+
 def test_a_full_buffer_reruns_and_counts_stay_exact(gear4, table1, monkeypatch):
     params, t_end = cases(table1)["impacting"]
     p = gear4.pack(params)

@@ -220,8 +220,8 @@ static void GS_FN(cs_sub)(double *a, double sig, double ta, double tb, double ua
     if (a[GS_CS_SEGMENTS] == 0.0) GS_FN(cs_open)(a, ta, side);
     a[GS_CS_SEGMENTS] += 1.0;
     a[GS_CS_T_LAST] = tb;
-    if (side == 1) GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, tb - ta);
-    if (side == -1) GS_FN(cs_add)(a, GS_CS_TIME_BACK, tb - ta);
+    if (side == 1) { GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, tb - ta); a[GS_CS_HAS_DRIVE] = 1.0; }
+    if (side == -1) { GS_FN(cs_add)(a, GS_CS_TIME_BACK, tb - ta); a[GS_CS_HAS_BACK] = 1.0; }
     if (side != 0) a[GS_CS_LAST_CONTACT] = tb;
     GS_FN(cs_region)(a, sig, ta, tb - ta, ua, dua, ub, dub, side);
 }
