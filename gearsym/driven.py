@@ -4,7 +4,9 @@
 :func:`fixed_step_in`. Open-loop sources (constants, tables) and the built-in controllers
 (``kw2``, ``pi``, ``pi+damper``) run inside one call of the compiled loop ``<v>_rk4_in``: every
 RK4 stage time's inputs come from their sources (tables with the rule and Horner order of
-:class:`~gearsym.inputs.PiecewisePolynomial`, so C and Python give the same bits), the
+:class:`~gearsym.inputs.PiecewisePolynomial`, so C and Python give the same bits: a step's
+three stages on the piece of its middle, so a breakpoint on the step grid costs no order and
+one inside a step does; the recorded inputs the tables at the sample times), the
 controller samples the generator speed at the start of the step that reaches each control
 instant and holds its command (zero-order hold), as the Python references of
 :mod:`gearsym.inputs.controllers` do. A Python callable ``controller(t, y) -> {"T_m": …}`` runs

@@ -87,16 +87,20 @@ void GS_FN(out_in_n)(int64_t n, const double *t, const double *x, const double *
 int64_t GS_FN(abi_version)(void) { return GS_ABI_VERSION; }
 
 /* ------------------------------------------------------------- RK4 with input sources */
-/* A piecewise polynomial at t: the interval k with bp[k] <= t < bp[k+1] (t = bp[n] in the
-   last one), found from the cursor *k (stage times increase, up to rounding: the cursor
-   moves both ways), then ((c3 s + c2) s + c1) s + c0 with s = t - bp[k], each operation
-   rounded on its own: the rule and the order of gearsym.inputs.PiecewisePolynomial. */
-static double GS_FN(table)(const double *bp, const double *c, int64_t n, int64_t *k, double t)
+/* A piecewise polynomial at t on the piece of tp: the interval k with bp[k] <= tp < bp[k+1]
+   (tp = bp[n] in the last one), found from the cursor *k (the times increase, up to
+   rounding: the cursor moves both ways), then ((c3 s + c2) s + c1) s + c0 with s = t - bp[k],
+   each operation rounded on its own: the rules and the order of
+   gearsym.inputs.PiecewisePolynomial (its piece_of). tp = t is the table at t; an RK4 step
+   [t, t + h] passes tp = t + h/2 at its three stage times, so that it sees the one piece it
+   lies in when its ends are on breakpoints (rounding of the step times included). */
+static double GS_FN(table)(const double *bp, const double *c, int64_t n, int64_t *k, double t,
+                           double tp)
 {
     int64_t i = *k;
     double s, y;
-    while (i > 0 && t < bp[i]) --i;
-    while (i + 1 < n && t >= bp[i + 1]) ++i;
+    while (i > 0 && tp < bp[i]) --i;
+    while (i + 1 < n && tp >= bp[i + 1]) ++i;
     *k = i;
     s = t - bp[i];
     y = c[4 * i + 3] * s + c[4 * i + 2];
@@ -181,16 +185,18 @@ static void GS_FN(stages_in)(double *x, const double *pp, const double *e0, cons
     for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-/* the source values of every input at time t (the built-in ones left untouched) */
+/* the source values of every input at time t, the tables on their piece of tp (the middle
+   of the step or substep at a stage, t itself for a record; the built-in ones left
+   untouched) */
 static void GS_FN(sources_at)(const int64_t *src, const double *tab, int64_t *cur, double t,
-                              double cmd, double *w)
+                              double tp, double cmd, double *w)
 {
     int k;
     for (k = 0; k < GS_NW; ++k) {
         const int64_t kind = src[3 * k], off = src[3 * k + 1], n = src[3 * k + 2];
         if (kind == GS_SRC_CONST) w[k] = tab[off];
         else if (kind == GS_SRC_TABLE) w[k] = GS_FN(table)(tab + off, tab + off + n + 1, n,
-                                                           cur + k, t);
+                                                           cur + k, t, tp);
         else if (kind == GS_SRC_CONTROLLER) w[k] = cmd;
     }
 }
@@ -267,11 +273,14 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         GS_FN(rotate)(phh, rot, ph1);
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         if (has_ctl) cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
-        GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
-        GS_FN(sources_at)(src, tab, cur, t + 0.5 * h, cmd, wsh);
-        GS_FN(sources_at)(src, tab, cur, t + h, cmd, ws1);
-        if (wout && n % every == 0)
+        if (wout && n % every == 0) {
+            /* the record: the sources at t itself */
+            GS_FN(sources_at)(src, tab, cur, t, t, cmd, ws0);
             GS_FN(inputs_row)(wout + (n / every) * GS_NW, x, pp, e0, use, ws0);
+        }
+        GS_FN(sources_at)(src, tab, cur, t, t + 0.5 * h, cmd, ws0);
+        GS_FN(sources_at)(src, tab, cur, t + 0.5 * h, t + 0.5 * h, cmd, wsh);
+        GS_FN(sources_at)(src, tab, cur, t + h, t + 0.5 * h, cmd, ws1);
         GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
         if (!GS_FN(finite)(x)) return n;
         if (n_cs > 0) {
@@ -291,7 +300,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         const double t = t0 + (double)n_steps * h;
         double *wr = wout + (n_steps / every + (n_steps % every != 0)) * GS_NW;
         if (has_ctl) cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
-        GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
+        GS_FN(sources_at)(src, tab, cur, t, t, cmd, ws0);
         GS_FN(inputs_row)(wr, x, pp, e0, use, ws0);
     }
     return n_steps;
@@ -350,11 +359,13 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
         GS_FN(rotate)(phh, rot, ph1);
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         if (has_ctl) d.cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
-        GS_FN(drive_at)(&d, t, ws0);
-        GS_FN(drive_at)(&d, t + 0.5 * h, wsh);
-        GS_FN(drive_at)(&d, t + h, ws1);
-        if (wout && n % every == 0)
+        if (wout && n % every == 0) {
+            GS_FN(drive_at)(&d, t, t, ws0);
             GS_FN(inputs_row)(wout + (n / every) * GS_NW, x, pp, e0, d.use, ws0);
+        }
+        GS_FN(drive_at)(&d, t, t + 0.5 * h, ws0);
+        GS_FN(drive_at)(&d, t + 0.5 * h, t + 0.5 * h, wsh);
+        GS_FN(drive_at)(&d, t + h, t + 0.5 * h, ws1);
         memcpy(xb, x, sizeof xb);
         GS_FN(stages_on)(xb, &d, e0, eh, e1, ws0, wsh, ws1, h, side);
         GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
@@ -383,7 +394,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
         /* the last row, as GS_FN(rk4_in) writes it */
         const double t = t0 + (double)n_steps * h;
         if (has_ctl) d.cmd = GS_FN(ctl_at)(&ctl, t, t0, x);
-        GS_FN(drive_at)(&d, t, ws0);
+        GS_FN(drive_at)(&d, t, t, ws0);
         GS_FN(inputs_row)(wout + (n_steps / every + (n_steps % every != 0)) * GS_NW, x, pp, e0,
                           d.use, ws0);
     }

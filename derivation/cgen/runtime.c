@@ -215,16 +215,18 @@ typedef struct {
     int use[GS_NW];
 } GS_FN(drive_t);
 
-/* the source values of every input at time t (defined with the loop with sources, inputs.c) */
+/* the source values of every input at time t, the tables on their piece of tp (defined with
+   the loop with sources, inputs.c) */
 static void GS_FN(sources_at)(const int64_t *src, const double *tab, int64_t *cur, double t,
-                              double cmd, double *w);
+                              double tp, double cmd, double *w);
 
-/* the inputs from their sources at time t (0 where built in, or when every one is) */
-static void GS_FN(drive_at)(GS_FN(drive_t) *d, double t, double *ws)
+/* the inputs from their sources at time t, the tables on their piece of tp (the middle of the
+   step or substep at its stages; 0 where built in, or when every one is) */
+static void GS_FN(drive_at)(GS_FN(drive_t) *d, double t, double tp, double *ws)
 {
     int k;
     for (k = 0; k < GS_NW; ++k) ws[k] = 0.0;
-    if (d->src) GS_FN(sources_at)(d->src, d->tab, d->cur, t, d->cmd, ws);
+    if (d->src) GS_FN(sources_at)(d->src, d->tab, d->cur, t, tp, d->cmd, ws);
 }
 
 /* the right-hand side of one side at a stage: the built-in inputs at (x, e), replaced by ws
@@ -259,7 +261,7 @@ static void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, const double *e
 }
 
 /* one RK4 substep of length h from (t, x) on one side, with exact sin/cos and the inputs'
-   sources at the substep's stage times */
+   sources at the substep's stage times (the tables on the piece of its middle) */
 static void GS_FN(substep_on)(double t, double h, double *x, GS_FN(drive_t) *d, int side)
 {
     double ph[GS_NPH_], e0[GS_NE_], eh[GS_NE_], e1[GS_NE_];
@@ -271,9 +273,9 @@ static void GS_FN(substep_on)(double t, double h, double *x, GS_FN(drive_t) *d, 
     GS_FN(excite)(t + 0.5 * h, ph, pp, eh);
     GS_FN(phasors)(t + h, pp, ph);
     GS_FN(excite)(t + h, ph, pp, e1);
-    GS_FN(drive_at)(d, t, ws0);
-    GS_FN(drive_at)(d, t + 0.5 * h, wsh);
-    GS_FN(drive_at)(d, t + h, ws1);
+    GS_FN(drive_at)(d, t, t + 0.5 * h, ws0);
+    GS_FN(drive_at)(d, t + 0.5 * h, t + 0.5 * h, wsh);
+    GS_FN(drive_at)(d, t + h, t + 0.5 * h, ws1);
     GS_FN(stages_on)(x, d, e0, eh, e1, ws0, wsh, ws1, h, side);
 }
 

@@ -47,16 +47,11 @@ def load_functions(path: Path, count: int = 4) -> dict[str, Any]:
     return out
 
 
-def _table(tab: Any, t: float) -> float:
-    """A table at ``t`` as the C loop evaluates it: the interval ``t_k <= t < t_k+1`` clamped
-    to the table (a stage time a rounding past its end stays in the last interval), then the
-    Horner steps of :class:`~gearsym.inputs.PiecewisePolynomial`."""
-    bp, c = tab.breakpoints, tab.coefficients
-    k = min(max(int(np.searchsorted(bp, t, side="right")) - 1, 0), len(c) - 1)
-    s = t - float(bp[k])
-    y = float(c[k, 3]) * s + float(c[k, 2])
-    y = y * s + float(c[k, 1])
-    return y * s + float(c[k, 0])
+def _table(tab: Any, t: float, tp: float) -> float:
+    """A table at ``t`` on the piece of ``tp`` as the C loop evaluates it
+    (:class:`~gearsym.inputs.PiecewisePolynomial`), clamped to the table (a stage time a
+    rounding past its end stays in the last interval)."""
+    return float(tab(t, piece_of=tp, clamp=True))
 
 
 class CasadiBackend(Backend):
@@ -272,8 +267,9 @@ class CasadiBackend(Backend):
                p: np.ndarray, sources: Any, out: np.ndarray | None,
                wout: np.ndarray | None, cs: np.ndarray | None = None) -> int:
         """The C loop ``rk4_in`` with the same rules, in Python: the tables evaluated by
-        :class:`~gearsym.inputs.PiecewisePolynomial` at every stage time, the built-in
-        controller by its Python reference (a fresh copy) at the start of each step."""
+        :class:`~gearsym.inputs.PiecewisePolynomial` at every stage time on the piece of the
+        step's middle (the records at their time), the built-in controller by its Python
+        reference (a fresh copy) at the start of each step."""
         every = max(1, every)
         src = np.asarray(sources.src)
         kinds = [int(src[3 * k]) for k in range(self.nw)]
@@ -290,8 +286,8 @@ class CasadiBackend(Backend):
         step = self._step_in(h, use)
         cmd = 0.0
 
-        def at(t: float) -> np.ndarray:
-            return np.array([_table(value[k], t) if kinds[k] == 2 else value[k]
+        def at(t: float, tp: float) -> np.ndarray:
+            return np.array([_table(value[k], t, tp) if kinds[k] == 2 else value[k]
                              if kinds[k] == 1 else cmd if kinds[k] == 3 else 0.0
                              for k in range(self.nw)])
 
@@ -313,9 +309,10 @@ class CasadiBackend(Backend):
             t = t0 + n * h
             if ctl is not None:
                 cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
-            w0, wh, w1 = at(t), at(t + 0.5 * h), at(t + h)
             if n % every == 0:
-                record(n // every, t, w0)
+                record(n // every, t, at(t, t))
+            tm = t + 0.5 * h
+            w0, wh, w1 = at(t, tm), at(tm, tm), at(t + h, tm)
             x[:] = np.asarray(step(t, x, p, w0, wh, w1), dtype=float).ravel()
             if not np.all(np.isfinite(x)):
                 return close(n)
@@ -328,7 +325,7 @@ class CasadiBackend(Backend):
         t = t0 + n_steps * h  # the last row (its own when every does not divide n_steps)
         if ctl is not None:
             cmd = ctl(t, {"theta4_dot": float(x[i4])})["T_m"]
-        record(n_steps // every + (n_steps % every != 0), t, at(t))
+        record(n_steps // every + (n_steps % every != 0), t, at(t, t))
         return close(n_steps)
 
     def rk4_in_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,

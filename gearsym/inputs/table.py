@@ -11,6 +11,12 @@ Evaluation rules, shared by this module and the C loops that will evaluate the s
 
 - the interval is the ``k`` with ``t_k <= t < t_{k+1}``; ``t = t_n`` belongs to the last
   interval (``k = n − 1``): the tables are right-continuous at interior breakpoints;
+- ``piece_of=tp`` evaluates the polynomial of the interval holding ``tp`` at ``t``. An RK4
+  step ``[t, t + h]`` evaluates its three stage times ``t``, ``t + h/2``, ``t + h`` on the
+  piece of its middle ``t + h/2``: a step whose ends are on breakpoints sees only the piece
+  it lies in (its first stage the right limit, its last the left limit, whatever the
+  rounding of the step times), so a zero-order hold or a kink on the step grid keeps RK4's
+  order; a breakpoint strictly inside a step costs it (an O(h²) error in that step);
 - ``s = t − t_k`` is one double subtraction; the Horner steps are always the four above, in
   that order, each a multiplication then an addition rounded separately (no fused
   multiply-add: C must be compiled with ``-ffp-contract=off`` or equivalent), whatever the
@@ -146,28 +152,41 @@ class PiecewisePolynomial:
                                    kind=self.kind)
 
     # ------------------------------------------------------------------ evaluation
-    def interval(self, t: Any) -> np.ndarray:
+    def interval(self, t: Any, *, clamp: bool = False) -> np.ndarray:
         """Index ``k`` of the interval holding each time (``t_k <= t < t_{k+1}``; ``t_n`` in
-        the last one). Raises InputError for a time outside ``[t_0, t_n]`` or not finite."""
+        the last one). Raises InputError for a time outside ``[t_0, t_n]`` or not finite;
+        with ``clamp`` a time outside takes the first or last interval (what the C loops do
+        with a stage time a rounding outside the span)."""
         t = np.asarray(t, dtype=float)
-        bad = ~((t >= self._bp[0]) & (t <= self._bp[-1]))
+        bad = ~np.isfinite(t) if clamp else ~((t >= self._bp[0]) & (t <= self._bp[-1]))
         if np.any(bad):
             first = float(np.asarray(t)[bad].flat[0])
             raise InputError(f"table {self.name!r} covers {_fmt_span(self.t_start, self.t_end)}"
                              f"; t = {first:.10g} s is outside (no extrapolation)")
         k = np.searchsorted(self._bp, t, side="right") - 1
-        return np.minimum(k, len(self._c) - 1)
+        return np.clip(k, 0, len(self._c) - 1)
 
-    def __call__(self, t: Any) -> Any:
-        """Evaluate at ``t`` (scalar -> float, array -> array of its shape)."""
+    def __call__(self, t: Any, *, piece_of: Any = None, clamp: bool = False) -> Any:
+        """Evaluate at ``t`` (scalar -> float, array -> array of its shape).
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s].
+        piece_of : array_like, optional
+            Times (broadcast with ``t``) whose interval's polynomial is evaluated at ``t``
+            (default ``t`` itself); an RK4 step passes its middle (see the module docstring).
+        clamp : bool
+            See :meth:`interval` (applies to ``piece_of``).
+        """
         t_arr = np.asarray(t, dtype=float)
-        k = self.interval(t_arr)
+        k = self.interval(t_arr if piece_of is None else piece_of, clamp=clamp)
         s = t_arr - self._bp[k]
         c = self._c[k]
         y = c[..., 3] * s + c[..., 2]
         y = y * s + c[..., 1]
         y = y * s + c[..., 0]
-        return float(y) if np.ndim(t) == 0 else y
+        return float(y) if np.ndim(y) == 0 else y
 
     def derivative(self) -> PiecewisePolynomial:
         """The derivative, as a table of degree ``max(degree − 1, 0)`` on the same
