@@ -42,8 +42,9 @@ def mesh_u(p, t, y):
 def reference(model, p, rtol=1e-13, tm=None, knots=()):
     """DOP853 restarted at every contact event: (states at MARKS, number of crossings).
 
-    ``tm``: a generator torque T_m(t) in place of the built-in one (the model's ``rhs_in``, T_t
-    built in), ``knots``: where it has a kink (the integration is restarted there too)."""
+    ``tm``: a generator torque table T_m(t) in place of the built-in one (the model's
+    ``rhs_in``, T_t built in), ``knots``: where it has a kink or a jump (the integration is
+    restarted there too, each segment on its own piece: a held value up to its end)."""
     pv = model.pack(p)
     sig = p["sigma"]
     # the boundaries that leave each side (level, direction of u, side entered)
@@ -56,7 +57,7 @@ def reference(model, p, rtol=1e-13, tm=None, knots=()):
 
         def fun(t, y):
             w = model.inputs_builtin(t, y, pv)
-            w[i_tm] = tm(t)
+            w[i_tm] = tm(t, piece_of=seg[0])
             return model.rhs_in(t, y, w, pv)
 
     def event(level, direction):
@@ -67,8 +68,10 @@ def reference(model, p, rtol=1e-13, tm=None, knots=()):
 
     stops = sorted({float(k) for k in knots if 0.0 < k < T_END} | {T_END})
     t, y, side, n_events, out = 0.0, np.zeros(model.nx), 0, 0, {}
+    seg = [0.0]
     while True:
         stop = next(s for s in stops if s > t)
+        seg[0] = 0.5 * (t + stop)   # the segment's piece of the table
         r = solve_ivp(fun, (t, stop), y, method="DOP853", rtol=rtol, atol=1e-15,
                       dense_output=True, events=[event(c, d) for c, d, _ in exits[side]])
         for tm_ in MARKS:
@@ -197,20 +200,23 @@ def test_event_rk4_with_inputs_at_the_built_in_values_is_the_event_rk4(model, ta
     assert np.array_equal(out, plain.x)
 
 
-def _tm_table():
-    """A piecewise-linear generator torque with its kinks on the step grid of every DTS."""
+def _tm_table(kind="linear"):
+    """A piecewise-linear (or held) generator torque with its kinks (jumps) on the step grid
+    of every DTS."""
     from gearsym.inputs import from_samples
 
     knots = np.arange(0.0, T_END + 1e-9, 0.5)
     return from_samples(knots, 0.5 * np.sin(knots) + 0.4 * np.sin(2.3 * knots + 0.4),
-                        "linear", name="T_m"), knots
+                        kind, name="T_m"), knots
 
 
-def test_event_rk4_with_a_time_varying_input_is_fourth_order(model, table1):
+@pytest.mark.parametrize("kind", ["linear", "zoh"])
+def test_event_rk4_with_a_time_varying_input_is_fourth_order(model, table1, kind):
     # a tabulated T_m on the rattling case: RK4 order (x16 per halving) against DOP853 on
-    # rhs_in with the same T_m, restarted at every crossing and at the table's kinks
+    # rhs_in with the same T_m, restarted at every crossing and at the table's kinks; a held
+    # torque too (every substep on the piece of its middle, so no step sees the next value)
     p = rattling(table1)
-    tab, knots = _tm_table()
+    tab, knots = _tm_table(kind)
     ref, n_ref = reference(model, p, tm=tab, knots=knots)
     assert n_ref >= 10
     errs = errors(model, p, ref, n_ref, inputs={"T_m": tab})
