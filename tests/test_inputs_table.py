@@ -102,6 +102,27 @@ def test_zoh_and_linear_semantics() -> None:
     assert lin(0.5) == 1.0 and lin(1.0) == -1.0 and lin(1.75) == 3.0
 
 
+def test_piece_of_a_step_and_clamping() -> None:
+    # an RK4 step [t, t + h] evaluates its stages on the piece of its middle: a step ending on
+    # a breakpoint sees the left limit there, one starting an ulp below it the right limit
+    zoh = from_samples([0.0, 0.3, 0.6], [3.0, -1.0, -1.0], "zoh")
+    h = 0.1
+    t = 0.1 + 0.1                      # 0.2: the step [0.2, 0.3] ends on the breakpoint
+    assert zoh(t + h) == -1.0 and zoh(t + h, piece_of=t + h / 2) == 3.0
+    below = np.nextafter(0.3, 0.0)     # a step time an ulp below the breakpoint
+    assert zoh(below) == 3.0 and zoh(below, piece_of=below + h / 2) == -1.0
+    lin = from_samples([0.0, 1.0, 2.0], [0.0, 2.0, 0.0], "linear")
+    assert lin(1.5, piece_of=0.5) == 3.0    # the first piece's line, continued
+    assert lin(np.array([0.5, 1.5]), piece_of=1.2).tolist() == [3.0, 1.0]
+    # clamp: a rounding outside the span stays in the end pieces instead of raising
+    assert lin(2.0 + 1e-12, clamp=True) == pytest.approx(-2e-12, abs=1e-15)
+    assert lin(-1e-12, clamp=True) == pytest.approx(-2e-12, abs=1e-15)
+    with pytest.raises(InputError, match="outside"):
+        lin(1.0, piece_of=2.5)
+    with pytest.raises(InputError, match="outside"):
+        lin(math.nan, clamp=True)
+
+
 def test_coverage_and_no_extrapolation() -> None:
     table = from_samples([0.0, 1.0, 2.0], [0.0, 1.0, 0.0], name="T_t")
     table.check_covers(0.0, 2.0)
