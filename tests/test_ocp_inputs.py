@@ -20,7 +20,8 @@ from gearsym.inputs.wind import ecd, eog, iec_site, kaimal_wind
 from gearsym.ocp import Problem, solve
 from gearsym.ocp.disturbance import Disturbance, to_spec
 from gearsym.ocp.mpc import compare, reference_runs
-from gearsym.ocp.replay import replay
+from gearsym.ocp.replay import HeldTorque, replay
+from gearsym.ocp.replay import torque_table as tm_table
 from gearsym.ocp.transcription import Context
 from gearsym.params import load_params
 from gearsym.simulation import simulate
@@ -51,9 +52,11 @@ def replay_of(ctx, controls, substeps):
 
 
 def test_replay_on_the_tabulated_torque_equals_the_per_interval_replay():
-    """Built-in gust: the one-run replay (T_m from its zoh table, held per interval in
-    rk4_in) and the earlier replay (one run per interval with T_m0 := u_k, T_j := 0) are exact
-    integrations of the same held input with the same RK4 steps: equal to rounding."""
+    """Built-in gust: the one-run replay (T_m from its zoh table, an input table of one rk4_in
+    call: every step on its interval's piece) and the earlier replays (one run per interval
+    with T_m0 := u_k, T_j := 0; one rk4_in call per interval with the torque held by a
+    controller) are exact integrations of the same held input with the same RK4 steps: equal
+    to rounding."""
     pr = gust_problem()
     sol = solve(pr)
     ctx = Context(pr)
@@ -71,6 +74,12 @@ def test_replay_on_the_tabulated_torque_equals_the_per_interval_replay():
     old = np.array(old)
     scale = np.max(np.abs(old), axis=0) + 1.0
     assert np.max(np.abs(rep.boundaries - old) / scale) < 1e-13
+    held_run = simulate(m, p, t_end=pr.t0 + pr.intervals * pr.control_interval, dt=pr.step,
+                        every=pr.substeps, x0=ctx.x0, t0=pr.t0,
+                        controller=HeldTorque(tm_table(pr.t0, pr.control_interval, sol.u),
+                                              pr.control_interval),
+                        control_interval=pr.control_interval)
+    assert np.max(np.abs(rep.boundaries - held_run.x) / scale) < 1e-13
     # the torque seen on each interval's steps is its control
     held = rep.T_m[:-1].reshape(pr.intervals, pr.substeps)
     assert np.array_equal(held, np.repeat(sol.u[:, None], pr.substeps, axis=1))

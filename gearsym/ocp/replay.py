@@ -2,15 +2,12 @@
 
 One :func:`gearsym.simulate` run on the model with the exact (non-smooth) backlash and gated
 damping: the disturbance from its source (built-in, table, IEC gust: the values the
-prediction used) and ``T_m`` from the zero-order-hold table of the optimal torques, held over
-each control interval. The compiled loop ``<v>_rk4_in`` integrates one control interval per
-call with ``T_m`` held constant and the state carried over (simulate's path for a Python
-controller), so every RK4 step sees the interval's torque at all four stages.
-
-Why not the zoh table as an input table of the loop: a table is evaluated at every RK4 stage
-time and is right-continuous, and the last stage of an interval's last step falls on the
-next breakpoint, so it would see the next interval's torque (a first-order error at each
-switch, not a rounding one).
+prediction used) and ``T_m`` from the zero-order-hold table of the optimal torques, an input
+table of the compiled loop ``<v>_rk4_in`` (one call for the whole horizon). The table's
+breakpoints are the control boundaries, on the step grid (``substeps`` RK4 steps per
+interval), and a step evaluates a table at its stages on the piece of its middle, so every
+step sees its interval's torque at all four stages: the same integration as one call per
+interval with the torque held (:class:`HeldTorque`, the controller path), to rounding.
 """
 
 from __future__ import annotations
@@ -145,11 +142,13 @@ def replay(model: Model, p: np.ndarray, x0: np.ndarray, t0: float, H: float, sub
     controls = np.asarray(controls, dtype=float)
     N = len(controls)
     table = torque_table(t0, H, controls)
-    run = simulate(model, p, t_end=t0 + N * H, dt=H / substeps, every=1, x0=x0, t0=t0,
-                   inputs=_inputs(model, disturbance), controller=HeldTorque(table, H),
-                   control_interval=H)
+    dt = H / substeps
+    run = simulate(model, p, t_end=t0 + N * H, dt=dt, every=1, x0=x0, t0=t0,
+                   inputs={**(_inputs(model, disturbance) or {}), "T_m": table})
     t, X = run.t, run.x
-    Tm = np.asarray(run.signal("T_m"), dtype=float)
+    # the torque applied over the step from each t (a step time an ulp below a boundary
+    # included): the table on the piece of the step's middle
+    Tm = table(t, piece_of=t + 0.5 * dt, clamp=True)
     u_mesh = np.asarray(run.signal("u"), dtype=float)
     F = np.asarray(run.signal("mesh_force"), dtype=float)
     wg = -X[:, model.state_names.index("theta4_dot")]
