@@ -246,3 +246,15 @@ def test_grazes_column_is_the_loops_count_and_flags_the_shallow_separation():
         assert int(ds["impacts_drive"].sel(sigma=sigma).values) == c.impacts_drive
     shallow = ds["grazes"].sel(sigma=0.01).values
     assert shallow >= 1
+
+
+def test_lyapunov_map_rings_the_exponents_the_record_does_not_resolve():
+    """An exponent within two standard errors of 0 is ringed (a 10 s record of gear4 in
+    permanent contact: the neutral free rotation decays like ln(t)/t, ~0.2 1/s at 10 s, while
+    200 s give 0 within the error; tests/test_nonlinear* check the exponent itself)."""
+    from gearsym.sweep.plot import _chaotic, _unresolved
+
+    ds = xr.Dataset({"lyapunov": ("point", [0.2, 0.2, -0.5, np.nan]),
+                     "lyapunov_stderr": ("point", [0.15, 0.01, 0.01, 0.1])})
+    assert _unresolved(ds, ("point",)).tolist() == [True, False, False, False]
+    assert _chaotic(ds, ("point",)).tolist() == [False, True, False, False]

@@ -5,7 +5,9 @@ Kahraman–Singh regime, or per response class (equilibrium, period 1, period 2,
 more, quasi-periodic, chaotic), and one for the failed points, with a legend. ``lyapunov``
 (the Lyapunov map) has a diverging colour map centred on 0, the chaotic points marked
 (response class ``chaotic`` when computed, else ``λ1`` above ``max(1e-3, 3 stderr)``, the
-classification's rule). The other metrics get a continuous colour bar. ``peak_freq_hz`` and
+classification's rule) and the points whose exponent lies within two standard errors of 0
+ringed: there the record cannot tell a small positive exponent from the ln(t)/t decay of a
+neutral direction, such as a free rotation of the drivetrain. The other metrics get a continuous colour bar. ``peak_freq_hz`` and
 ``peak_amplitude`` plot the strongest peak. Axes of log-spaced grids are logarithmic.
 :func:`sweep_plots` draws the default map and, when computed, the Lyapunov and class maps.
 """
@@ -130,6 +132,7 @@ def plot_sweep(ds: Any, metric: str | None = None,
     else:
         cmap, norm = plt.get_cmap("viridis"), None
     chaotic = _chaotic(ds, dims) if metric == "lyapunov" else None
+    unresolved = _unresolved(ds, dims) if metric == "lyapunov" else None
     fig, ax = plt.subplots(figsize=(7, 4.5))
     if len(names) == 1:
         x = ds[names[0]].values
@@ -142,6 +145,11 @@ def plot_sweep(ds: Any, metric: str | None = None,
             ax.set_ylabel(zlabel)
             if chaotic is not None and chaotic.any():
                 ax.plot(x[chaotic], z[chaotic], "x", color="#c44e52", ms=7, label="chaotic")
+            if unresolved is not None and unresolved.any():
+                ax.plot(x[unresolved], z[unresolved], "o", mfc="none", color="0.4", ms=7,
+                        label=_UNRESOLVED)
+            if (chaotic is not None and chaotic.any()) or (unresolved is not None
+                                                           and unresolved.any()):
                 ax.legend(fontsize=8)
             if metric == "lyapunov":
                 ax.axhline(0.0, color="0.5", lw=0.8)
@@ -163,6 +171,15 @@ def plot_sweep(ds: Any, metric: str | None = None,
             else:
                 yy, xx = ds[xa].values, ds[ya].values
             ax.plot(xx[chaotic], yy[chaotic], "x", color="k", ms=6, ls="", label="chaotic")
+        if unresolved is not None and unresolved.any():
+            if design.kind == "grid":
+                yy, xx = np.meshgrid(ds[xa].values, ds[ya].values, indexing="ij")
+            else:
+                yy, xx = ds[xa].values, ds[ya].values
+            ax.plot(xx[unresolved], yy[unresolved], ".", color="0.3", ms=4, ls="",
+                    label=_UNRESOLVED)
+        if (chaotic is not None and chaotic.any()) or (unresolved is not None
+                                                       and unresolved.any()):
             ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8)
         ax.set_xlabel(_label(ds, ya))
         ax.set_ylabel(_label(ds, xa))
@@ -184,6 +201,20 @@ def plot_sweep(ds: Any, metric: str | None = None,
         save_figure(fig, path, dpi=120)
         plt.close(fig)
     return fig
+
+
+#: legend of the points whose exponent the record does not resolve
+_UNRESOLVED = "|λ| < 2 s.e.: not resolved from 0"
+
+
+def _unresolved(ds: Any, dims: tuple[str, ...]) -> np.ndarray:
+    """Points whose exponent is within two standard errors of 0: the record is too short to
+    tell a positive exponent from the slow ln(t)/t decay of a neutral direction (a free
+    rotation of the drivetrain gives one)."""
+    lam = ds["lyapunov"].transpose(*dims).values
+    se = ds["lyapunov_stderr"].transpose(*dims).values
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(lam) & np.isfinite(se) & (np.abs(lam) < 2.0 * se)
 
 
 def _chaotic(ds: Any, dims: tuple[str, ...]) -> np.ndarray:
