@@ -46,6 +46,12 @@ static void GS_FN(cs_add)(double *a, int f, double v)
     a[f] = t;
 }
 
+/* the side of u: +1 above sigma, -1 below -sigma, 0 in the gap */
+static inline int GS_FN(cs_side)(double u, double sig)
+{
+    return u > sig ? 1 : (u < -sig ? -1 : 0);
+}
+
 /* fraction of the chord u0 -> u1 on which u > level (contact._fraction_above) */
 static double GS_FN(cs_above)(double u0, double u1, double level)
 {
@@ -101,6 +107,21 @@ static void GS_FN(cs_depth)(double *a, int side, double t, double u)
     if (d > a[GS_CS_EX_DEPTH]) { a[GS_CS_EX_DEPTH] = d; a[GS_CS_EX_T] = t; }
 }
 
+/* whether the chord ua -> ub on `side`, bowed by up to bow, comes within tol of a boundary
+   of the side (g = the distance inside, sg (u - c) on the boundary c): a graze is possible */
+static inline int GS_FN(cs_near)(double sig, double tol, double ua, double ub, double bow,
+                                 int side)
+{
+    int near = 0, b;
+    for (b = 0; b < 2; ++b) {
+        const double c = b == 0 ? sig : -sig, sg = (side == 1 || (side == 0 && b == 1))
+                                                       ? 1.0 : -1.0;
+        if (side != 0 && (b == 0) != (side > 0)) continue;
+        if (fmin(sg * (ua - c), sg * (ub - c)) - bow < tol) near = 1;
+    }
+    return near;
+}
+
 /* a segment [ta, ta + h] on one side with no crossing: the excursion's depth and the grazes,
    on the cubic Hermite p(s) = ua + A s + B2 s^2 + B3 s^3 of u, s in [0, 1] */
 static void GS_FN(cs_region)(double *a, double sig, double ta, double h, double ua, double dua,
@@ -114,16 +135,7 @@ static void GS_FN(cs_region)(double *a, double sig, double ta, double h, double 
     double sc[2], pc[2], qa = 3.0 * B3, qb = 2.0 * B2;
     int nc = 0, k, b;
     if (!deep) GS_FN(cs_depth)(a, side, ta + h, ub);
-    if (deep) {
-        int near = 0;
-        for (b = 0; b < 2; ++b) {
-            const double c = b == 0 ? sig : -sig, sg = (side == 1 || (side == 0 && b == 1))
-                                                           ? 1.0 : -1.0;
-            if (side != 0 && (b == 0) != (side > 0)) continue;
-            if (fmin(sg * (ua - c), sg * (ub - c)) - bow < tol) near = 1;
-        }
-        if (!near) return;
-    }
+    if (deep && !GS_FN(cs_near)(sig, tol, ua, ub, bow, side)) return;
     /* the interior critical points of p: p'(s) = A + qb s + qa s^2 = 0 */
     if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(A))) {
         if (qb != 0.0) { sc[0] = -A / qb; nc = 1; }
@@ -179,8 +191,8 @@ static void GS_FN(cs_step)(double *a, double sig, double tb, double ub, double d
     int s0, s1;
     a[GS_CS_PREV_T] = tb; a[GS_CS_PREV_U] = ub; a[GS_CS_PREV_DU] = dub;
     if (!(ta >= a[GS_CS_T_START])) return;
-    s0 = ua > sig ? 1 : (ua < -sig ? -1 : 0);
-    s1 = ub > sig ? 1 : (ub < -sig ? -1 : 0);
+    s0 = GS_FN(cs_side)(ua, sig);
+    s1 = GS_FN(cs_side)(ub, sig);
     if (a[GS_CS_SEGMENTS] == 0.0) GS_FN(cs_open)(a, ta, s0);
     a[GS_CS_SEGMENTS] += 1.0;
     a[GS_CS_T_LAST] = tb;
@@ -254,6 +266,142 @@ static void GS_FN(cs_cross_all)(double *cs, int64_t n_cs, double sig, double t, 
     int64_t k;
     for (k = 0; k < n_cs; ++k, cs = GS_FN(cs_next)(cs))
         if (cs[GS_CS_SEGMENTS] > 0.0) GS_FN(cs_cross)(cs, sig, t, from, to, du);
+}
+
+/* The common step in registers. A loop keeps one GS_FN(cs_fast_t) for its n_cs blocks: it
+   absorbs the steps (substeps) that would change nothing in the blocks but the bookkeeping,
+   i.e. before every block's t_start, or on one side, every block's excursion deep and the
+   chord with its bow farther than the largest graze tolerance from the side's boundaries (the
+   very test of GS_FN(cs_region), so that it finds nothing there). Such a run is then written
+   at once (GS_FN(cs_fast_flush)): its count of segments, its time (the end minus the start:
+   the steps' lengths telescope, so this equals their compensated sum to rounding), the last
+   point. Any other step flushes, goes through the blocks, and reloads. */
+typedef struct {
+    double *cs;
+    int64_t n_cs;
+    double sig, tol;  /* tol: the largest graze_tol sigma of the blocks */
+    double t_wait;    /* the smallest t_start: before it no block counts */
+    double pt, pu, pdu;
+    double t_run;     /* where the pending run began */
+    int64_t n;        /* its steps */
+    int mode;         /* 0: every step through the blocks, 1: waiting, 2: counting */
+    int side;
+} GS_FN(cs_fast_t);
+
+static void GS_FN(cs_fast_load)(GS_FN(cs_fast_t) *f)
+{
+    double *a = f->cs;
+    int64_t k;
+    int deep = 1, counting = 1;
+    f->n = 0;
+    f->mode = 0;
+    if (f->n_cs <= 0) return;
+    f->pt = a[GS_CS_PREV_T]; f->pu = a[GS_CS_PREV_U]; f->pdu = a[GS_CS_PREV_DU];
+    f->t_wait = a[GS_CS_T_START];
+    f->tol = a[GS_CS_GRAZE_TOL] * f->sig;
+    for (k = 0; k < f->n_cs; ++k, a = GS_FN(cs_next)(a)) {
+        const double tol = a[GS_CS_GRAZE_TOL] * f->sig;
+        if (a[GS_CS_T_START] < f->t_wait) f->t_wait = a[GS_CS_T_START];
+        if (tol > f->tol) f->tol = tol;
+        if (a[GS_CS_SEGMENTS] == 0.0) counting = 0;
+        if (a[GS_CS_EX_ACTIVE] != 0.0 && a[GS_CS_EX_DEPTH] < tol) deep = 0;
+    }
+    f->side = GS_FN(cs_side)(f->pu, f->sig);
+    if (f->pt < f->t_wait) f->mode = 1;
+    else if (counting && deep) f->mode = 2;
+}
+
+static void GS_FN(cs_fast_flush)(GS_FN(cs_fast_t) *f)
+{
+    double *a = f->cs;
+    int64_t k;
+    if (f->n == 0) return;
+    for (k = 0; k < f->n_cs; ++k, a = GS_FN(cs_next)(a)) {
+        a[GS_CS_PREV_T] = f->pt; a[GS_CS_PREV_U] = f->pu; a[GS_CS_PREV_DU] = f->pdu;
+        if (f->mode != 2) continue;
+        a[GS_CS_SEGMENTS] += (double)f->n;
+        a[GS_CS_T_LAST] = f->pt;
+        if (f->side == 1) GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, f->pt - f->t_run);
+        if (f->side == -1) GS_FN(cs_add)(a, GS_CS_TIME_BACK, f->pt - f->t_run);
+        if (f->side != 0) a[GS_CS_LAST_CONTACT] = f->pt;
+    }
+    f->n = 0;
+}
+
+/* the accumulators of a loop: cs_begin_all, then the register state */
+static void GS_FN(cs_fast_begin)(GS_FN(cs_fast_t) *f, double *cs, int64_t n_cs, double sig,
+                                 double t, double u, double du)
+{
+    f->cs = cs;
+    f->n_cs = cs ? n_cs : 0;
+    f->sig = sig;
+    if (f->n_cs > 0) GS_FN(cs_begin_all)(cs, f->n_cs, t, u, du);
+    GS_FN(cs_fast_load)(f);
+}
+
+/* whether the segment (ta, ua, dua) -> (tb, ub, dub) on `side` is absorbed */
+static inline int GS_FN(cs_fast_take)(GS_FN(cs_fast_t) *f, double ta, double tb, double ua,
+                                      double dua, double ub, double dub, int side)
+{
+    if (f->mode == 1) {
+        if (!(ta < f->t_wait)) return 0;
+    } else if (f->mode == 2) {
+        const double h = tb - ta, A = h * dua, D = h * dub, du = ub - ua;
+        const double bow = (4.0 / 27.0) * (fabs(A - du) + fabs(D - du));
+        if (ta != f->pt || (f->n > 0 && side != f->side)) return 0;
+        if (GS_FN(cs_near)(f->sig, f->tol, ua, ub, bow, side)) return 0;
+        if (f->n == 0) { f->side = side; f->t_run = ta; }
+    } else {
+        return 0;
+    }
+    f->pt = tb; f->pu = ub; f->pdu = dub;
+    ++f->n;
+    return 1;
+}
+
+/* the steps not absorbed: through the blocks */
+static GEARSYM_COLD void GS_FN(cs_slow_step)(GS_FN(cs_fast_t) *f, double tb, double ub,
+                                             double dub)
+{
+    GS_FN(cs_fast_flush)(f);
+    GS_FN(cs_step_all)(f->cs, f->n_cs, f->sig, tb, ub, dub);
+    GS_FN(cs_fast_load)(f);
+}
+
+static GEARSYM_COLD void GS_FN(cs_slow_sub)(GS_FN(cs_fast_t) *f, double ta, double tb,
+                                            double ua, double dua, double ub, double dub,
+                                            int side)
+{
+    GS_FN(cs_fast_flush)(f);
+    GS_FN(cs_sub_all)(f->cs, f->n_cs, f->sig, ta, tb, ua, dua, ub, dub, side);
+    GS_FN(cs_fast_load)(f);
+}
+
+/* a fixed-step loop's step to (tb, ub, dub): GS_FN(cs_step_all) (f->side is the side of
+   the previous point when counting) */
+static inline void GS_FN(cs_fast_step)(GS_FN(cs_fast_t) *f, double tb, double ub, double dub)
+{
+    if (f->mode == 2 && GS_FN(cs_side)(ub, f->sig) == f->side
+        && GS_FN(cs_fast_take)(f, f->pt, tb, f->pu, f->pdu, ub, dub, f->side)) return;
+    if (f->mode == 1 && GS_FN(cs_fast_take)(f, f->pt, tb, f->pu, f->pdu, ub, dub, 0)) return;
+    if (f->n_cs > 0) GS_FN(cs_slow_step)(f, tb, ub, dub);
+}
+
+/* a substep of the event RK4: GS_FN(cs_sub_all) */
+static inline void GS_FN(cs_fast_sub)(GS_FN(cs_fast_t) *f, double ta, double tb, double ua,
+                                      double dua, double ub, double dub, int side)
+{
+    if (GS_FN(cs_fast_take)(f, ta, tb, ua, dua, ub, dub, side)) return;
+    if (f->n_cs > 0) GS_FN(cs_slow_sub)(f, ta, tb, ua, dua, ub, dub, side);
+}
+
+/* a located crossing: GS_FN(cs_cross_all) */
+static void GS_FN(cs_fast_cross)(GS_FN(cs_fast_t) *f, double t, int from, int to, double du)
+{
+    if (f->n_cs <= 0) return;
+    GS_FN(cs_fast_flush)(f);
+    GS_FN(cs_cross_all)(f->cs, f->n_cs, f->sig, t, from, to, du);
+    GS_FN(cs_fast_load)(f);
 }
 
 /* the mesh deflection and its rate at a state (the excitations e of its time) */

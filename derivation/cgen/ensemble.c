@@ -16,6 +16,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     double rotb[GS_NPH_ * B_], e0[GS_NE_ * B_];
     double pp[GS_NPP_], ph[GS_NPH_], rot[GS_NPH_];
     double ppm[B_][GS_NPP_], xm[GS_NX], em[GS_NE_], sigm[B_], u, du;
+    GS_FN(cs_fast_t) fm[B_];
     int64_t alive[B_], n, row = 1, n_dead = 0;
     const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
     int b, i;
@@ -45,7 +46,8 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     if (n_cs > 0)
         for (b = 0; b < B_ && m0 + b < n_members; ++b) {
             GS_CS_MEMBER_(b, t0);
-            GS_FN(cs_begin_all)(cs + (m0 + b) * cs_stride, n_cs, t0, u, du);
+            GS_FN(cs_fast_begin)(&fm[b], cs + (m0 + b) * cs_stride, n_cs, sigm[b], t0, u,
+                                 du);
         }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
@@ -80,8 +82,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                 for (b = 0; b < B_; ++b) {
                     if (!alive[b]) continue;
                     GS_CS_MEMBER_(b, t + h);
-                    GS_FN(cs_step_all)(cs + (m0 + b) * cs_stride, n_cs, sigm[b],
-                                       t0 + (double)(n + 1) * h, u, du);
+                    GS_FN(cs_fast_step)(&fm[b], t0 + (double)(n + 1) * h, u, du);
                 }
             if (out && (n + 1) % every == 0)
                 for (b = 0; b < B_; ++b) {
@@ -93,6 +94,8 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         }
         if ((n + 1) % every == 0) ++row;
     }
+    if (n_cs > 0)  /* the dead members' pending runs too (as their single runs flush) */
+        for (b = 0; b < B_ && m0 + b < n_members; ++b) GS_FN(cs_fast_flush)(&fm[b]);
     for (b = 0; b < B_; ++b) {
         const int64_t m = m0 + b;
         if (!alive[b]) continue;

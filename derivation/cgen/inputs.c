@@ -240,8 +240,9 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
     int64_t cur[GS_NW], n, row = 1;
     int use[GS_NW], k, has_ctl;
     const double sig = p[GS_P_sigma];
-    double u, du;
+    double u = 0.0, du = 0.0;
     GS_FN(ctl_t) ctl;
+    GS_FN(cs_fast_t) f;
     if (every < 1) every = 1;
     if (!cs) n_cs = 0;
     has_ctl = GS_FN(sources_init)(src, tab, use, cur, &ctl);
@@ -252,10 +253,8 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
-    if (n_cs > 0) {
-        GS_FN(cs_u)(x, pp, e0, &u, &du);
-        GS_FN(cs_begin_all)(cs, n_cs, t0, u, du);
-    }
+    if (n_cs > 0) GS_FN(cs_u)(x, pp, e0, &u, &du);
+    GS_FN(cs_fast_begin)(&f, cs, n_cs, sig, t0, u, du);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -273,10 +272,10 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         if (wout && n % every == 0)
             GS_FN(inputs_row)(wout + (n / every) * GS_NW, x, pp, e0, use, ws0);
         GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
-        if (!GS_FN(finite)(x)) return n;
+        if (!GS_FN(finite)(x)) { GS_FN(cs_fast_flush)(&f); return n; }
         if (n_cs > 0) {
             GS_FN(cs_u)(x, pp, e1, &u, &du);
-            GS_FN(cs_step_all)(cs, n_cs, sig, t0 + (double)(n + 1) * h, u, du);
+            GS_FN(cs_fast_step)(&f, t0 + (double)(n + 1) * h, u, du);
         }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
@@ -294,6 +293,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
         GS_FN(inputs_row)(wr, x, pp, e0, use, ws0);
     }
+    GS_FN(cs_fast_flush)(&f);
     return n_steps;
 }
 
@@ -317,6 +317,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
     int side, has_ctl, k;
     GS_FN(ctl_t) ctl;
     GS_FN(drive_t) d;
+    GS_FN(cs_fast_t) f;
     if (n_events) *n_events = 0;
     if (!GS_SWITCHED || !(sig > 0.0))
         return GS_FN(rk4_in)(t0, h, n_steps, every, x, p, src, tab, out, wout, n_cs, cs);
@@ -336,7 +337,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
     GS_FN(mesh_u2)(x, pp, e0, &ua, &dua);
     side = GS_FN(side_of)(ua, sig);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
-    if (n_cs > 0) GS_FN(cs_begin_all)(cs, n_cs, t0, ua, dua);
+    GS_FN(cs_fast_begin)(&f, cs, n_cs, sig, t0, ua, dua);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         double c;
@@ -360,18 +361,19 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
         GS_FN(mesh_u2)(xb, pp, e1, &ub, &dub);
         leaves = GS_FN(side_exit)(side, sig, h, ua, dua, ub, dub, &c, &next) >= 0.0;
         if (leaves) {
-            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, &d, sig, &side, n_cs,
-                                     cs);
+            nev += GS_FN(event_step)(t, t0 + (double)(n + 1) * h, x, &d, sig, &side, &f);
             GS_FN(mesh_u2)(x, pp, e1, &ub, &dub);
         } else {
             memcpy(x, xb, sizeof xb);
-            if (n_cs > 0)
-                GS_FN(cs_sub_all)(cs, n_cs, sig, t, t0 + (double)(n + 1) * h, ua, dua, ub, dub,
-                                  side);
+            GS_FN(cs_fast_sub)(&f, t, t0 + (double)(n + 1) * h, ua, dua, ub, dub, side);
         }
         ua = ub;
         dua = dub;
-        if (!GS_FN(finite)(x)) { if (n_events) *n_events = nev; return n; }
+        if (!GS_FN(finite)(x)) {
+            GS_FN(cs_fast_flush)(&f);
+            if (n_events) *n_events = nev;
+            return n;
+        }
         memcpy(ph0, ph1, sizeof ph0);
         memcpy(e0, e1, sizeof e0);
         if (out && (n + 1) % every == 0) {
@@ -387,6 +389,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
         GS_FN(inputs_row)(wout + (n_steps / every + (n_steps % every != 0)) * GS_NW, x, pp, e0,
                           d.use, ws0);
     }
+    GS_FN(cs_fast_flush)(&f);
     if (n_events) *n_events = nev;
     return n_steps;
 }

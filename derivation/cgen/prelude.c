@@ -26,3 +26,10 @@
 #else
 #define GEARSYM_NOSLP
 #endif
+
+/* the rare branch of a hot loop, kept out of it (the loop's state stays in registers) */
+#if defined(__GNUC__)
+#define GEARSYM_COLD __attribute__((noinline, cold))
+#else
+#define GEARSYM_COLD
+#endif

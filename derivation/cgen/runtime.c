@@ -131,8 +131,9 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_];
     double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap;  /* swapped, not copied */
     const double sig = p[GS_P_sigma];
-    double u, du;
+    double u = 0.0, du = 0.0;
     int64_t n, row = 1;
+    GS_FN(cs_fast_t) f;
     if (every < 1) every = 1;
     if (!cs) n_cs = 0;
     GS_FN(prepare)(p, pp);
@@ -140,10 +141,8 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
-    if (n_cs > 0) {
-        GS_FN(cs_u)(x, pp, e0, &u, &du);
-        GS_FN(cs_begin_all)(cs, n_cs, t0, u, du);
-    }
+    if (n_cs > 0) GS_FN(cs_u)(x, pp, e0, &u, &du);
+    GS_FN(cs_fast_begin)(&f, cs, n_cs, sig, t0, u, du);
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -155,10 +154,10 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
         GS_FN(rotate)(phh, rot, ph1);
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         GS_FN(stages)(x, pp, e0, eh, e1, h);
-        if (!GS_FN(finite)(x)) return n;
+        if (!GS_FN(finite)(x)) { GS_FN(cs_fast_flush)(&f); return n; }
         if (n_cs > 0) {
             GS_FN(cs_u)(x, pp, e1, &u, &du);
-            GS_FN(cs_step_all)(cs, n_cs, sig, t0 + (double)(n + 1) * h, u, du);
+            GS_FN(cs_fast_step)(&f, t0 + (double)(n + 1) * h, u, du);
         }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
@@ -167,6 +166,7 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
             ++row;
         }
     }
+    GS_FN(cs_fast_flush)(&f);
     return n_steps;
 }
 
@@ -366,7 +366,7 @@ static double GS_FN(side_exit)(int side, double sig, double hs, double ua, doubl
    of +-sigma (exact sin/cos in the substeps, the inputs as d gives them); returns the number
    of crossings located. The one event step of GS_FN(rk4_events) and GS_FN(rk4_events_in). */
 static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t) *d,
-                                 double sig, int *side, int64_t n_cs, double *cs)
+                                 double sig, int *side, GS_FN(cs_fast_t) *f)
 {
     const double *pp = d->pp;
     double ph[GS_NPH_], e[GS_NE_], xb[GS_NX], xs[GS_NX];
@@ -385,7 +385,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
         s = GS_FN(side_exit)(*side, sig, hs, ua, dua, ub, dub, &c, &next);
         if (s < 0.0) {  /* the side is not left: the substep stands */
             memcpy(xa, xb, sizeof xb);
-            if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
+            GS_FN(cs_fast_sub)(f, ta, t1, ua, dua, ub, dub, *side);
             return nev;
         }
         ++nev;
@@ -406,14 +406,13 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
                 s += ds;
             }
             memcpy(xa, xs, sizeof xs);
-            if (n_cs > 0)
-                GS_FN(cs_sub_all)(cs, n_cs, sig, ta, ta + s_land * hs, ua, dua, us, dus, *side);
+            GS_FN(cs_fast_sub)(f, ta, ta + s_land * hs, ua, dua, us, dus, *side);
             ta = ta + s_land * hs;
         } else {
             us = ua;
             dus = dua;
         }
-        if (n_cs > 0) GS_FN(cs_cross_all)(cs, n_cs, sig, ta, *side, next, dus);
+        GS_FN(cs_fast_cross)(f, ta, *side, next, dus);
         *side = next;
     }
     if (ta < t1) {  /* over 16 crossings in one step */
@@ -423,7 +422,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
         GS_FN(substep_on)(ta, t1 - ta, xa, d, *side);
         GS_FN(phasors)(t1, pp, ph); GS_FN(excite)(t1, ph, pp, e);
         GS_FN(mesh_u2)(xa, pp, e, &ub, &dub);
-        if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
+        GS_FN(cs_fast_sub)(f, ta, t1, ua, dua, ub, dub, *side);
     }
     return nev;
 }
