@@ -11,7 +11,7 @@ median and minimum ns per step and the ratio of the medians to the raw kernel's:
 - ``sim every=N``: :func:`gearsym.simulate` with ``every`` = the steps, 10 and 1;
 - then, against ``raw e1`` (``<v>_rk4`` storing every step): ``raw+acc e1`` and ``sim every=1``.
 
-``--raw-only`` times only ``raw`` (to compare two checkouts' kernels: run it alternately in
+``--cpu`` times the process's CPU time instead of the wall clock. ``--raw-only`` times only ``raw`` (to compare two checkouts' kernels: run it alternately in
 each, e.g. ``for i in 1 2 3; do (cd A && python .../user_path.py --raw-only); (cd B && ...);
 done``). The machine may be shared: quote the ratios and the load (printed), not the times.
 """
@@ -30,6 +30,7 @@ import gearsym
 from gearsym.backend import cstats
 
 DT = 0.01
+CLOCK = time.perf_counter
 
 
 def contenders(model: str, n: int) -> tuple[dict[str, Callable[[], float]],
@@ -42,17 +43,17 @@ def contenders(model: str, n: int) -> tuple[dict[str, Callable[[], float]],
     def raw(cs: np.ndarray | None = None, every: int = n) -> float:
         x = np.zeros(m.nx)
         out = np.empty((n // every + 2, m.nx))
-        t = time.perf_counter()
+        t = CLOCK()
         m.backend.rk4(0.0, DT, n, every, x, p, out, cs)
-        return time.perf_counter() - t
+        return CLOCK() - t
 
     def acc(every: int = n) -> float:
         return raw(cstats.allocate([0.0], 0.02, cstats.DEFAULT_CAP, members=1)[0], every)
 
     def sim(every: int) -> float:
-        t = time.perf_counter()
+        t = CLOCK()
         gearsym.simulate(m, par, t_end=n * DT, dt=DT, every=every)
-        return time.perf_counter() - t
+        return CLOCK() - t
 
     first = {"raw": raw, "raw+acc": acc, f"sim every={n:.0e}": lambda: sim(n),
              "sim every=10": lambda: sim(10), "sim every=1": lambda: sim(1)}
@@ -79,9 +80,15 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=1_000_000)
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--raw-only", action="store_true")
+    ap.add_argument("--cpu", action="store_true",
+                    help="time the process's CPU time (not the wall clock): on a shared "
+                         "machine it leaves out the time the process waited for a core")
     a = ap.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if a.cpu else time.perf_counter
     first, second = contenders(a.model, a.steps)
-    print(f"load average {os.getloadavg()[0]:.2f} at the start")
+    clock = "CPU time" if a.cpu else "wall clock"
+    print(f"load average {os.getloadavg()[0]:.2f} at the start; {clock}")
     if a.raw_only:
         table({"raw": first["raw"]}, a.rounds, a.steps)
     else:

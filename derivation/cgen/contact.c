@@ -46,6 +46,12 @@ static void GS_FN(cs_add)(double *a, int f, double v)
     a[f] = t;
 }
 
+/* fmin(x, y) (the other when one is NaN) in registers: gcc calls libm's fmin otherwise */
+static inline double GS_FN(cs_min)(double x, double y)
+{
+    return (x < y || y != y) ? x : y;
+}
+
 /* the side of u: +1 above sigma, -1 below -sigma, 0 in the gap */
 static inline int GS_FN(cs_side)(double u, double sig)
 {
@@ -107,19 +113,24 @@ static void GS_FN(cs_depth)(double *a, int side, double t, double u)
     if (d > a[GS_CS_EX_DEPTH]) { a[GS_CS_EX_DEPTH] = d; a[GS_CS_EX_T] = t; }
 }
 
-/* whether the chord ua -> ub on `side`, bowed by up to bow, comes within tol of a boundary
-   of the side (g = the distance inside, sg (u - c) on the boundary c): a graze is possible */
-static inline int GS_FN(cs_near)(double sig, double tol, double ua, double ub, double bow,
-                                 int side)
+/* the bow of the cubic Hermite over its chord on a segment of length h:
+   |p - chord| <= 4/27 (|A - du| + |D - du|) (GS_FN(cs_region)) */
+static inline double GS_FN(cs_bow)(double h, double ua, double dua, double ub, double dub)
 {
-    int near = 0, b;
-    for (b = 0; b < 2; ++b) {
-        const double c = b == 0 ? sig : -sig, sg = (side == 1 || (side == 0 && b == 1))
-                                                       ? 1.0 : -1.0;
-        if (side != 0 && (b == 0) != (side > 0)) continue;
-        if (fmin(sg * (ua - c), sg * (ub - c)) - bow < tol) near = 1;
-    }
-    return near;
+    const double A = h * dua, D = h * dub, du = ub - ua;
+    return (4.0 / 27.0) * (fabs(A - du) + fabs(D - du));
+}
+
+/* whether the chord ua -> ub on `side`, bowed by up to bow, stays farther than tol from the
+   side's boundaries (the distance inside, sg (u - c) on the boundary c, sg = +-1, written
+   out per side): no graze is possible on it */
+static inline int GS_FN(cs_far)(double sig, double tol, double ua, double ub, double bow,
+                                int side)
+{
+    if (side == 1) return !(GS_FN(cs_min)(ua - sig, ub - sig) - bow < tol);
+    if (side == -1) return !(GS_FN(cs_min)(-(ua + sig), -(ub + sig)) - bow < tol);
+    return !(GS_FN(cs_min)(-(ua - sig), -(ub - sig)) - bow < tol)
+        && !(GS_FN(cs_min)(ua + sig, ub + sig) - bow < tol);
 }
 
 /* a segment [ta, ta + h] on one side with no crossing: the excursion's depth and the grazes,
@@ -130,12 +141,12 @@ static void GS_FN(cs_region)(double *a, double sig, double ta, double h, double 
     const double tol = a[GS_CS_GRAZE_TOL] * sig, A = h * dua, D = h * dub, du = ub - ua;
     const double B2 = 3.0 * du - 2.0 * A - D, B3 = A + D - 2.0 * du;
     /* |p - chord| <= 4/27 (|A - du| + |D - du|): no graze when the chord stays that far in */
-    const double bow = (4.0 / 27.0) * (fabs(A - du) + fabs(D - du));
+    const double bow = GS_FN(cs_bow)(h, ua, dua, ub, dub);
     const int deep = !(a[GS_CS_EX_ACTIVE] != 0.0 && a[GS_CS_EX_DEPTH] < tol);
     double sc[2], pc[2], qa = 3.0 * B3, qb = 2.0 * B2;
     int nc = 0, k, b;
     if (!deep) GS_FN(cs_depth)(a, side, ta + h, ub);
-    if (deep && !GS_FN(cs_near)(sig, tol, ua, ub, bow, side)) return;
+    if (deep && GS_FN(cs_far)(sig, tol, ua, ub, bow, side)) return;
     /* the interior critical points of p: p'(s) = A + qb s + qa s^2 = 0 */
     if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(A))) {
         if (qb != 0.0) { sc[0] = -A / qb; nc = 1; }
@@ -269,22 +280,23 @@ static void GS_FN(cs_cross_all)(double *cs, int64_t n_cs, double sig, double t, 
 }
 
 /* The common step in registers. A loop keeps one GS_FN(cs_fast_t) for its n_cs blocks: it
-   absorbs the steps (substeps) that would change nothing in the blocks but the bookkeeping,
-   i.e. before every block's t_start, or on one side, every block's excursion deep and the
-   chord with its bow farther than the largest graze tolerance from the side's boundaries (the
-   very test of GS_FN(cs_region), so that it finds nothing there). Such a run is then written
-   at once (GS_FN(cs_fast_flush)): its count of segments, its time (the end minus the start:
-   the steps' lengths telescope, so this equals their compensated sum to rounding), the last
-   point. Any other step flushes, goes through the blocks, and reloads. */
+   absorbs the steps (substeps) that would change nothing in the blocks but the bookkeeping:
+   before the t_start of every block not yet counting, and, for the blocks counting, on one
+   side, every one's excursion deep and the chord with its bow farther than the largest graze
+   tolerance from the side's boundaries (the very test of GS_FN(cs_region), so that it finds
+   nothing there). Such a run is written at once (GS_FN(cs_fast_flush)): its count of
+   segments, its time (the end minus the start: the steps' lengths telescope, so this equals
+   their compensated sum to rounding), the last point. Any other step flushes, goes through
+   the blocks, and reloads. */
 typedef struct {
     double *cs;
     int64_t n_cs;
-    double sig, tol;  /* tol: the largest graze_tol sigma of the blocks */
-    double t_wait;    /* the smallest t_start: before it no block counts */
+    double sig, tol;  /* tol: the largest graze_tol sigma of the blocks counting */
+    double t_wait;    /* the smallest t_start of the blocks not yet counting (or +inf) */
     double pt, pu, pdu;
     double t_run;     /* where the pending run began */
     int64_t n;        /* its steps */
-    int mode;         /* 0: every step through the blocks, 1: waiting, 2: counting */
+    int mode;         /* 0: every step through the blocks, 1: no block counts yet, 2: some do */
     int side;
 } GS_FN(cs_fast_t);
 
@@ -292,23 +304,27 @@ static void GS_FN(cs_fast_load)(GS_FN(cs_fast_t) *f)
 {
     double *a = f->cs;
     int64_t k;
-    int deep = 1, counting = 1;
+    int slow = 0, counting = 0;
     f->n = 0;
     f->mode = 0;
     if (f->n_cs <= 0) return;
     f->pt = a[GS_CS_PREV_T]; f->pu = a[GS_CS_PREV_U]; f->pdu = a[GS_CS_PREV_DU];
-    f->t_wait = a[GS_CS_T_START];
-    f->tol = a[GS_CS_GRAZE_TOL] * f->sig;
+    f->t_run = f->pt;  /* a run begins where the blocks stand */
+    f->t_wait = INFINITY;
+    f->tol = 0.0;
     for (k = 0; k < f->n_cs; ++k, a = GS_FN(cs_next)(a)) {
         const double tol = a[GS_CS_GRAZE_TOL] * f->sig;
-        if (a[GS_CS_T_START] < f->t_wait) f->t_wait = a[GS_CS_T_START];
-        if (tol > f->tol) f->tol = tol;
-        if (a[GS_CS_SEGMENTS] == 0.0) counting = 0;
-        if (a[GS_CS_EX_ACTIVE] != 0.0 && a[GS_CS_EX_DEPTH] < tol) deep = 0;
+        if (a[GS_CS_SEGMENTS] == 0.0) {  /* waiting, or opening with the next step */
+            if (!(f->pt < a[GS_CS_T_START])) slow = 1;
+            else if (a[GS_CS_T_START] < f->t_wait) f->t_wait = a[GS_CS_T_START];
+            continue;
+        }
+        if (!counting || tol > f->tol) f->tol = tol;
+        counting = 1;
+        if (a[GS_CS_EX_ACTIVE] != 0.0 && a[GS_CS_EX_DEPTH] < tol) slow = 1;  /* shallow */
     }
     f->side = GS_FN(cs_side)(f->pu, f->sig);
-    if (f->pt < f->t_wait) f->mode = 1;
-    else if (counting && deep) f->mode = 2;
+    if (!slow) f->mode = counting ? 2 : 1;
 }
 
 static void GS_FN(cs_fast_flush)(GS_FN(cs_fast_t) *f)
@@ -318,7 +334,7 @@ static void GS_FN(cs_fast_flush)(GS_FN(cs_fast_t) *f)
     if (f->n == 0) return;
     for (k = 0; k < f->n_cs; ++k, a = GS_FN(cs_next)(a)) {
         a[GS_CS_PREV_T] = f->pt; a[GS_CS_PREV_U] = f->pu; a[GS_CS_PREV_DU] = f->pdu;
-        if (f->mode != 2) continue;
+        if (a[GS_CS_SEGMENTS] == 0.0) continue;  /* waiting */
         a[GS_CS_SEGMENTS] += (double)f->n;
         a[GS_CS_T_LAST] = f->pt;
         if (f->side == 1) GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, f->pt - f->t_run);
@@ -339,26 +355,6 @@ static void GS_FN(cs_fast_begin)(GS_FN(cs_fast_t) *f, double *cs, int64_t n_cs, 
     GS_FN(cs_fast_load)(f);
 }
 
-/* whether the segment (ta, ua, dua) -> (tb, ub, dub) on `side` is absorbed */
-static inline int GS_FN(cs_fast_take)(GS_FN(cs_fast_t) *f, double ta, double tb, double ua,
-                                      double dua, double ub, double dub, int side)
-{
-    if (f->mode == 1) {
-        if (!(ta < f->t_wait)) return 0;
-    } else if (f->mode == 2) {
-        const double h = tb - ta, A = h * dua, D = h * dub, du = ub - ua;
-        const double bow = (4.0 / 27.0) * (fabs(A - du) + fabs(D - du));
-        if (ta != f->pt || (f->n > 0 && side != f->side)) return 0;
-        if (GS_FN(cs_near)(f->sig, f->tol, ua, ub, bow, side)) return 0;
-        if (f->n == 0) { f->side = side; f->t_run = ta; }
-    } else {
-        return 0;
-    }
-    f->pt = tb; f->pu = ub; f->pdu = dub;
-    ++f->n;
-    return 1;
-}
-
 /* the steps not absorbed: through the blocks */
 static GEARSYM_COLD void GS_FN(cs_slow_step)(GS_FN(cs_fast_t) *f, double tb, double ub,
                                              double dub)
@@ -377,21 +373,37 @@ static GEARSYM_COLD void GS_FN(cs_slow_sub)(GS_FN(cs_fast_t) *f, double ta, doub
     GS_FN(cs_fast_load)(f);
 }
 
-/* a fixed-step loop's step to (tb, ub, dub): GS_FN(cs_step_all) (f->side is the side of
-   the previous point when counting) */
+/* a fixed-step loop's step to (tb, ub, dub): GS_FN(cs_step_all); counting, f->side is the
+   side of the previous point, where the chord must stay */
 static inline void GS_FN(cs_fast_step)(GS_FN(cs_fast_t) *f, double tb, double ub, double dub)
 {
-    if (f->mode == 2 && GS_FN(cs_side)(ub, f->sig) == f->side
-        && GS_FN(cs_fast_take)(f, f->pt, tb, f->pu, f->pdu, ub, dub, f->side)) return;
-    if (f->mode == 1 && GS_FN(cs_fast_take)(f, f->pt, tb, f->pu, f->pdu, ub, dub, 0)) return;
+    if (f->mode != 0 && f->pt < f->t_wait
+        && (f->mode == 1
+            || (GS_FN(cs_side)(ub, f->sig) == f->side
+                && GS_FN(cs_far)(f->sig, f->tol, f->pu, ub,
+                                 GS_FN(cs_bow)(tb - f->pt, f->pu, f->pdu, ub, dub), f->side)))) {
+        f->pt = tb; f->pu = ub; f->pdu = dub;
+        ++f->n;
+        return;
+    }
     if (f->n_cs > 0) GS_FN(cs_slow_step)(f, tb, ub, dub);
 }
 
-/* a substep of the event RK4: GS_FN(cs_sub_all) */
+/* a substep of the event RK4 on `side`: GS_FN(cs_sub_all) (a run is on one side and
+   contiguous) */
 static inline void GS_FN(cs_fast_sub)(GS_FN(cs_fast_t) *f, double ta, double tb, double ua,
                                       double dua, double ub, double dub, int side)
 {
-    if (GS_FN(cs_fast_take)(f, ta, tb, ua, dua, ub, dub, side)) return;
+    if (f->mode != 0 && ta < f->t_wait
+        && (f->mode == 1
+            || (ta == f->pt && (f->n == 0 || side == f->side)
+                && GS_FN(cs_far)(f->sig, f->tol, ua, ub, GS_FN(cs_bow)(tb - ta, ua, dua, ub, dub),
+                                 side)))) {
+        f->side = side;
+        f->pt = tb; f->pu = ub; f->pdu = dub;
+        ++f->n;
+        return;
+    }
     if (f->n_cs > 0) GS_FN(cs_slow_sub)(f, ta, tb, ua, dua, ub, dub, side);
 }
 

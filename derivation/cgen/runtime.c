@@ -292,7 +292,8 @@ static double GS_FN(cubic_exit)(double a, double da, double b, double db)
        |h10|, |h11| <= 4/27, and the chord is lowest at an end: when even that bound cannot
        reach 0 the side is not left (the usual case, decided without a division) */
     if (a > 0.0 && b > 0.0
-        && (4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a))) < fmin(a, b)) return -1.0;
+        && (4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a))) < GS_FN(cs_min)(a, b))
+        return -1.0;
     /* the turning points of p in (0, 1) split [0, 1] into intervals on which p is monotone */
     if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc))) {
         if (qb != 0.0) r[nr++] = -qc / qb;
