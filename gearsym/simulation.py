@@ -244,10 +244,23 @@ def _sample_steps(n_steps: int, every: int) -> np.ndarray:
     return idx if idx[-1] == n_steps else np.append(idx, n_steps)
 
 
+def _sample_times(t0: float, dt: float, n_steps: int, every: int) -> np.ndarray:
+    """``t0 + dt * _sample_steps(n_steps, every)``, the same values, without the integer
+    index array and its temporaries (a float k·every is exact below 2**53)."""
+    rows = n_steps // every + 1
+    t = np.arange(rows + (n_steps % every > 0), dtype=np.float64)
+    if every != 1:
+        t *= every
+    if n_steps % every:
+        t[-1] = n_steps
+    t *= dt
+    t += t0
+    return t
+
+
 def _fixed_step(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: float,
                 dt: float, n_steps: int, every: int, method: str,
                 spans: tuple[tuple[float, ...], float]) -> Run:
-    idx = _sample_steps(n_steps, every)
     # the integrator stores 1 + n_steps // every rows; one more for the final state if needed
     out = np.empty((n_steps // every + 1 + (n_steps % every > 0), model.nx))
     xw = x.copy()
@@ -266,11 +279,14 @@ def _fixed_step(model: Model, params: Params, p: np.ndarray, x: np.ndarray, t0: 
     done, cstats = in_loop(loop, t0, spans[0], spans[1], [sigma], dt,
                            "events" if events else "steps")
     finished = done >= n_steps
-    steps = idx[idx <= (done if finished else done - done % every)]
-    x_out = out[: len(steps)]
+    if finished:
+        t = _sample_times(t0, dt, n_steps, every)
+    else:
+        idx = _sample_steps(n_steps, every)
+        t = t0 + dt * idx[idx <= done - done % every]
+    x_out = out[: len(t)]
     if finished and n_steps % every:
         x_out[-1] = xw  # the final state, after the last whole output interval
-    t = t0 + dt * steps
     if not finished:
         raise _divergence(model, params, t, x_out, done, t0 + (done + 1) * dt, xw, method, dt)
     return Run(t, x_out, model, params, method, dt, stats=stats, contact_stats=cstats[0])

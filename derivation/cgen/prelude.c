@@ -33,3 +33,10 @@
 #else
 #define GEARSYM_COLD
 #endif
+
+/* a loop body compiled once per use (with and without the contact accumulator) */
+#if defined(__GNUC__)
+#define GEARSYM_INLINE inline __attribute__((always_inline))
+#else
+#define GEARSYM_INLINE inline
+#endif

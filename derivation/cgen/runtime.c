@@ -124,8 +124,12 @@ static int GS_FN(finite)(const double *x)
     return !bad;
 }
 
-int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *x,
-                   const double *p, double *out, int64_t n_cs, double *cs)
+/* the loop of GS_FN(rk4); with_cs a constant (the loop without the accumulator has none
+   of its code: measured, its mere presence cost the raw loop ~4 %) */
+static GEARSYM_INLINE int64_t GS_FN(rk4_loop)(double t0, double h, int64_t n_steps,
+                                              int64_t every, double *x, const double *p,
+                                              double *out, int64_t n_cs, double *cs,
+                                              const int with_cs)
 {
     double pp[GS_NPP_], rot[GS_NPH_], phA[GS_NPH_], phh[GS_NPH_], phB[GS_NPH_];
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_];
@@ -135,14 +139,15 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
     int64_t n, row = 1;
     GS_FN(cs_fast_t) f;
     if (every < 1) every = 1;
-    if (!cs) n_cs = 0;
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
-    if (n_cs > 0) GS_FN(cs_u)(x, pp, e0, &u, &du);
-    GS_FN(cs_fast_begin)(&f, cs, n_cs, sig, t0, u, du);
+    if (with_cs) {
+        GS_FN(cs_u)(x, pp, e0, &u, &du);
+        GS_FN(cs_fast_begin)(&f, cs, n_cs, sig, t0, u, du);
+    }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
         if (n % GS_RESYNC == 0 && n > 0) {
@@ -154,8 +159,11 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
         GS_FN(rotate)(phh, rot, ph1);
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         GS_FN(stages)(x, pp, e0, eh, e1, h);
-        if (!GS_FN(finite)(x)) { GS_FN(cs_fast_flush)(&f); return n; }
-        if (n_cs > 0) {
+        if (!GS_FN(finite)(x)) {
+            if (with_cs) GS_FN(cs_fast_flush)(&f);
+            return n;
+        }
+        if (with_cs) {
             GS_FN(cs_u)(x, pp, e1, &u, &du);
             GS_FN(cs_fast_step)(&f, t0 + (double)(n + 1) * h, u, du);
         }
@@ -166,8 +174,15 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
             ++row;
         }
     }
-    GS_FN(cs_fast_flush)(&f);
+    if (with_cs) GS_FN(cs_fast_flush)(&f);
     return n_steps;
+}
+
+int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *x,
+                   const double *p, double *out, int64_t n_cs, double *cs)
+{
+    if (cs && n_cs > 0) return GS_FN(rk4_loop)(t0, h, n_steps, every, x, p, out, n_cs, cs, 1);
+    return GS_FN(rk4_loop)(t0, h, n_steps, every, x, p, out, 0, NULL, 0);
 }
 
 /* ------------------------------------------------ RK4 with the backlash events located */
