@@ -288,6 +288,8 @@ static void GS_FN(cs_cross_all)(double *cs, int64_t n_cs, double sig, double t, 
    segments, its time (the end minus the start: the steps' lengths telescope, so this equals
    their compensated sum to rounding), the last point. Any other step flushes, goes through
    the blocks, and reloads. */
+enum { GS_CS_BATCH = 32 };
+
 typedef struct {
     double *cs;
     int64_t n_cs;
@@ -298,6 +300,8 @@ typedef struct {
     int64_t n;        /* its steps */
     int mode;         /* 0: every step through the blocks, 1: no block counts yet, 2: some do */
     int side;
+    int nb;           /* the steps pushed and not yet drained (GS_FN(cs_fast_push)) */
+    double bt[GS_CS_BATCH + 1], bu[GS_CS_BATCH + 1], bdu[GS_CS_BATCH + 1];
 } GS_FN(cs_fast_t);
 
 static void GS_FN(cs_fast_load)(GS_FN(cs_fast_t) *f)
@@ -351,6 +355,7 @@ static void GS_FN(cs_fast_begin)(GS_FN(cs_fast_t) *f, double *cs, int64_t n_cs, 
     f->cs = cs;
     f->n_cs = cs ? n_cs : 0;
     f->sig = sig;
+    f->nb = 0;
     if (f->n_cs > 0) GS_FN(cs_begin_all)(cs, f->n_cs, t, u, du);
     GS_FN(cs_fast_load)(f);
 }
@@ -387,6 +392,69 @@ static inline void GS_FN(cs_fast_step)(GS_FN(cs_fast_t) *f, double tb, double ub
         return;
     }
     if (f->n_cs > 0) GS_FN(cs_slow_step)(f, tb, ub, dub);
+}
+
+/* whether every pushed step 1..nb (from the point 0 before them) is one GS_FN(cs_fast_step)
+   absorbs, counting on `side`: the test of GS_FN(cs_fast_step) on each, vectorisable */
+static int GS_FN(cs_batch_far)(const GS_FN(cs_fast_t) *f, int nb, int side)
+{
+    const double sig = f->sig, tol = f->tol;
+    const double *bt = f->bt, *bu = f->bu, *bdu = f->bdu;
+    int k, bad = 0;
+#define GS_CS_BOW_(k_) GS_FN(cs_bow)(bt[k_] - bt[(k_) - 1], bu[(k_) - 1], bdu[(k_) - 1], bu[k_],  \
+                                     bdu[k_])
+    if (side == 1)
+        for (k = 1; k <= nb; ++k)
+            bad |= !(bu[k] > sig) | (GS_FN(cs_min)(bu[k - 1] - sig, bu[k] - sig)
+                                     - GS_CS_BOW_(k) < tol);
+    else if (side == -1)
+        for (k = 1; k <= nb; ++k)
+            bad |= (bu[k] > sig) | !(bu[k] < -sig) | (GS_FN(cs_min)(-(bu[k - 1] + sig), -(bu[k] + sig))
+                                      - GS_CS_BOW_(k) < tol);
+    else
+        for (k = 1; k <= nb; ++k) {
+            const double bow = GS_CS_BOW_(k);
+            bad |= (bu[k] > sig) | (bu[k] < -sig)
+                   | (GS_FN(cs_min)(-(bu[k - 1] - sig), -(bu[k] - sig)) - bow < tol)
+                   | (GS_FN(cs_min)(bu[k - 1] + sig, bu[k] + sig) - bow < tol);
+        }
+#undef GS_CS_BOW_
+    return !bad;
+}
+
+/* the pushed steps: all at once when each would be absorbed, else one by one */
+static void GS_FN(cs_fast_drain)(GS_FN(cs_fast_t) *f)
+{
+    const int nb = f->nb;
+    int k;
+    if (nb == 0) return;
+    f->nb = 0;
+    f->bt[0] = f->pt; f->bu[0] = f->pu; f->bdu[0] = f->pdu;
+    /* the segments start before t_wait when the last one does (the times increase) */
+    if (f->mode != 0 && f->bt[nb - 1] < f->t_wait
+        && (f->mode == 1 || GS_FN(cs_batch_far)(f, nb, f->side))) {
+        f->pt = f->bt[nb]; f->pu = f->bu[nb]; f->pdu = f->bdu[nb];
+        f->n += nb;
+        return;
+    }
+    for (k = 1; k <= nb; ++k) GS_FN(cs_fast_step)(f, f->bt[k], f->bu[k], f->bdu[k]);
+}
+
+/* a fixed-step loop's step, deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time
+   (the loop's per-step cost three stores); GS_FN(cs_fast_end) after the last */
+static inline void GS_FN(cs_fast_push)(GS_FN(cs_fast_t) *f, double tb, double ub, double dub)
+{
+    const int k = ++f->nb;
+    f->bt[k] = tb; f->bu[k] = ub; f->bdu[k] = dub;
+    if (k == GS_CS_BATCH) GS_FN(cs_fast_drain)(f);
+}
+
+/* the end of a loop's accumulation: the steps pushed, the pending run, into the blocks */
+static void GS_FN(cs_fast_end)(GS_FN(cs_fast_t) *f)
+{
+    if (f->n_cs <= 0) return;
+    GS_FN(cs_fast_drain)(f);
+    GS_FN(cs_fast_flush)(f);
 }
 
 /* a substep of the event RK4 on `side`: GS_FN(cs_sub_all) (a run is on one side and

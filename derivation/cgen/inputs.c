@@ -272,10 +272,10 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         if (wout && n % every == 0)
             GS_FN(inputs_row)(wout + (n / every) * GS_NW, x, pp, e0, use, ws0);
         GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
-        if (!GS_FN(finite)(x)) { GS_FN(cs_fast_flush)(&f); return n; }
+        if (!GS_FN(finite)(x)) { GS_FN(cs_fast_end)(&f); return n; }
         if (n_cs > 0) {
             GS_FN(cs_u)(x, pp, e1, &u, &du);
-            GS_FN(cs_fast_step)(&f, t0 + (double)(n + 1) * h, u, du);
+            GS_FN(cs_fast_push)(&f, t0 + (double)(n + 1) * h, u, du);
         }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
@@ -293,7 +293,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         GS_FN(sources_at)(src, tab, cur, t, cmd, ws0);
         GS_FN(inputs_row)(wr, x, pp, e0, use, ws0);
     }
-    GS_FN(cs_fast_flush)(&f);
+    GS_FN(cs_fast_end)(&f);
     return n_steps;
 }
 
