@@ -27,7 +27,6 @@ from collections.abc import Callable
 import numpy as np
 
 import gearsym
-from gearsym.backend import cstats
 
 DT = 0.01
 CLOCK = time.perf_counter
@@ -44,10 +43,15 @@ def contenders(model: str, n: int) -> tuple[dict[str, Callable[[], float]],
         x = np.zeros(m.nx)
         out = np.empty((n // every + 2, m.nx))
         t = CLOCK()
-        m.backend.rk4(0.0, DT, n, every, x, p, out, cs)
+        if cs is None:
+            m.backend.rk4(0.0, DT, n, every, x, p, out)
+        else:
+            m.backend.rk4(0.0, DT, n, every, x, p, out, cs)
         return CLOCK() - t
 
     def acc(every: int = n) -> float:
+        from gearsym.backend import cstats  # not in checkouts before the accumulator
+
         return raw(cstats.allocate([0.0], 0.02, cstats.DEFAULT_CAP, members=1)[0], every)
 
     def sim(every: int) -> float:
