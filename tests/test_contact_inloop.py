@@ -342,3 +342,55 @@ def test_the_statistics_are_saved_with_the_run(gear4, table1, tmp_path):
         for d in (0.0, 1.0):
             assert back.contact(discard=d).to_dict() == run.contact(discard=d).to_dict()
         assert back.contact(discard=0.5).source == "samples"
+
+
+def _equal_reads(a, b, atol=1e-12):
+    """Two accumulator reads: counts exactly, instants, depths, rates and time sums to
+    rounding (``atol`` relative to each buffer's largest value)."""
+    for k, v in a.items():
+        if k in ("time_drive", "time_back", "t_start", "t_end", "first_contact",
+                 "last_contact"):
+            assert (np.isnan(v) and np.isnan(b[k])) or v == pytest.approx(b[k], rel=atol,
+                                                                           abs=atol), k
+        elif isinstance(v, np.ndarray):
+            scale = max(1.0, float(np.abs(b[k]).max())) if len(b[k]) else 1.0
+            np.testing.assert_allclose(v, b[k], rtol=0, atol=atol * scale, err_msg=k)
+        else:
+            assert v == b[k], k
+
+
+@pytest.mark.parametrize("case", ["impacting", "rattling"])
+def test_blocks_together_split_calls_equal_each_alone(gear4, table1, case):
+    # one call with blocks of other span starts and graze tolerances (the loop's common-step
+    # test takes the largest tolerance and the earliest start) against each block alone,
+    # and the same run in calls of 777 steps (not a multiple of the loop's batch of steps;
+    # each call starts at done * DT with its phasors resynchronised: the states differ from
+    # the one call's by rounding, so its instants and rates too)
+    params, t_end = cases(table1)[case]
+    p = gear4.pack(params)
+    n = int(round(t_end / DT))
+    lay = cstats.layout()
+    starts, tols = [0.0, 1.0, 2.5], [0.02, 0.2, 0.0]
+
+    def blocks(k=None):
+        cs = cstats.allocate(starts if k is None else [starts[k]], 0.0)
+        cs[0, :, lay.f["graze_tol"]] = tols if k is None else tols[k]
+        return cs
+
+    together = blocks()
+    assert gear4.backend.rk4(0.0, DT, n, n, np.zeros(gear4.nx), p, None, together[0]) == n
+    for k in range(3):
+        alone = blocks(k)
+        assert gear4.backend.rk4(0.0, DT, n, n, np.zeros(gear4.nx), p, None, alone[0]) == n
+        _equal_reads(cstats.read(together[0, k]), cstats.read(alone[0, 0]))
+    split, x, done = blocks(), np.zeros(gear4.nx), 0
+    while done < n:
+        m = min(777, n - done)
+        assert gear4.backend.rk4(done * DT, DT, m, m, x, p, None, split[0]) == m
+        done += m
+    for k in range(3):
+        _equal_reads(cstats.read(split[0, k]), cstats.read(together[0, k]), atol=1e-9)
+    reads = [cstats.read(together[0, k]) for k in range(3)]
+    assert all(r["imp_drive"] > 0 for r in reads)
+    if case == "impacting":  # each block grades with its own tolerance
+        assert reads[1]["grazes"] > reads[0]["grazes"] > reads[2]["grazes"] == 0
