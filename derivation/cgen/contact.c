@@ -46,6 +46,18 @@ static void GS_FN(cs_add)(double *a, int f, double v)
     a[f] = t;
 }
 
+/* fmin(x, y) (the other when one is NaN) in registers: gcc calls libm's fmin otherwise */
+static inline double GS_FN(cs_min)(double x, double y)
+{
+    return (x < y || y != y) ? x : y;
+}
+
+/* the side of u: +1 above sigma, -1 below -sigma, 0 in the gap */
+static inline int GS_FN(cs_side)(double u, double sig)
+{
+    return u > sig ? 1 : (u < -sig ? -1 : 0);
+}
+
 /* fraction of the chord u0 -> u1 on which u > level (contact._fraction_above) */
 static double GS_FN(cs_above)(double u0, double u1, double level)
 {
@@ -101,6 +113,26 @@ static void GS_FN(cs_depth)(double *a, int side, double t, double u)
     if (d > a[GS_CS_EX_DEPTH]) { a[GS_CS_EX_DEPTH] = d; a[GS_CS_EX_T] = t; }
 }
 
+/* the bow of the cubic Hermite over its chord on a segment of length h:
+   |p - chord| <= 4/27 (|A - du| + |D - du|) (GS_FN(cs_region)) */
+static inline double GS_FN(cs_bow)(double h, double ua, double dua, double ub, double dub)
+{
+    const double A = h * dua, D = h * dub, du = ub - ua;
+    return (4.0 / 27.0) * (fabs(A - du) + fabs(D - du));
+}
+
+/* whether the chord ua -> ub on `side`, bowed by up to bow, stays farther than tol from the
+   side's boundaries (the distance inside, sg (u - c) on the boundary c, sg = +-1, written
+   out per side): no graze is possible on it */
+static inline int GS_FN(cs_far)(double sig, double tol, double ua, double ub, double bow,
+                                int side)
+{
+    if (side == 1) return !(GS_FN(cs_min)(ua - sig, ub - sig) - bow < tol);
+    if (side == -1) return !(GS_FN(cs_min)(-(ua + sig), -(ub + sig)) - bow < tol);
+    return !(GS_FN(cs_min)(-(ua - sig), -(ub - sig)) - bow < tol)
+        && !(GS_FN(cs_min)(ua + sig, ub + sig) - bow < tol);
+}
+
 /* a segment [ta, ta + h] on one side with no crossing: the excursion's depth and the grazes,
    on the cubic Hermite p(s) = ua + A s + B2 s^2 + B3 s^3 of u, s in [0, 1] */
 static void GS_FN(cs_region)(double *a, double sig, double ta, double h, double ua, double dua,
@@ -109,21 +141,12 @@ static void GS_FN(cs_region)(double *a, double sig, double ta, double h, double 
     const double tol = a[GS_CS_GRAZE_TOL] * sig, A = h * dua, D = h * dub, du = ub - ua;
     const double B2 = 3.0 * du - 2.0 * A - D, B3 = A + D - 2.0 * du;
     /* |p - chord| <= 4/27 (|A - du| + |D - du|): no graze when the chord stays that far in */
-    const double bow = (4.0 / 27.0) * (fabs(A - du) + fabs(D - du));
+    const double bow = GS_FN(cs_bow)(h, ua, dua, ub, dub);
     const int deep = !(a[GS_CS_EX_ACTIVE] != 0.0 && a[GS_CS_EX_DEPTH] < tol);
     double sc[2], pc[2], qa = 3.0 * B3, qb = 2.0 * B2;
     int nc = 0, k, b;
     if (!deep) GS_FN(cs_depth)(a, side, ta + h, ub);
-    if (deep) {
-        int near = 0;
-        for (b = 0; b < 2; ++b) {
-            const double c = b == 0 ? sig : -sig, sg = (side == 1 || (side == 0 && b == 1))
-                                                           ? 1.0 : -1.0;
-            if (side != 0 && (b == 0) != (side > 0)) continue;
-            if (fmin(sg * (ua - c), sg * (ub - c)) - bow < tol) near = 1;
-        }
-        if (!near) return;
-    }
+    if (deep && GS_FN(cs_far)(sig, tol, ua, ub, bow, side)) return;
     /* the interior critical points of p: p'(s) = A + qb s + qa s^2 = 0 */
     if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(A))) {
         if (qb != 0.0) { sc[0] = -A / qb; nc = 1; }
@@ -179,8 +202,8 @@ static void GS_FN(cs_step)(double *a, double sig, double tb, double ub, double d
     int s0, s1;
     a[GS_CS_PREV_T] = tb; a[GS_CS_PREV_U] = ub; a[GS_CS_PREV_DU] = dub;
     if (!(ta >= a[GS_CS_T_START])) return;
-    s0 = ua > sig ? 1 : (ua < -sig ? -1 : 0);
-    s1 = ub > sig ? 1 : (ub < -sig ? -1 : 0);
+    s0 = GS_FN(cs_side)(ua, sig);
+    s1 = GS_FN(cs_side)(ub, sig);
     if (a[GS_CS_SEGMENTS] == 0.0) GS_FN(cs_open)(a, ta, s0);
     a[GS_CS_SEGMENTS] += 1.0;
     a[GS_CS_T_LAST] = tb;
@@ -254,6 +277,211 @@ static void GS_FN(cs_cross_all)(double *cs, int64_t n_cs, double sig, double t, 
     int64_t k;
     for (k = 0; k < n_cs; ++k, cs = GS_FN(cs_next)(cs))
         if (cs[GS_CS_SEGMENTS] > 0.0) GS_FN(cs_cross)(cs, sig, t, from, to, du);
+}
+
+/* The common step in registers. A loop keeps one GS_FN(cs_fast_t) for its n_cs blocks: it
+   absorbs the steps (substeps) that would change nothing in the blocks but the bookkeeping:
+   before the t_start of every block not yet counting, and, for the blocks counting, on one
+   side, every one's excursion deep and the chord with its bow farther than the largest graze
+   tolerance from the side's boundaries (the very test of GS_FN(cs_region), so that it finds
+   nothing there). Such a run is written at once (GS_FN(cs_fast_flush)): its count of
+   segments, its time (the end minus the start: the steps' lengths telescope, so this equals
+   their compensated sum to rounding), the last point. Any other step flushes, goes through
+   the blocks, and reloads. */
+enum { GS_CS_BATCH = 32 };
+
+typedef struct {
+    double *cs;
+    int64_t n_cs;
+    double sig, tol;  /* tol: the largest graze_tol sigma of the blocks counting */
+    double t_wait;    /* the smallest t_start of the blocks not yet counting (or +inf) */
+    double pt, pu, pdu;
+    double t_run;     /* where the pending run began */
+    int64_t n;        /* its steps */
+    int mode;         /* 0: every step through the blocks, 1: no block counts yet, 2: some do */
+    int side;
+    int nb;           /* the steps pushed and not yet drained (GS_FN(cs_fast_push)) */
+    double bt[GS_CS_BATCH + 1], bu[GS_CS_BATCH + 1], bdu[GS_CS_BATCH + 1];
+} GS_FN(cs_fast_t);
+
+static void GS_FN(cs_fast_load)(GS_FN(cs_fast_t) *f)
+{
+    double *a = f->cs;
+    int64_t k;
+    int slow = 0, counting = 0;
+    f->n = 0;
+    f->mode = 0;
+    if (f->n_cs <= 0) return;
+    f->pt = a[GS_CS_PREV_T]; f->pu = a[GS_CS_PREV_U]; f->pdu = a[GS_CS_PREV_DU];
+    f->t_run = f->pt;  /* a run begins where the blocks stand */
+    f->t_wait = INFINITY;
+    f->tol = 0.0;
+    for (k = 0; k < f->n_cs; ++k, a = GS_FN(cs_next)(a)) {
+        const double tol = a[GS_CS_GRAZE_TOL] * f->sig;
+        if (a[GS_CS_SEGMENTS] == 0.0) {  /* waiting, or opening with the next step */
+            if (!(f->pt < a[GS_CS_T_START])) slow = 1;
+            else if (a[GS_CS_T_START] < f->t_wait) f->t_wait = a[GS_CS_T_START];
+            continue;
+        }
+        if (!counting || tol > f->tol) f->tol = tol;
+        counting = 1;
+        if (a[GS_CS_EX_ACTIVE] != 0.0 && a[GS_CS_EX_DEPTH] < tol) slow = 1;  /* shallow */
+    }
+    f->side = GS_FN(cs_side)(f->pu, f->sig);
+    if (!slow) f->mode = counting ? 2 : 1;
+}
+
+static void GS_FN(cs_fast_flush)(GS_FN(cs_fast_t) *f)
+{
+    double *a = f->cs;
+    int64_t k;
+    if (f->n == 0) return;
+    for (k = 0; k < f->n_cs; ++k, a = GS_FN(cs_next)(a)) {
+        a[GS_CS_PREV_T] = f->pt; a[GS_CS_PREV_U] = f->pu; a[GS_CS_PREV_DU] = f->pdu;
+        if (a[GS_CS_SEGMENTS] == 0.0) continue;  /* waiting */
+        a[GS_CS_SEGMENTS] += (double)f->n;
+        a[GS_CS_T_LAST] = f->pt;
+        if (f->side == 1) GS_FN(cs_add)(a, GS_CS_TIME_DRIVE, f->pt - f->t_run);
+        if (f->side == -1) GS_FN(cs_add)(a, GS_CS_TIME_BACK, f->pt - f->t_run);
+        if (f->side != 0) a[GS_CS_LAST_CONTACT] = f->pt;
+    }
+    f->n = 0;
+}
+
+/* the accumulators of a loop: cs_begin_all, then the register state */
+static void GS_FN(cs_fast_begin)(GS_FN(cs_fast_t) *f, double *cs, int64_t n_cs, double sig,
+                                 double t, double u, double du)
+{
+    f->cs = cs;
+    f->n_cs = cs ? n_cs : 0;
+    f->sig = sig;
+    f->nb = 0;
+    if (f->n_cs > 0) GS_FN(cs_begin_all)(cs, f->n_cs, t, u, du);
+    GS_FN(cs_fast_load)(f);
+}
+
+/* the steps not absorbed: through the blocks */
+static GEARSYM_COLD void GS_FN(cs_slow_step)(GS_FN(cs_fast_t) *f, double tb, double ub,
+                                             double dub)
+{
+    GS_FN(cs_fast_flush)(f);
+    GS_FN(cs_step_all)(f->cs, f->n_cs, f->sig, tb, ub, dub);
+    GS_FN(cs_fast_load)(f);
+}
+
+static GEARSYM_COLD void GS_FN(cs_slow_sub)(GS_FN(cs_fast_t) *f, double ta, double tb,
+                                            double ua, double dua, double ub, double dub,
+                                            int side)
+{
+    GS_FN(cs_fast_flush)(f);
+    GS_FN(cs_sub_all)(f->cs, f->n_cs, f->sig, ta, tb, ua, dua, ub, dub, side);
+    GS_FN(cs_fast_load)(f);
+}
+
+/* a fixed-step loop's step to (tb, ub, dub): GS_FN(cs_step_all); counting, f->side is the
+   side of the previous point, where the chord must stay */
+static inline void GS_FN(cs_fast_step)(GS_FN(cs_fast_t) *f, double tb, double ub, double dub)
+{
+    if (f->mode != 0 && f->pt < f->t_wait
+        && (f->mode == 1
+            || (GS_FN(cs_side)(ub, f->sig) == f->side
+                && GS_FN(cs_far)(f->sig, f->tol, f->pu, ub,
+                                 GS_FN(cs_bow)(tb - f->pt, f->pu, f->pdu, ub, dub), f->side)))) {
+        f->pt = tb; f->pu = ub; f->pdu = dub;
+        ++f->n;
+        return;
+    }
+    if (f->n_cs > 0) GS_FN(cs_slow_step)(f, tb, ub, dub);
+}
+
+/* whether every pushed step 1..nb (from the point 0 before them) is one GS_FN(cs_fast_step)
+   absorbs, counting on `side`: the test of GS_FN(cs_fast_step) on each, vectorisable */
+static int GS_FN(cs_batch_far)(const GS_FN(cs_fast_t) *f, int nb, int side)
+{
+    const double sig = f->sig, tol = f->tol;
+    const double *bt = f->bt, *bu = f->bu, *bdu = f->bdu;
+    int k, bad = 0;
+#define GS_CS_BOW_(k_) GS_FN(cs_bow)(bt[k_] - bt[(k_) - 1], bu[(k_) - 1], bdu[(k_) - 1], bu[k_],  \
+                                     bdu[k_])
+    if (side == 1)
+        for (k = 1; k <= nb; ++k)
+            bad |= !(bu[k] > sig) | (GS_FN(cs_min)(bu[k - 1] - sig, bu[k] - sig)
+                                     - GS_CS_BOW_(k) < tol);
+    else if (side == -1)
+        for (k = 1; k <= nb; ++k)
+            bad |= (bu[k] > sig) | !(bu[k] < -sig) | (GS_FN(cs_min)(-(bu[k - 1] + sig), -(bu[k] + sig))
+                                      - GS_CS_BOW_(k) < tol);
+    else
+        for (k = 1; k <= nb; ++k) {
+            const double bow = GS_CS_BOW_(k);
+            bad |= (bu[k] > sig) | (bu[k] < -sig)
+                   | (GS_FN(cs_min)(-(bu[k - 1] - sig), -(bu[k] - sig)) - bow < tol)
+                   | (GS_FN(cs_min)(bu[k - 1] + sig, bu[k] + sig) - bow < tol);
+        }
+#undef GS_CS_BOW_
+    return !bad;
+}
+
+/* the pushed steps: all at once when each would be absorbed, else one by one */
+static void GS_FN(cs_fast_drain)(GS_FN(cs_fast_t) *f)
+{
+    const int nb = f->nb;
+    int k;
+    if (nb == 0) return;
+    f->nb = 0;
+    f->bt[0] = f->pt; f->bu[0] = f->pu; f->bdu[0] = f->pdu;
+    /* the segments start before t_wait when the last one does (the times increase) */
+    if (f->mode != 0 && f->bt[nb - 1] < f->t_wait
+        && (f->mode == 1 || GS_FN(cs_batch_far)(f, nb, f->side))) {
+        f->pt = f->bt[nb]; f->pu = f->bu[nb]; f->pdu = f->bdu[nb];
+        f->n += nb;
+        return;
+    }
+    for (k = 1; k <= nb; ++k) GS_FN(cs_fast_step)(f, f->bt[k], f->bu[k], f->bdu[k]);
+}
+
+/* a fixed-step loop's step, deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time
+   (the loop's per-step cost three stores); GS_FN(cs_fast_end) after the last */
+static inline void GS_FN(cs_fast_push)(GS_FN(cs_fast_t) *f, double tb, double ub, double dub)
+{
+    const int k = ++f->nb;
+    f->bt[k] = tb; f->bu[k] = ub; f->bdu[k] = dub;
+    if (k == GS_CS_BATCH) GS_FN(cs_fast_drain)(f);
+}
+
+/* the end of a loop's accumulation: the steps pushed, the pending run, into the blocks */
+static void GS_FN(cs_fast_end)(GS_FN(cs_fast_t) *f)
+{
+    if (f->n_cs <= 0) return;
+    GS_FN(cs_fast_drain)(f);
+    GS_FN(cs_fast_flush)(f);
+}
+
+/* a substep of the event RK4 on `side`: GS_FN(cs_sub_all) (a run is on one side and
+   contiguous) */
+static inline void GS_FN(cs_fast_sub)(GS_FN(cs_fast_t) *f, double ta, double tb, double ua,
+                                      double dua, double ub, double dub, int side)
+{
+    if (f->mode != 0 && ta < f->t_wait
+        && (f->mode == 1
+            || (ta == f->pt && (f->n == 0 || side == f->side)
+                && GS_FN(cs_far)(f->sig, f->tol, ua, ub, GS_FN(cs_bow)(tb - ta, ua, dua, ub, dub),
+                                 side)))) {
+        f->side = side;
+        f->pt = tb; f->pu = ub; f->pdu = dub;
+        ++f->n;
+        return;
+    }
+    if (f->n_cs > 0) GS_FN(cs_slow_sub)(f, ta, tb, ua, dua, ub, dub, side);
+}
+
+/* a located crossing: GS_FN(cs_cross_all) */
+static void GS_FN(cs_fast_cross)(GS_FN(cs_fast_t) *f, double t, int from, int to, double du)
+{
+    if (f->n_cs <= 0) return;
+    GS_FN(cs_fast_flush)(f);
+    GS_FN(cs_cross_all)(f->cs, f->n_cs, f->sig, t, from, to, du);
+    GS_FN(cs_fast_load)(f);
 }
 
 /* the mesh deflection and its rate at a state (the excitations e of its time) */

@@ -26,3 +26,17 @@
 #else
 #define GEARSYM_NOSLP
 #endif
+
+/* the rare branch of a hot loop, kept out of it (the loop's state stays in registers) */
+#if defined(__GNUC__)
+#define GEARSYM_COLD __attribute__((noinline, cold))
+#else
+#define GEARSYM_COLD
+#endif
+
+/* a loop body compiled once per use (with and without the contact accumulator) */
+#if defined(__GNUC__)
+#define GEARSYM_INLINE inline __attribute__((always_inline))
+#else
+#define GEARSYM_INLINE inline
+#endif

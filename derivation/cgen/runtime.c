@@ -124,25 +124,29 @@ static int GS_FN(finite)(const double *x)
     return !bad;
 }
 
-int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *x,
-                   const double *p, double *out, int64_t n_cs, double *cs)
+/* the loop of GS_FN(rk4); with_cs a constant (the loop without the accumulator has none
+   of its code: measured, its mere presence cost the raw loop ~4 %) */
+static GEARSYM_INLINE int64_t GS_FN(rk4_loop)(double t0, double h, int64_t n_steps,
+                                              int64_t every, double *x, const double *p,
+                                              double *out, int64_t n_cs, double *cs,
+                                              const int with_cs)
 {
     double pp[GS_NPP_], rot[GS_NPH_], phA[GS_NPH_], phh[GS_NPH_], phB[GS_NPH_];
     double eA[GS_NE_], eh[GS_NE_], eB[GS_NE_];
     double *ph0 = phA, *ph1 = phB, *e0 = eA, *e1 = eB, *swap;  /* swapped, not copied */
     const double sig = p[GS_P_sigma];
-    double u, du;
+    double u = 0.0, du = 0.0;
     int64_t n, row = 1;
+    GS_FN(cs_fast_t) f;
     if (every < 1) every = 1;
-    if (!cs) n_cs = 0;
     GS_FN(prepare)(p, pp);
     GS_FN(rotations)(pp, 0.5 * h, rot);
     GS_FN(phasors)(t0, pp, ph0);
     GS_FN(excite_rhs)(t0, ph0, pp, e0);
     if (out) memcpy(out, x, sizeof(double) * GS_NX);
-    if (n_cs > 0) {
+    if (with_cs) {
         GS_FN(cs_u)(x, pp, e0, &u, &du);
-        GS_FN(cs_begin_all)(cs, n_cs, t0, u, du);
+        GS_FN(cs_fast_begin)(&f, cs, n_cs, sig, t0, u, du);
     }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
@@ -155,10 +159,13 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
         GS_FN(rotate)(phh, rot, ph1);
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         GS_FN(stages)(x, pp, e0, eh, e1, h);
-        if (!GS_FN(finite)(x)) return n;
-        if (n_cs > 0) {
+        if (!GS_FN(finite)(x)) {
+            if (with_cs) GS_FN(cs_fast_end)(&f);
+            return n;
+        }
+        if (with_cs) {
             GS_FN(cs_u)(x, pp, e1, &u, &du);
-            GS_FN(cs_step_all)(cs, n_cs, sig, t0 + (double)(n + 1) * h, u, du);
+            GS_FN(cs_fast_push)(&f, t0 + (double)(n + 1) * h, u, du);
         }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
@@ -167,7 +174,15 @@ int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *
             ++row;
         }
     }
+    if (with_cs) GS_FN(cs_fast_end)(&f);
     return n_steps;
+}
+
+int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *x,
+                   const double *p, double *out, int64_t n_cs, double *cs)
+{
+    if (cs && n_cs > 0) return GS_FN(rk4_loop)(t0, h, n_steps, every, x, p, out, n_cs, cs, 1);
+    return GS_FN(rk4_loop)(t0, h, n_steps, every, x, p, out, 0, NULL, 0);
 }
 
 /* ------------------------------------------------ RK4 with the backlash events located */
@@ -294,7 +309,8 @@ static double GS_FN(cubic_exit)(double a, double da, double b, double db)
        |h10|, |h11| <= 4/27, and the chord is lowest at an end: when even that bound cannot
        reach 0 the side is not left (the usual case, decided without a division) */
     if (a > 0.0 && b > 0.0
-        && (4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a))) < fmin(a, b)) return -1.0;
+        && (4.0 / 27.0) * (fabs(da - (b - a)) + fabs(db - (b - a))) < GS_FN(cs_min)(a, b))
+        return -1.0;
     /* the turning points of p in (0, 1) split [0, 1] into intervals on which p is monotone */
     if (fabs(qa) <= 1e-14 * (fabs(qb) + fabs(qc))) {
         if (qb != 0.0) r[nr++] = -qc / qb;
@@ -368,7 +384,7 @@ static double GS_FN(side_exit)(int side, double sig, double hs, double ua, doubl
    of +-sigma (exact sin/cos in the substeps, the inputs as d gives them); returns the number
    of crossings located. The one event step of GS_FN(rk4_events) and GS_FN(rk4_events_in). */
 static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t) *d,
-                                 double sig, int *side, int64_t n_cs, double *cs)
+                                 double sig, int *side, GS_FN(cs_fast_t) *f)
 {
     const double *pp = d->pp;
     double ph[GS_NPH_], e[GS_NE_], xb[GS_NX], xs[GS_NX];
@@ -387,7 +403,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
         s = GS_FN(side_exit)(*side, sig, hs, ua, dua, ub, dub, &c, &next);
         if (s < 0.0) {  /* the side is not left: the substep stands */
             memcpy(xa, xb, sizeof xb);
-            if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
+            GS_FN(cs_fast_sub)(f, ta, t1, ua, dua, ub, dub, *side);
             return nev;
         }
         ++nev;
@@ -408,14 +424,13 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
                 s += ds;
             }
             memcpy(xa, xs, sizeof xs);
-            if (n_cs > 0)
-                GS_FN(cs_sub_all)(cs, n_cs, sig, ta, ta + s_land * hs, ua, dua, us, dus, *side);
+            GS_FN(cs_fast_sub)(f, ta, ta + s_land * hs, ua, dua, us, dus, *side);
             ta = ta + s_land * hs;
         } else {
             us = ua;
             dus = dua;
         }
-        if (n_cs > 0) GS_FN(cs_cross_all)(cs, n_cs, sig, ta, *side, next, dus);
+        GS_FN(cs_fast_cross)(f, ta, *side, next, dus);
         *side = next;
     }
     if (ta < t1) {  /* over 16 crossings in one step */
@@ -425,7 +440,7 @@ static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t
         GS_FN(substep_on)(ta, t1 - ta, xa, d, *side);
         GS_FN(phasors)(t1, pp, ph); GS_FN(excite)(t1, ph, pp, e);
         GS_FN(mesh_u2)(xa, pp, e, &ub, &dub);
-        if (n_cs > 0) GS_FN(cs_sub_all)(cs, n_cs, sig, ta, t1, ua, dua, ub, dub, *side);
+        GS_FN(cs_fast_sub)(f, ta, t1, ua, dua, ub, dub, *side);
     }
     return nev;
 }
