@@ -57,9 +57,13 @@ def layout() -> Layout:
 
 def allocate(starts: Sequence[float], graze_tol: float, cap: int = DEFAULT_CAP,
              members: int = 1) -> np.ndarray:
-    """Zeroed blocks, shape ``(members, len(starts), size)``: one per analysed span start."""
+    """Blocks, shape ``(members, len(starts), size)``: one per analysed span start, the header
+    zeroed. The buffers are left uninitialised (the loops write an entry before anything
+    reads it, and :func:`read` reads only the entries counted), so that the memory of a large
+    ensemble's buffers is not touched unless impacts fill it."""
     lay = layout()
-    cs = np.zeros((members, len(starts), lay.size(cap)))
+    cs = np.empty((members, len(starts), lay.size(cap)))
+    cs[:, :, : lay.head] = 0.0
     cs[:, :, lay.f["t_start"]] = np.asarray(starts, dtype=float)[None, :]
     cs[:, :, lay.f["graze_tol"]] = float(graze_tol)
     cs[:, :, lay.f["cap"]] = int(cap)
