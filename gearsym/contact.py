@@ -312,18 +312,21 @@ def check_graze_tol(graze_tol: float) -> float:
 
 def in_loop(loop: Callable[[np.ndarray], Any], t0: float, discards: Sequence[float],
             graze_tol: float, sigmas: Sequence[float], dt: float, source: str,
-            cap: int | None = None) -> tuple[Any, list[dict[float, ContactStats]]]:
+            cap: int | None = None, start_cap: int | None = None
+            ) -> tuple[Any, list[dict[float, ContactStats]]]:
     """Run ``loop(cs)`` (an RK4 loop given its accumulator blocks, shape (members, spans,
     block)) and read its contact statistics: ``(what loop returned, per member {discard:
     ContactStats})``. A run whose buffers overflowed is run again with room for every entry
     (the loops are deterministic), so the arrays are complete. ``loop`` must start from the
     same initial state each time it is called. With ``cap`` given, ``loop`` runs once with
-    that capacity (``truncated`` says whether it sufficed)."""
+    that capacity (``truncated`` says whether it sufficed); ``start_cap`` is the capacity of
+    the first run otherwise (default :data:`gearsym.backend.cstats.DEFAULT_CAP`)."""
     from .backend import cstats
 
     starts = [float(t0) + d for d in discards]
     fixed = cap is not None
-    cap = cstats.DEFAULT_CAP if cap is None else int(cap)
+    if cap is None:
+        cap = cstats.DEFAULT_CAP if start_cap is None else int(start_cap)
     while True:
         cs = cstats.allocate(starts, graze_tol, cap, members=len(sigmas))
         result = loop(cs)

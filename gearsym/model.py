@@ -23,6 +23,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -134,7 +135,7 @@ class Model:
         return ModelRef(self.variant, dict(self.options), dict(self.switches),
                         self.backend.name)
 
-    @property
+    @cached_property
     def switch_names(self) -> tuple[str, ...]:
         return tuple(s["name"] for s in self.switch_info)
 
@@ -162,7 +163,7 @@ class Model:
                      {**self.switches, **switches})
 
     # ------------------------------------------------------------------ parameters
-    @property
+    @cached_property
     def physical_param_names(self) -> tuple[str, ...]:
         sw = set(self.switch_names)
         return tuple(n for n in self.param_names if n not in sw)

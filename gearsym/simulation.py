@@ -395,7 +395,8 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
                       controller: Any = None,
                       control_interval: float | None = None,
                       contact_discard: float | Sequence[float] = 0.0,
-                      graze_tol: float = GRAZE_TOL) -> EnsembleRun:
+                      graze_tol: float = GRAZE_TOL,
+                      contact_events: bool = True) -> EnsembleRun:
     """Integrate many parameter sets and/or initial states in one call (RK4, all cores).
 
     ``params`` is a sequence of parameter sets (or mappings, names), an array (members × np),
@@ -414,7 +415,12 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
 
     ``contact_discard`` and ``graze_tol`` are those of :func:`simulate`: every member's
     contact statistics are accumulated inside the loop over every step
-    (``ens.member(i).contact()``), equal to the same run alone.
+    (``ens.member(i).contact()``), equal to the same run alone. With ``contact_events=False``
+    only the statistics' counts, fractions and times are kept, not the arrays of impact,
+    separation and graze instants (``truncated`` then says so): what a sweep needs, without
+    the memory of the arrays or a second run when a member has more events than the first
+    run's buffers hold (256 entries per kind and member for large ensembles, growing as
+    needed).
     """
     model = as_model(model)
     plist: list[Params] | None
@@ -432,7 +438,9 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
         P = np.repeat(model.pack(ps)[None, :], n_x0, 0)
     elif isinstance(params, Sequence):
         plist = [model.as_params(pm) for pm in params]
-        P = np.array([model.pack(pm) for pm in plist]).reshape(len(plist), model.np)
+        packed: dict[int, np.ndarray] = {}  # one set repeated is packed once
+        P = np.array([packed.setdefault(id(pm), model.pack(pm)) if id(pm) not in packed
+                      else packed[id(pm)] for pm in plist]).reshape(len(plist), model.np)
     else:
         raise InputError(f"params must be parameter sets or an array, not "
                          f"{type(params).__name__}")
@@ -459,7 +467,7 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
         return _ensemble_in(model, plist, P, X, t0, dt, n_steps, every, inputs, controller,
                             control_interval, int(n_threads), spans)
     rows = n_steps // every + 1
-    out = np.full((nm, rows, model.nx), np.nan)
+    out = np.empty((nm, rows, model.nx))  # a diverged member's later rows: NaN (_dead_rows)
     status = np.zeros(nm, dtype=np.int64)
     t_start = time.perf_counter()
     X0 = X.copy()
@@ -469,7 +477,9 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
         model.backend.rk4_ensemble(t0, dt, n_steps, every, X, P, out, status, int(n_threads),
                                    cs)
 
-    _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps")
+    _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps",
+                        **_ensemble_caps(nm, contact_events))
+    _dead_rows(out, status, n_steps, every)
     wall = time.perf_counter() - t_start
     steps = _sample_steps(n_steps, every)
     if n_steps % every:  # the final state, after the last whole output interval
@@ -559,6 +569,26 @@ def replay(run: Run, **overrides: Any) -> Run:
     return simulate(run.model, run.params, **(replay_arguments(run) | overrides))
 
 
+def _dead_rows(out: np.ndarray, status: np.ndarray, n_steps: int, every: int) -> None:
+    """NaN in the rows a diverged member never wrote: those after its last finite state (the
+    loops store the state of step ``k`` in row ``k // every`` and stop at the first
+    non-finite one, ``status`` being the steps completed). The array is allocated without
+    filling, so that a large ensemble's samples are written once."""
+    for m in np.flatnonzero(status < n_steps):
+        out[m, int(status[m]) // every + 1:] = np.nan
+
+
+def _ensemble_caps(members: int, events: bool) -> dict[str, int]:
+    """The accumulator capacity of an ensemble's loop: none for the event arrays when they
+    are not wanted (one run, exact counts), else a first run with room for 256 entries per
+    kind and member in a large ensemble (more for small ones), run again when that is short."""
+    from .backend.cstats import DEFAULT_CAP
+
+    if not events:
+        return {"cap": 0}
+    return {"start_cap": min(DEFAULT_CAP, max(256, (16 * DEFAULT_CAP) // members))}
+
+
 def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X: np.ndarray,
                       t0: float, dt: float, n_steps: int, every: int, plans: list[Any],
                       t_start: float, n_threads: int,
@@ -567,7 +597,7 @@ def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X
     members on OpenMP threads, each the loop with sources alone bit for bit."""
     nm = len(P)
     rows = n_steps // every + 1
-    out = np.full((nm, rows, model.nx), np.nan)
+    out = np.empty((nm, rows, model.nx))  # a diverged member's later rows: NaN (_dead_rows)
     # the inputs at every stored row and at t_end (a row of its own after a partial interval)
     wout = np.full((nm, rows + (n_steps % every > 0), model.nw), np.nan)
     status = np.zeros(nm, dtype=np.int64)
@@ -579,7 +609,9 @@ def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X
                                       [pl.flat() for pl in plans], out, wout, status,
                                       n_threads, cs)
 
-    _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps")
+    _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps",
+                        **_ensemble_caps(nm, True))
+    _dead_rows(out, status, n_steps, every)
     steps = _sample_steps(n_steps, every)
     if n_steps % every:  # the final state, after the last whole output interval
         last = np.where((status >= n_steps)[:, None], X, np.nan)

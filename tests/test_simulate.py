@@ -352,3 +352,22 @@ def test_per_step_mesh_deflection_equals_the_output_u(name, table1):
     u = model.backend.mesh_u(0.0, 0.001, r.x, r.p)
     scale = np.abs(r.signal("u")).max()
     np.testing.assert_allclose(u, r.signal("u"), rtol=0, atol=1e-12 * scale)
+
+
+@pytest.mark.parametrize("every", [1, 7])
+def test_ensemble_member_that_diverges_has_its_single_runs_samples_then_nan(gear4, table1,
+                                                                           every):
+    # the ensemble's samples are allocated unfilled: a diverged member's rows after its last
+    # finite state must be NaN, the rows before it its single run's samples bit for bit
+    bad = table1.replace(K_m0=1e10)  # a mesh mode far beyond RK4's limit at dt = 0.01
+    for inputs in (None, {"T_m": 5.0}):
+        ens = simulate_ensemble(gear4, [table1, bad, table1], t_end=15.0, dt=0.01,
+                                every=every, inputs=inputs)
+        assert ens.status[1] < 1500 and ens.status[0] == ens.status[2] == 1500
+        with pytest.raises(SimulationError) as err:
+            simulate(gear4, bad, t_end=15.0, dt=0.01, every=every, inputs=inputs)
+        kept = err.value.result
+        k = len(kept.t)
+        assert np.array_equal(ens.x[1, :k], kept.x)
+        assert np.all(np.isnan(ens.x[1, k:])) and ens.x.shape[1] > k
+        assert np.all(np.isfinite(ens.x[[0, 2]]))

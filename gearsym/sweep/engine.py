@@ -128,7 +128,8 @@ def compute_chunk(task: Mapping[str, Any]) -> dict[str, np.ndarray]:
         P, x0 = np.vstack([P, P]), np.vstack([X0, twin_states(X0, spec.twin)])
     ens = simulate_ensemble(model, P, t_end=task["t_end"], dt=task["dt"],
                             every=task["every"], x0=x0, t0=task["t0"], n_threads=1,
-                            force=task["force"], contact_discard=spec.discard)
+                            force=task["force"], contact_discard=spec.discard,
+                            contact_events=False)
     return ensemble_metrics(ens, spec)
 
 
