@@ -78,6 +78,7 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         functions.scalar_functions(v, len(spec.states), len(lo.inputs), b),
         ensemble.step_block(v, b),
         ensemble.excite_block(v, b),
+        ensemble.u_block(v, b),
         "\n",
         template.render("contact.c", v),
         "\n",

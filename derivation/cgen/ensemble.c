@@ -1,7 +1,8 @@
 /* Template: the ensemble loops of every generated variant (gearsym derive appends it to <v>.c
  * after runtime.c, whose static helpers GS_FN(finite) and the contact accumulator of
  * contact.c it uses, and before inputs.c). GS_FN(name) is <v>_name, GS_NAME <V>_NAME (see
- * runtime.c); the generated part provides GS_FN(excite_block) and GS_FN(step_block), the
+ * runtime.c); the generated part provides GS_FN(excite_block), GS_FN(step_block) and
+ * GS_FN(u_block) (u and du/dt of a block: u_core's statements), the
  * fused SIMD kernels of ensemble.py. This comment is not copied.
  */
 /* ---------------------------------------------------------------- ensembles */
@@ -17,6 +18,9 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     double pp[GS_NPP_], ph[GS_NPH_], rot[GS_NPH_];
     double ppm[B_][GS_NPP_], xm[GS_NX], em[GS_NE_], sigm[B_], u, du;
     GS_FN(cs_fast_t) fm[B_];
+    /* the register state of every member's GS_FN(cs_fast_t), struct-of-arrays (see below) */
+    double cpt[B_], cpu[B_], cpdu[B_], ctw[B_], ctol[B_], cside[B_], cmode[B_], ub[2 * B_];
+    int64_t cn[B_], cslow[B_], n_slow;
     int64_t alive[B_], n, row = 1, n_dead = 0;
     const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
     int b, i;
@@ -43,11 +47,35 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         for (i = 0; i < GS_NE; ++i) em[i] = e0[i * B_ + (b_)];                          \
         GS_FN(cs_u)(xm, ppm[b_], em, &u, &du);                                          \
     } while (0)
+    /* A step the member's GS_FN(cs_fast_step) absorbs only advances its register state (pt, pu,
+       pdu, n): the block keeps that state, and what the test reads (mode, t_wait, side, tol),
+       in arrays, tests every member at once (the test of GS_FN(cs_fast_step), vectorised) and
+       sends only the members that fail it through GS_FN(cs_fast_step) (the state written to
+       the member's struct before, read back after). The single run defers its steps in
+       batches (GS_FN(cs_fast_push)) that take the same path step by step, so the blocks get
+       the same values. */
+#define GS_CS_GET_(b_)                                                                  \
+    do {                                                                                \
+        cpt[b_] = fm[b_].pt; cpu[b_] = fm[b_].pu; cpdu[b_] = fm[b_].pdu; cn[b_] = fm[b_].n; \
+        ctw[b_] = fm[b_].t_wait; ctol[b_] = fm[b_].tol;                                 \
+        cside[b_] = (double)fm[b_].side; cmode[b_] = (double)fm[b_].mode;               \
+    } while (0)
+/* GS_FN(cs_min) as a select */
+#define GS_CS_MIN_(x_, y_) ((((x_) < (y_)) | ((y_) != (y_))) ? (x_) : (y_))
+#define GS_CS_PUT_(b_)                                                                  \
+    do {                                                                                \
+        fm[b_].pt = cpt[b_]; fm[b_].pu = cpu[b_]; fm[b_].pdu = cpdu[b_]; fm[b_].n = cn[b_]; \
+    } while (0)
+    for (b = 0; b < B_; ++b) {  /* the padding members: alive 0, never tested */
+        cpt[b] = cpu[b] = cpdu[b] = ctw[b] = ctol[b] = cside[b] = cmode[b] = 0.0;
+        cn[b] = 0;
+    }
     if (n_cs > 0)
         for (b = 0; b < B_ && m0 + b < n_members; ++b) {
             GS_CS_MEMBER_(b, t0);
             GS_FN(cs_fast_begin)(&fm[b], cs + (m0 + b) * cs_stride, n_cs, sigm[b], t0, u,
                                  du);
+            GS_CS_GET_(b);
         }
     for (n = 0; n < n_steps; ++n) {
         const double t = t0 + (double)n * h;
@@ -78,12 +106,42 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                     }
                 }
             }
-            if (n_cs > 0)
+            if (n_cs > 0) {
+                const double tb = t0 + (double)(n + 1) * h;
+                GS_FN(u_block)(xb, ppb, e0, ub);
+                n_slow = 0;
                 for (b = 0; b < B_; ++b) {
-                    if (!alive[b]) continue;
-                    GS_CS_MEMBER_(b, t + h);
-                    GS_FN(cs_fast_push)(&fm[b], t0 + (double)(n + 1) * h, u, du);
+                    /* GS_FN(cs_fast_step)'s test, branch-free: the side of u1 (GS_FN(cs_side))
+                       is the member's, and GS_FN(cs_far) on that side */
+                    const double u1 = ub[b], du1 = ub[B_ + b], sig = sigm[b], tol = ctol[b];
+                    const double u0 = cpu[b], side = cside[b];
+                    const double bow = GS_FN(cs_bow)(tb - cpt[b], u0, cpdu[b], u1, du1);
+                    const int64_t above = u1 > sig, below = !above & (u1 < -sig);
+                    const int64_t on_d = (side == 1.0) & above
+                        & !(GS_CS_MIN_(u0 - sig, u1 - sig) - bow < tol);
+                    const int64_t on_b = (side == -1.0) & below
+                        & !(GS_CS_MIN_(-(u0 + sig), -(u1 + sig)) - bow < tol);
+                    const int64_t on_g = (side == 0.0) & !above & !below
+                        & !(GS_CS_MIN_(-(u0 - sig), -(u1 - sig)) - bow < tol)
+                        & !(GS_CS_MIN_(u0 + sig, u1 + sig) - bow < tol);
+                    const int64_t ok = (cmode[b] != 0.0) & (cpt[b] < ctw[b])
+                                       & ((cmode[b] == 1.0) | on_d | on_b | on_g);
+                    const int64_t take = ok & alive[b];
+                    cpt[b] = take ? tb : cpt[b];
+                    cpu[b] = take ? u1 : cpu[b];
+                    cpdu[b] = take ? du1 : cpdu[b];
+                    cn[b] += take;
+                    cslow[b] = (ok ^ 1) & alive[b];
+                    n_slow |= cslow[b];
                 }
+                if (n_slow)
+                    for (b = 0; b < B_; ++b) {
+                        if (!cslow[b]) continue;
+                        GS_CS_PUT_(b);
+                        GS_FN(cs_fast_step)(&fm[b], tb, ub[b], ub[B_ + b]);
+                        GS_CS_GET_(b);
+                    }
+            }
             if (out && (n + 1) % every == 0)
                 for (b = 0; b < B_; ++b) {
                     const int64_t m = m0 + b;
@@ -95,7 +153,10 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         if ((n + 1) % every == 0) ++row;
     }
     if (n_cs > 0)  /* the dead members' pending runs too (as their single runs flush) */
-        for (b = 0; b < B_ && m0 + b < n_members; ++b) GS_FN(cs_fast_end)(&fm[b]);
+        for (b = 0; b < B_ && m0 + b < n_members; ++b) {
+            GS_CS_PUT_(b);
+            GS_FN(cs_fast_end)(&fm[b]);
+        }
     for (b = 0; b < B_; ++b) {
         const int64_t m = m0 + b;
         if (!alive[b]) continue;
@@ -104,6 +165,9 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     }
 }
 #undef GS_CS_MEMBER_
+#undef GS_CS_GET_
+#undef GS_CS_PUT_
+#undef GS_CS_MIN_
 #undef B_
 
 int64_t GS_FN(rk4_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,

@@ -78,3 +78,19 @@ def excite_block(v: str, b: Bodies) -> str:
                           f"{CX} pp, double *restrict e)",
                           ["    (void)t; (void)ph; (void)pp; (void)e;"] + b.excite_rhs, macros,
                           block=f"{V}_BLOCK")
+
+
+def u_block(v: str, b: Bodies) -> str:
+    """``<v>_u_block``: the mesh deflection u and its rate du/dt of every member of a block.
+
+    The statements of ``<v>_u_core`` (the same operations, so each member's values are the
+    bits of its single run's), into ``out[0 .. BLOCK)`` (u) and ``out[BLOCK .. 2 BLOCK)``
+    (du/dt).
+    """
+    V = v.upper()
+    macros = {"X(i)": f"xb[(i)*{V}_BLOCK + b]", "PP(i)": f"pp[(i)*{V}_BLOCK + b]",
+              "E(i)": f"e[(i)*{V}_BLOCK + b]", "OUT(i)": f"out[(i)*{V}_BLOCK + b]"}
+    return macro_function(f"GEARSYM_WIDE static void {v}_u_block({CX} xb, {CX} pp, {CX} e, "
+                          "double *restrict out)",
+                          ["    (void)xb; (void)pp; (void)e;"] + b.u, macros,
+                          block=f"{V}_BLOCK")
