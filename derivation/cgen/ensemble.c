@@ -19,8 +19,8 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     double ppm[B_][GS_NPP_], xm[GS_NX], em[GS_NE_], sigm[B_], u, du;
     GS_FN(cs_fast_t) fm[B_];
     /* the register state of every member's GS_FN(cs_fast_t), struct-of-arrays (see below) */
-    double cpt[B_], cpu[B_], cpdu[B_], ctw[B_], ctol[B_], cside[B_], cmode[B_], ub[2 * B_];
-    int64_t cn[B_], cslow[B_], n_slow;
+    double cpt[B_], cpu[B_], cpdu[B_], ctw[B_], ctol[B_], cside[B_], ub[2 * B_];
+    int64_t cn[B_], cfree[B_], cslow[B_], n_slow;
     int64_t alive[B_], n, row = 1, n_dead = 0;
     const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
     int b, i;
@@ -48,17 +48,18 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         GS_FN(cs_u)(xm, ppm[b_], em, &u, &du);                                          \
     } while (0)
     /* A step the member's GS_FN(cs_fast_step) absorbs only advances its register state (pt, pu,
-       pdu, n): the block keeps that state, and what the test reads (mode, t_wait, side, tol),
-       in arrays, tests every member at once (the test of GS_FN(cs_fast_step), vectorised) and
-       sends only the members that fail it through GS_FN(cs_fast_step) (the state written to
-       the member's struct before, read back after). The single run defers its steps in
-       batches (GS_FN(cs_fast_push)) that take the same path step by step, so the blocks get
-       the same values. */
+       pdu, n): the block keeps that state, and what the test reads (t_wait, -inf in mode 0;
+       cfree: mode 1; side, tol), in arrays, tests every member at once (the test of
+       GS_FN(cs_fast_step), vectorised) and sends only the members that fail it through
+       GS_FN(cs_fast_step) (the state written to the member's struct before, read back after).
+       The single run defers its steps in batches (GS_FN(cs_fast_push)) that take the same
+       path step by step, so the blocks get the same values. */
 #define GS_CS_GET_(b_)                                                                  \
     do {                                                                                \
         cpt[b_] = fm[b_].pt; cpu[b_] = fm[b_].pu; cpdu[b_] = fm[b_].pdu; cn[b_] = fm[b_].n; \
-        ctw[b_] = fm[b_].t_wait; ctol[b_] = fm[b_].tol;                                 \
-        cside[b_] = (double)fm[b_].side; cmode[b_] = (double)fm[b_].mode;               \
+        ctw[b_] = fm[b_].mode == 0 ? -INFINITY : fm[b_].t_wait; /* mode 0: every step */ \
+        ctol[b_] = fm[b_].tol; cside[b_] = (double)fm[b_].side;                         \
+        cfree[b_] = fm[b_].mode == 1;                                                   \
     } while (0)
 /* GS_FN(cs_min) as a select */
 #define GS_CS_MIN_(x_, y_) ((((x_) < (y_)) | ((y_) != (y_))) ? (x_) : (y_))
@@ -67,8 +68,8 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         fm[b_].pt = cpt[b_]; fm[b_].pu = cpu[b_]; fm[b_].pdu = cpdu[b_]; fm[b_].n = cn[b_]; \
     } while (0)
     for (b = 0; b < B_; ++b) {  /* the padding members: alive 0, never tested */
-        cpt[b] = cpu[b] = cpdu[b] = ctw[b] = ctol[b] = cside[b] = cmode[b] = 0.0;
-        cn[b] = 0;
+        cpt[b] = cpu[b] = cpdu[b] = ctw[b] = ctol[b] = cside[b] = 0.0;
+        cn[b] = cfree[b] = 0;
     }
     if (n_cs > 0)
         for (b = 0; b < B_ && m0 + b < n_members; ++b) {
@@ -112,20 +113,24 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                 n_slow = 0;
                 for (b = 0; b < B_; ++b) {
                     /* GS_FN(cs_fast_step)'s test, branch-free: the side of u1 (GS_FN(cs_side))
-                       is the member's, and GS_FN(cs_far) on that side */
+                       is the member's and GS_FN(cs_far) holds on it. cs_far's
+                       !(cs_min(x, y) - bow < tol) is !(x - bow < tol) & !(y - bow < tol)
+                       (x - bow rounds monotonically in x; a NaN compares false in both), so
+                       d0, d1: the distance inside the side of u0, u1 to its nearer boundary,
+                       written as cs_far writes it (on the gap, the cs_min of both) */
                     const double u1 = ub[b], du1 = ub[B_ + b], sig = sigm[b], tol = ctol[b];
                     const double u0 = cpu[b], side = cside[b];
                     const double bow = GS_FN(cs_bow)(tb - cpt[b], u0, cpdu[b], u1, du1);
-                    const int64_t above = u1 > sig, below = !above & (u1 < -sig);
-                    const int64_t on_d = (side == 1.0) & above
-                        & !(GS_CS_MIN_(u0 - sig, u1 - sig) - bow < tol);
-                    const int64_t on_b = (side == -1.0) & below
-                        & !(GS_CS_MIN_(-(u0 + sig), -(u1 + sig)) - bow < tol);
-                    const int64_t on_g = (side == 0.0) & !above & !below
-                        & !(GS_CS_MIN_(-(u0 - sig), -(u1 - sig)) - bow < tol)
-                        & !(GS_CS_MIN_(u0 + sig, u1 + sig) - bow < tol);
-                    const int64_t ok = (cmode[b] != 0.0) & (cpt[b] < ctw[b])
-                                       & ((cmode[b] == 1.0) | on_d | on_b | on_g);
+                    const double a0 = u0 - sig, a1 = u1 - sig, b0 = u0 + sig, b1 = u1 + sig;
+                    const int64_t on_d = side == 1.0, on_b = side == -1.0;
+                    const double g0 = GS_CS_MIN_(-a0, b0), g1 = GS_CS_MIN_(-a1, b1);
+                    const double e0b = on_b ? -b0 : g0, e1b = on_b ? -b1 : g1;
+                    const double d0 = on_d ? a0 : e0b, d1 = on_d ? a1 : e1b;
+                    const int64_t above = u1 > sig, below = (above ^ 1) & (u1 < -sig);
+                    const int64_t on = (on_d & above) | (on_b & below)
+                                       | ((on_d | on_b | above | below) ^ 1);
+                    const int64_t ok = (cpt[b] < ctw[b])
+                        & (cfree[b] | (on & !(d0 - bow < tol) & !(d1 - bow < tol)));
                     const int64_t take = ok & alive[b];
                     cpt[b] = take ? tb : cpt[b];
                     cpu[b] = take ? u1 : cpu[b];
