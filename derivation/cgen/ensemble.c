@@ -19,7 +19,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     double ppm[B_][GS_NPP_], xm[GS_NX], em[GS_NE_], sigm[B_], u, du;
     GS_FN(cs_fast_t) fm[B_];
     /* the register state of every member's GS_FN(cs_fast_t), struct-of-arrays (see below) */
-    double cpt[B_], cpu[B_], cpdu[B_], ctw[B_], ctol[B_], cside[B_], ub[2 * B_];
+    double cpt[B_], cpu[B_], cpdu[B_], cd[B_], ctw[B_], ctol[B_], cside[B_], ub[2 * B_];
     int64_t cn[B_], cfree[B_], cslow[B_], n_slow;
     int64_t alive[B_], n, row = 1, n_dead = 0;
     const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
@@ -60,15 +60,20 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         ctw[b_] = fm[b_].mode == 0 ? -INFINITY : fm[b_].t_wait; /* mode 0: every step */ \
         ctol[b_] = fm[b_].tol; cside[b_] = (double)fm[b_].side;                         \
         cfree[b_] = fm[b_].mode == 1;                                                   \
+        cd[b_] = GS_CS_DIST_(fm[b_].pu, sigm[b_], cside[b_]);                          \
     } while (0)
 /* GS_FN(cs_min) as a select */
 #define GS_CS_MIN_(x_, y_) ((((x_) < (y_)) | ((y_) != (y_))) ? (x_) : (y_))
+/* the distance of u inside the side to its nearer boundary, as GS_FN(cs_far) writes it */
+#define GS_CS_DIST_(u_, sig_, side_)                                                    \
+    ((side_) == 1.0 ? (u_) - (sig_)                                                     \
+     : ((side_) == -1.0 ? -((u_) + (sig_)) : GS_CS_MIN_(-((u_) - (sig_)), (u_) + (sig_))))
 #define GS_CS_PUT_(b_)                                                                  \
     do {                                                                                \
         fm[b_].pt = cpt[b_]; fm[b_].pu = cpu[b_]; fm[b_].pdu = cpdu[b_]; fm[b_].n = cn[b_]; \
     } while (0)
     for (b = 0; b < B_; ++b) {  /* the padding members: alive 0, never tested */
-        cpt[b] = cpu[b] = cpdu[b] = ctw[b] = ctol[b] = cside[b] = 0.0;
+        cpt[b] = cpu[b] = cpdu[b] = cd[b] = ctw[b] = ctol[b] = cside[b] = 0.0;
         cn[b] = cfree[b] = 0;
     }
     if (n_cs > 0)
@@ -117,15 +122,14 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                        !(cs_min(x, y) - bow < tol) is !(x - bow < tol) & !(y - bow < tol)
                        (x - bow rounds monotonically in x; a NaN compares false in both), so
                        d0, d1: the distance inside the side of u0, u1 to its nearer boundary,
-                       written as cs_far writes it (on the gap, the cs_min of both) */
+                       written as cs_far writes it (on the gap, the cs_min of both); d0 kept
+                       from the step before (cd) */
                     const double u1 = ub[b], du1 = ub[B_ + b], sig = sigm[b], tol = ctol[b];
                     const double u0 = cpu[b], side = cside[b];
                     const double bow = GS_FN(cs_bow)(tb - cpt[b], u0, cpdu[b], u1, du1);
-                    const double a0 = u0 - sig, a1 = u1 - sig, b0 = u0 + sig, b1 = u1 + sig;
+                    const double a1 = u1 - sig, b1 = u1 + sig, g1 = GS_CS_MIN_(-a1, b1);
                     const int64_t on_d = side == 1.0, on_b = side == -1.0;
-                    const double g0 = GS_CS_MIN_(-a0, b0), g1 = GS_CS_MIN_(-a1, b1);
-                    const double e0b = on_b ? -b0 : g0, e1b = on_b ? -b1 : g1;
-                    const double d0 = on_d ? a0 : e0b, d1 = on_d ? a1 : e1b;
+                    const double d1 = on_d ? a1 : (on_b ? -b1 : g1), d0 = cd[b];
                     const int64_t above = u1 > sig, below = (above ^ 1) & (u1 < -sig);
                     const int64_t on = (on_d & above) | (on_b & below)
                                        | ((on_d | on_b | above | below) ^ 1);
@@ -135,6 +139,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                     cpt[b] = take ? tb : cpt[b];
                     cpu[b] = take ? u1 : cpu[b];
                     cpdu[b] = take ? du1 : cpdu[b];
+                    cd[b] = take ? d1 : d0;  /* the side is kept */
                     cn[b] += take;
                     cslow[b] = (ok ^ 1) & alive[b];
                     n_slow |= cslow[b];
@@ -173,6 +178,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
 #undef GS_CS_GET_
 #undef GS_CS_PUT_
 #undef GS_CS_MIN_
+#undef GS_CS_DIST_
 #undef B_
 
 int64_t GS_FN(rk4_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,
