@@ -107,6 +107,36 @@ def test_ensemble_members_equal_their_single_runs(gear4, table1):
         assert_equal_stats(ens.member(m).contact(), per_step(gear4, p, 4.0))
 
 
+
+def test_ensemble_blocks_equal_their_single_runs_bitwise(gear4, table1):
+    """The raw ensemble loop: every member's accumulators and state are its single run's, bit
+    for bit, across two SIMD blocks (17 members: padding) mixing regimes, a span that starts
+    later, and members whose state becomes non-finite (stopped early, their statistics too)."""
+    cs_ = cases(table1)
+    kinds = [cs_["impacting"][0], cs_["rattling"][0], cs_["in-contact"][0],
+             table1.replace(K_m0=1e8)]  # the last: non-finite after ~190 steps
+    ps = [kinds[k % 4] for k in range(17)]
+    n, starts, tol = 2000, [0.0, 0.7], 0.02
+    P = np.array([gear4.pack(p) for p in ps])
+    X = np.zeros((len(ps), gear4.nx))
+    out = np.empty((len(ps), n // 7 + 1, gear4.nx))
+    status = np.zeros(len(ps), np.int64)
+    cs = cstats.allocate(starts, tol, members=len(ps))
+    gear4.backend.rk4_ensemble(0.0, DT, n, 7, X, P, out, status, 1, cs)
+    head = cstats.layout().head
+    for m in range(len(ps)):
+        x, one = np.zeros(gear4.nx), cstats.allocate(starts, tol)[0]
+        done = gear4.backend.rk4(0.0, DT, n, 7, x, P[m], None, one)
+        assert status[m] == done and (done == n) == (m % 4 != 3)
+        np.testing.assert_array_equal(X[m], x)
+        np.testing.assert_array_equal(cs[m, :, :head], one[:, :head])  # NaNs equal too
+        for k in range(len(starts)):
+            a, b = cstats.read(cs[m, k]), cstats.read(one[k])
+            assert a.keys() == b.keys()
+            for key in a:
+                np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert cstats.read(cs[0, 0])["imp_drive"] > 0  # the impacting member impacts
+
 def _tm_table(params, t_end):
     ts = np.arange(0.0, t_end + 0.005, 0.01)
     return from_samples(ts, params["T_m0"] * (1.0 + 0.3 * np.sin(2.0 * ts)), "cubic",
