@@ -288,7 +288,7 @@ static void GS_FN(cs_cross_all)(double *cs, int64_t n_cs, double sig, double t, 
    segments, its time (the end minus the start: the steps' lengths telescope, so this equals
    their compensated sum to rounding), the last point. Any other step flushes, goes through
    the blocks, and reloads. */
-enum { GS_CS_BATCH = 32 };
+enum { GS_CS_BATCH = 32 };  /* a power of 2 */
 
 typedef struct {
     double *cs;
@@ -300,9 +300,14 @@ typedef struct {
     int64_t n;        /* its steps */
     int mode;         /* 0: every step through the blocks, 1: no block counts yet, 2: some do */
     int side;
-    int nb;           /* the steps pushed and not yet drained (GS_FN(cs_fast_push)) */
+    double t0, h;     /* a fixed-step loop's times: its step i ends at t0 + i h */
     double bt[GS_CS_BATCH + 1], bu[GS_CS_BATCH + 1], bdu[GS_CS_BATCH + 1];
+    /* GS_FN(cs_fast_push_x): what GS_FN(u_core) reads of the states pushed, value j of step
+       k at q[j GS_CS_QS + k] */
+    double q[GS_U_NQ * (GS_CS_BATCH + 1)];
 } GS_FN(cs_fast_t);
+
+enum { GS_CS_QS = GS_CS_BATCH + 1 };
 
 static void GS_FN(cs_fast_load)(GS_FN(cs_fast_t) *f)
 {
@@ -355,7 +360,8 @@ static void GS_FN(cs_fast_begin)(GS_FN(cs_fast_t) *f, double *cs, int64_t n_cs, 
     f->cs = cs;
     f->n_cs = cs ? n_cs : 0;
     f->sig = sig;
-    f->nb = 0;
+    f->t0 = t;
+    f->h = 0.0;
     if (f->n_cs > 0) GS_FN(cs_begin_all)(cs, f->n_cs, t, u, du);
     GS_FN(cs_fast_load)(f);
 }
@@ -394,9 +400,10 @@ static inline void GS_FN(cs_fast_step)(GS_FN(cs_fast_t) *f, double tb, double ub
     if (f->n_cs > 0) GS_FN(cs_slow_step)(f, tb, ub, dub);
 }
 
-/* whether every pushed step 1..nb (from the point 0 before them) is one GS_FN(cs_fast_step)
-   absorbs, counting on `side`: the test of GS_FN(cs_fast_step) on each, vectorisable */
-static int GS_FN(cs_batch_far)(const GS_FN(cs_fast_t) *f, int nb, int side)
+/* whether every pushed step 1..GS_CS_BATCH (from the point 0 before them) is one
+   GS_FN(cs_fast_step) absorbs, counting on `side`: the test of GS_FN(cs_fast_step) on each,
+   vectorisable (the trip count a constant) */
+static int GS_FN(cs_batch_far)(const GS_FN(cs_fast_t) *f, int side)
 {
     const double sig = f->sig, tol = f->tol;
     const double *bt = f->bt, *bu = f->bu, *bdu = f->bdu;
@@ -404,15 +411,15 @@ static int GS_FN(cs_batch_far)(const GS_FN(cs_fast_t) *f, int nb, int side)
 #define GS_CS_BOW_(k_) GS_FN(cs_bow)(bt[k_] - bt[(k_) - 1], bu[(k_) - 1], bdu[(k_) - 1], bu[k_],  \
                                      bdu[k_])
     if (side == 1)
-        for (k = 1; k <= nb; ++k)
+        for (k = 1; k <= GS_CS_BATCH; ++k)
             bad |= !(bu[k] > sig) | (GS_FN(cs_min)(bu[k - 1] - sig, bu[k] - sig)
                                      - GS_CS_BOW_(k) < tol);
     else if (side == -1)
-        for (k = 1; k <= nb; ++k)
-            bad |= (bu[k] > sig) | !(bu[k] < -sig) | (GS_FN(cs_min)(-(bu[k - 1] + sig), -(bu[k] + sig))
-                                      - GS_CS_BOW_(k) < tol);
+        for (k = 1; k <= GS_CS_BATCH; ++k)
+            bad |= (bu[k] > sig) | !(bu[k] < -sig)
+                   | (GS_FN(cs_min)(-(bu[k - 1] + sig), -(bu[k] + sig)) - GS_CS_BOW_(k) < tol);
     else
-        for (k = 1; k <= nb; ++k) {
+        for (k = 1; k <= GS_CS_BATCH; ++k) {
             const double bow = GS_CS_BOW_(k);
             bad |= (bu[k] > sig) | (bu[k] < -sig)
                    | (GS_FN(cs_min)(-(bu[k - 1] - sig), -(bu[k] - sig)) - bow < tol)
@@ -422,17 +429,17 @@ static int GS_FN(cs_batch_far)(const GS_FN(cs_fast_t) *f, int nb, int side)
     return !bad;
 }
 
-/* the pushed steps: all at once when each would be absorbed, else one by one */
-static void GS_FN(cs_fast_drain)(GS_FN(cs_fast_t) *f)
+/* the pushed steps i - nb + 1 .. i: their times (the loop's t0 + i h, the same operations),
+   then all at once when there are GS_CS_BATCH of them and each would be absorbed, else one
+   by one */
+static void GS_FN(cs_fast_drain)(GS_FN(cs_fast_t) *f, int64_t i, int nb)
 {
-    const int nb = f->nb;
     int k;
-    if (nb == 0) return;
-    f->nb = 0;
     f->bt[0] = f->pt; f->bu[0] = f->pu; f->bdu[0] = f->pdu;
+    for (k = 1; k <= nb; ++k) f->bt[k] = f->t0 + (double)(i - nb + k) * f->h;
     /* the segments start before t_wait when the last one does (the times increase) */
-    if (f->mode != 0 && f->bt[nb - 1] < f->t_wait
-        && (f->mode == 1 || GS_FN(cs_batch_far)(f, nb, f->side))) {
+    if (nb == GS_CS_BATCH && f->mode != 0 && f->bt[nb - 1] < f->t_wait
+        && (f->mode == 1 || GS_FN(cs_batch_far)(f, f->side))) {
         f->pt = f->bt[nb]; f->pu = f->bu[nb]; f->pdu = f->bdu[nb];
         f->n += nb;
         return;
@@ -440,21 +447,67 @@ static void GS_FN(cs_fast_drain)(GS_FN(cs_fast_t) *f)
     for (k = 1; k <= nb; ++k) GS_FN(cs_fast_step)(f, f->bt[k], f->bu[k], f->bdu[k]);
 }
 
-/* a fixed-step loop's step, deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time
-   (the loop's per-step cost three stores); GS_FN(cs_fast_end) after the last */
-static inline void GS_FN(cs_fast_push)(GS_FN(cs_fast_t) *f, double tb, double ub, double dub)
+/* a fixed-step loop of step h from f's start: its step i (1, 2, ...; ending at t0 + i h)
+   to (ub, dub), deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time (the loop's
+   per-step cost two stores); GS_FN(cs_fast_end) after the last */
+static inline void GS_FN(cs_fast_push)(GS_FN(cs_fast_t) *f, double h, int64_t i, double ub,
+                                       double dub)
 {
-    const int k = ++f->nb;
-    f->bt[k] = tb; f->bu[k] = ub; f->bdu[k] = dub;
-    if (k == GS_CS_BATCH) GS_FN(cs_fast_drain)(f);
+    const int k = (int)((i - 1) & (GS_CS_BATCH - 1)) + 1;
+    f->bu[k] = ub; f->bdu[k] = dub;
+    if (k == GS_CS_BATCH) {
+        f->h = h;
+        GS_FN(cs_fast_drain)(f, i, GS_CS_BATCH);
+    }
 }
 
-/* the end of a loop's accumulation: the steps pushed, the pending run, into the blocks */
-static void GS_FN(cs_fast_end)(GS_FN(cs_fast_t) *f)
+/* the end of a loop's accumulation after its step i_last (0: none; the steps were pushed
+   from 1 on): the steps pushed, the pending run, into the blocks */
+static void GS_FN(cs_fast_end)(GS_FN(cs_fast_t) *f, double h, int64_t i_last)
 {
     if (f->n_cs <= 0) return;
-    GS_FN(cs_fast_drain)(f);
+    f->h = h;
+    GS_FN(cs_fast_drain)(f, i_last, (int)(i_last & (GS_CS_BATCH - 1)));
     GS_FN(cs_fast_flush)(f);
+}
+
+/* the pushed states' u and du/dt (steps 1..nb), from their copies: GS_FN(cs_u)'s bits */
+static inline void GS_FN(cs_fast_u)(GS_FN(cs_fast_t) *f, const double *pp, int nb)
+{
+    int k;
+    for (k = 1; k <= nb; ++k) {
+        double w[2];
+        GS_FN(u_core_q)(f->q + k, GS_CS_QS, pp, w);
+        f->bu[k] = w[0];
+        f->bdu[k] = w[1];
+    }
+}
+
+static void GS_FN(cs_fast_batch_x)(GS_FN(cs_fast_t) *f, const double *pp, double h, int64_t i)
+{
+    GS_FN(cs_fast_u)(f, pp, GS_CS_BATCH);  /* a constant trip count: vectorised */
+    f->h = h;
+    GS_FN(cs_fast_drain)(f, i, GS_CS_BATCH);
+}
+
+/* GS_FN(cs_fast_push) of the step i to the state x (excitations e): u, du/dt computed a batch
+   at once, from a copy of what they read (measured: the copy costs the loop about a sixth of
+   the evaluation in it) */
+static inline void GS_FN(cs_fast_push_x)(GS_FN(cs_fast_t) *f, const double *pp, double h,
+                                         int64_t i, const double *x, const double *e)
+{
+    const int k = (int)((i - 1) & (GS_CS_BATCH - 1)) + 1;
+    GS_FN(u_gather)(x, e, f->q + k, GS_CS_QS);
+    if (k == GS_CS_BATCH) GS_FN(cs_fast_batch_x)(f, pp, h, i);
+}
+
+/* GS_FN(cs_fast_end) after steps pushed by GS_FN(cs_fast_push_x) */
+static void GS_FN(cs_fast_end_x)(GS_FN(cs_fast_t) *f, const double *pp, double h,
+                                 int64_t i_last)
+{
+    if (f->n_cs <= 0) return;
+    GS_FN(cs_fast_u)(f, pp, (int)(i_last & (GS_CS_BATCH - 1)));
+    GS_FN(cs_fast_end)(f, h, i_last);
 }
 
 /* a substep of the event RK4 on `side`: GS_FN(cs_sub_all) (a run is on one side and

@@ -82,7 +82,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                 for (b = 0; b < B_; ++b) {
                     if (!alive[b]) continue;
                     GS_CS_MEMBER_(b, t + h);
-                    GS_FN(cs_fast_push)(&fm[b], t0 + (double)(n + 1) * h, u, du);
+                    GS_FN(cs_fast_push)(&fm[b], h, n + 1, u, du);
                 }
             if (out && (n + 1) % every == 0)
                 for (b = 0; b < B_; ++b) {
@@ -95,7 +95,8 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         if ((n + 1) % every == 0) ++row;
     }
     if (n_cs > 0)  /* the dead members' pending runs too (as their single runs flush) */
-        for (b = 0; b < B_ && m0 + b < n_members; ++b) GS_FN(cs_fast_end)(&fm[b]);
+        for (b = 0; b < B_ && m0 + b < n_members; ++b)
+            GS_FN(cs_fast_end)(&fm[b], h, alive[b] ? n_steps : status[m0 + b]);
     for (b = 0; b < B_; ++b) {
         const int64_t m = m0 + b;
         if (!alive[b]) continue;

@@ -9,6 +9,7 @@ statements (:mod:`.ensemble`).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import sympy as sp
@@ -153,6 +154,35 @@ def _rhs_side_in(v: str, b: Bodies) -> list[str]:
     return lines
 
 
+#: a state or excitation read by a printed body: X(...) or E(...)
+_READ = re.compile(r"\b([XE])\(([^()]*)\)")
+
+
+def u_batched(v: str, u: list[str]) -> list[str]:
+    """The mesh deflection's statements ``u`` on a batch of steps, in two functions.
+
+    ``<v>_u_gather`` copies what they read of a state x and its excitations e (the ``<V>_U_NQ``
+    values) to ``q[j * s]``; ``<v>_u_core_q`` evaluates them on such a copy: the same
+    operations as ``<v>_u_core``, so the same bits. The loops copy every step and evaluate a
+    batch at once (stride ``s``: the batch's steps contiguous, the evaluation vectorisable).
+    """
+    reads: dict[str, int] = {}
+    for line in u:
+        for m in _READ.finditer(line):
+            reads.setdefault(m.group(0), len(reads))
+    body = [_READ.sub(lambda m: f"Q({reads[m.group(0)]})", line) for line in u]
+    gather = [f"    Q({j}) = {r};" for r, j in reads.items()]
+    return [
+        f"enum {{ {v.upper()}_U_NQ = {len(reads)} }};  /* the values <v>_u_core reads */\n",
+        macro_function(f"static inline void {v}_u_gather({CX} x, {CX} e, double *restrict q, "
+                       "int64_t s)", ["    (void)x; (void)e; (void)q; (void)s;"] + gather,
+                       {"X(i)": "x[i]", "E(i)": "e[i]", "Q(i)": "q[(i) * s]"}),
+        macro_function(f"static inline void {v}_u_core_q(const double *restrict q, int64_t s, "
+                       f"{CX} pp, double *out)", ["    (void)q; (void)s; (void)pp;"] + body,
+                       {"Q(i)": "q[(i) * s]", "PP(i)": "pp[i]", "OUT(i)": "out[i]"}),
+    ]
+
+
 def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
     """The C functions of variant ``v`` on one state vector (public and static)."""
     scal = {"X(i)": "x[i]", "PP(i)": "pp[i]", "E(i)": "e[i]", "OUT(i)": "out[i]"}
@@ -195,6 +225,7 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
         f"{{\n    {v}_rhs_side_core(x, pp, e, side > 0 ? 1 : side < 0 ? -1 : 0, out);\n}}\n",
         macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
                        pre + b.u, scal),
+        *u_batched(v, b.u),
         macro_function(f"static inline void {v}_excite_rhs(double t, {CX} ph, {CX} pp, "
                        "double *restrict e)", exc_pre + b.excite_rhs, emac),
         macro_function(f"void {v}_jac_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)",

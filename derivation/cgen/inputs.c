@@ -281,10 +281,9 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         GS_FN(sources_at)(src, tab, cur, t + 0.5 * h, t + 0.5 * h, cmd, wsh);
         GS_FN(sources_at)(src, tab, cur, t + h, t + 0.5 * h, cmd, ws1);
         GS_FN(stages_in)(x, pp, e0, eh, e1, use, ws0, wsh, ws1, h);
-        if (!GS_FN(finite)(x)) { GS_FN(cs_fast_end)(&f); return n; }
+        if (!GS_FN(finite)(x)) { GS_FN(cs_fast_end_x)(&f, pp, h, n); return n; }
         if (n_cs > 0) {
-            GS_FN(cs_u)(x, pp, e1, &u, &du);
-            GS_FN(cs_fast_push)(&f, t0 + (double)(n + 1) * h, u, du);
+            GS_FN(cs_fast_push_x)(&f, pp, h, n + 1, x, e1);
         }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
@@ -302,7 +301,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
         GS_FN(sources_at)(src, tab, cur, t, t, cmd, ws0);
         GS_FN(inputs_row)(wr, x, pp, e0, use, ws0);
     }
-    GS_FN(cs_fast_end)(&f);
+    GS_FN(cs_fast_end_x)(&f, pp, h, n_steps);
     return n_steps;
 }
 

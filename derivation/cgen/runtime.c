@@ -160,12 +160,11 @@ static GEARSYM_INLINE int64_t GS_FN(rk4_loop)(double t0, double h, int64_t n_ste
         GS_FN(excite_rhs)(t + h, ph1, pp, e1);
         GS_FN(stages)(x, pp, e0, eh, e1, h);
         if (!GS_FN(finite)(x)) {
-            if (with_cs) GS_FN(cs_fast_end)(&f);
+            if (with_cs) GS_FN(cs_fast_end_x)(&f, pp, h, n);
             return n;
         }
         if (with_cs) {
-            GS_FN(cs_u)(x, pp, e1, &u, &du);
-            GS_FN(cs_fast_push)(&f, t0 + (double)(n + 1) * h, u, du);
+            GS_FN(cs_fast_push_x)(&f, pp, h, n + 1, x, e1);
         }
         swap = ph0; ph0 = ph1; ph1 = swap;
         swap = e0; e0 = e1; e1 = swap;
@@ -174,7 +173,7 @@ static GEARSYM_INLINE int64_t GS_FN(rk4_loop)(double t0, double h, int64_t n_ste
             ++row;
         }
     }
-    if (with_cs) GS_FN(cs_fast_end)(&f);
+    if (with_cs) GS_FN(cs_fast_end_x)(&f, pp, h, n_steps);
     return n_steps;
 }
 
