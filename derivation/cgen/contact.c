@@ -448,8 +448,10 @@ static void GS_FN(cs_fast_drain)(GS_FN(cs_fast_t) *f, int64_t i, int nb)
 }
 
 /* a fixed-step loop of step h from f's start: its step i (1, 2, ...; ending at t0 + i h)
-   to (ub, dub), deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time (the loop's
-   per-step cost two stores); GS_FN(cs_fast_end) after the last */
+   to (ub, dub), deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time (the batch's
+   slot from i, the time from i in the drain: the loop's per-step cost two stores);
+   GS_FN(cs_fast_end) after the last. The ensemble's loop; the single-run loops push their
+   states (GS_FN(cs_fast_push_x)) */
 static inline void GS_FN(cs_fast_push)(GS_FN(cs_fast_t) *f, double h, int64_t i, double ub,
                                        double dub)
 {
@@ -491,8 +493,8 @@ static void GS_FN(cs_fast_batch_x)(GS_FN(cs_fast_t) *f, const double *pp, double
 }
 
 /* GS_FN(cs_fast_push) of the step i to the state x (excitations e): u, du/dt computed a batch
-   at once, from a copy of what they read (measured: the copy costs the loop about a sixth of
-   the evaluation in it) */
+   at once, from a copy of what they read (measured on gear4: evaluated in the loop they cost
+   ~6 % of the raw step, the copy ~1 %) */
 static inline void GS_FN(cs_fast_push_x)(GS_FN(cs_fast_t) *f, const double *pp, double h,
                                          int64_t i, const double *x, const double *e)
 {
