@@ -410,3 +410,31 @@ def test_blocks_together_split_calls_equal_each_alone(gear4, table1, case):
     assert all(r["imp_drive"] > 0 for r in reads)
     if case == "impacting":  # each block grades with its own tolerance
         assert reads[1]["grazes"] > reads[0]["grazes"] > reads[2]["grazes"] == 0
+
+
+def _same_read(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(
+        np.array_equal(np.asarray(a[k]), np.asarray(b[k]), equal_nan=True) for k in a)
+
+
+def test_diverging_ensemble_members_accumulate_as_their_single_runs(gear4, table1):
+    # two members that overflow inside a batch of the loop's 32 steps and one that runs
+    # through, in one ensemble call of 1000 steps (not a multiple
+    # either): each member's statistics and stop are its single run's, bit for bit
+    n = 1000
+    stiff = [dict(table1), dict(table1, K_m0=table1["K_m0"] * 1e4),
+             dict(table1, K_m0=table1["K_m0"] * 1e6)]
+    P = np.array([gear4.pack(q) for q in stiff])
+    X = np.zeros((len(P), gear4.nx))
+    out = np.empty((len(P), 2, gear4.nx))
+    status = np.zeros(len(P), dtype=np.int64)
+    ens = cstats.allocate([0.0, 0.3], 0.02, members=len(P))
+    gear4.backend.rk4_ensemble(0.0, DT, n, n, X, P, out, status, 1, ens)
+    for k, p in enumerate(P):
+        single = cstats.allocate([0.0, 0.3], 0.02)
+        done = gear4.backend.rk4(0.0, DT, n, n, np.zeros(gear4.nx), p, None, single[0])
+        assert status[k] == done
+        for b in range(2):
+            assert _same_read(cstats.read(ens[k, b]), cstats.read(single[0, b]))
+    # the divergences this test is about: two stops inside a batch
+    assert status[0] == n and all(0 < s < n and s % 32 != 0 for s in status[1:])
