@@ -493,8 +493,8 @@ static void GS_FN(cs_fast_batch_x)(GS_FN(cs_fast_t) *f, const double *pp, double
 }
 
 /* GS_FN(cs_fast_push) of the step i to the state x (excitations e): u, du/dt computed a batch
-   at once, from a copy of what they read (measured on gear4: evaluated in the loop they cost
-   ~6 % of the raw step, the copy ~1 %) */
+   at once, from a copy of what they read (measured: evaluated in the loop they cost ~6 %
+   of a raw step of the four-shaft model, the copy ~1 %) */
 static inline void GS_FN(cs_fast_push_x)(GS_FN(cs_fast_t) *f, const double *pp, double h,
                                          int64_t i, const double *x, const double *e)
 {
