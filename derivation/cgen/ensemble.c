@@ -52,7 +52,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
        cfree: mode 1; side, tol), in arrays, tests every member at once (the test of
        GS_FN(cs_fast_step), vectorised) and sends only the members that fail it through
        GS_FN(cs_fast_step) (the state written to the member's struct before, read back after).
-       The single run defers its steps in batches (GS_FN(cs_fast_push)) that take the same
+       The single run defers its steps in batches (GS_FN(cs_fast_push_x)) that take the same
        path step by step, so the blocks get the same values. */
 #define GS_CS_GET_(b_)                                                                  \
     do {                                                                                \
@@ -165,7 +165,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     if (n_cs > 0)  /* the dead members' pending runs too (as their single runs flush) */
         for (b = 0; b < B_ && m0 + b < n_members; ++b) {
             GS_CS_PUT_(b);
-            GS_FN(cs_fast_end)(&fm[b]);
+            GS_FN(cs_fast_end)(&fm[b], h, 0);  /* nothing pushed: the steps went one by one */
         }
     for (b = 0; b < B_; ++b) {
         const int64_t m = m0 + b;
