@@ -439,8 +439,10 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     elif isinstance(params, Sequence):
         plist = [model.as_params(pm) for pm in params]
         packed: dict[int, np.ndarray] = {}  # one set repeated is packed once
-        P = np.array([packed.setdefault(id(pm), model.pack(pm)) if id(pm) not in packed
-                      else packed[id(pm)] for pm in plist]).reshape(len(plist), model.np)
+        for pm in plist:
+            if id(pm) not in packed:
+                packed[id(pm)] = model.pack(pm)
+        P = np.array([packed[id(pm)] for pm in plist]).reshape(len(plist), model.np)
     else:
         raise InputError(f"params must be parameter sets or an array, not "
                          f"{type(params).__name__}")

@@ -447,22 +447,6 @@ static void GS_FN(cs_fast_drain)(GS_FN(cs_fast_t) *f, int64_t i, int nb)
     for (k = 1; k <= nb; ++k) GS_FN(cs_fast_step)(f, f->bt[k], f->bu[k], f->bdu[k]);
 }
 
-/* a fixed-step loop of step h from f's start: its step i (1, 2, ...; ending at t0 + i h)
-   to (ub, dub), deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time (the batch's
-   slot from i, the time from i in the drain: the loop's per-step cost two stores);
-   GS_FN(cs_fast_end) after the last. The ensemble's loop; the single-run loops push their
-   states (GS_FN(cs_fast_push_x)) */
-static inline void GS_FN(cs_fast_push)(GS_FN(cs_fast_t) *f, double h, int64_t i, double ub,
-                                       double dub)
-{
-    const int k = (int)((i - 1) & (GS_CS_BATCH - 1)) + 1;
-    f->bu[k] = ub; f->bdu[k] = dub;
-    if (k == GS_CS_BATCH) {
-        f->h = h;
-        GS_FN(cs_fast_drain)(f, i, GS_CS_BATCH);
-    }
-}
-
 /* the end of a loop's accumulation after its step i_last (0: none; the steps were pushed
    from 1 on): the steps pushed, the pending run, into the blocks */
 static void GS_FN(cs_fast_end)(GS_FN(cs_fast_t) *f, double h, int64_t i_last)
@@ -492,8 +476,10 @@ static void GS_FN(cs_fast_batch_x)(GS_FN(cs_fast_t) *f, const double *pp, double
     GS_FN(cs_fast_drain)(f, i, GS_CS_BATCH);
 }
 
-/* GS_FN(cs_fast_push) of the step i to the state x (excitations e): u, du/dt computed a batch
-   at once, from a copy of what they read (measured: evaluated in the loop they cost ~6 %
+/* a fixed-step loop of step h from f's start: its step i (1, 2, ...; ending at t0 + i h) to
+   the state x (excitations e), deferred: GS_FN(cs_fast_step) on GS_CS_BATCH steps at a time
+   (the batch's slot from i, the time from i in the drain), u and du/dt computed a batch at
+   once from a copy of what they read (measured: evaluated in the loop they cost ~6 %
    of a raw step of the four-shaft model, the copy ~1 %) */
 static inline void GS_FN(cs_fast_push_x)(GS_FN(cs_fast_t) *f, const double *pp, double h,
                                          int64_t i, const double *x, const double *e)
@@ -503,7 +489,7 @@ static inline void GS_FN(cs_fast_push_x)(GS_FN(cs_fast_t) *f, const double *pp, 
     if (k == GS_CS_BATCH) GS_FN(cs_fast_batch_x)(f, pp, h, i);
 }
 
-/* GS_FN(cs_fast_end) after steps pushed by GS_FN(cs_fast_push_x) */
+/* GS_FN(cs_fast_end) after steps pushed by GS_FN(cs_fast_push_x) (the single-run loops) */
 static void GS_FN(cs_fast_end_x)(GS_FN(cs_fast_t) *f, const double *pp, double h,
                                  int64_t i_last)
 {
