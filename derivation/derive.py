@@ -19,7 +19,7 @@ import json
 import os
 import platform
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -133,31 +133,58 @@ def jobs() -> list[tuple[str, dict[str, str]]]:
     return out
 
 
+#: the jobs that share work when they run in one process (memoized there): gear4's
+#: multipliers come from gear6's equations and a variant's option sets that differ only in the
+#: backlash form share its equations and their compaction; the audit reads the paper, as
+#: gear4-paper does. A family is one task of the process pool.
+_FAMILY = {"audit": 0, "gear4-paper": 0, "gear6": 1, "gear4": 1, "gear4-torsional": 2}
+
+Task = tuple[str, dict[str, str]] | None  # a model job, or None: the audit
+Result = tuple[str, dict, dict[str, bytes]]
+
+
+def _family_job(tasks: list[Task]) -> list[Result | dict[str, bytes]]:
+    """Run the tasks of one family in order (in one worker process)."""
+    return [_audit_job() if task is None else _model_job(task) for task in tasks]
+
+
+def families(js: list[tuple[str, dict[str, str]]]) -> list[list[Task]]:
+    """The audit and the model jobs ``js`` grouped by :data:`_FAMILY` (families in its order,
+    the audit first, jobs in their order)."""
+    out: dict[int, list[Task]] = {}
+    for task in [None, *js]:
+        out.setdefault(_FAMILY.get("audit" if task is None else task[0], len(_FAMILY)),
+                       []).append(task)
+    return [out[k] for k in sorted(out)]
+
+
 def build_artifacts(parallel: int | None = None,
                     progress: Callable[[str], None] | None = None) -> dict[str, bytes]:
-    """Every generated file, by name, as bytes."""
+    """Every generated file, by name, as bytes (the same bytes however the work is split)."""
     from . import cgen, symbols
     from .spec import VARIANTS
 
-    js = jobs()
-    workers = parallel if parallel is not None else min(len(js), os.cpu_count() or 1)
-    results = []
+    fams = families(jobs())
+    workers = parallel if parallel is not None else min(len(fams), os.cpu_count() or 1)
+
+    def done() -> Iterator[tuple[list[Task], list]]:
+        if workers > 1:
+            with ProcessPoolExecutor(max_workers=workers) as ex:
+                yield from zip(fams, ex.map(_family_job, fams), strict=True)
+        else:
+            for f in fams:
+                yield f, _family_job(f)
+
+    results: list[Result] = []
     audit_files: dict[str, bytes] = {}
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as ex:
-            fut_audit = ex.submit(_audit_job)
-            for r in ex.map(_model_job, js):
-                results.append(r)
-                if progress:
-                    progress(r[0])
-            audit_files = fut_audit.result()
-    else:
-        for j in js:
-            r = _model_job(j)
+    for fam, outs in done():
+        for task, r in zip(fam, outs, strict=True):
+            if task is None:
+                audit_files = r
+                continue
             results.append(r)
             if progress:
                 progress(r[0])
-        audit_files = _audit_job()
     files: dict[str, bytes] = {}
     variants = {}
     for name, entry, fl in results:

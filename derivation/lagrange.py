@@ -165,14 +165,33 @@ def _equations(sys: Drivetrain, extra: dict[str, sp.Expr] | None = None) -> Equa
     return EquationsOfMotion(sys.names, qs + qds, M, F, rhs, outs)
 
 
-@functools.lru_cache(maxsize=16)
+def equation_options(opts: Options) -> Options:
+    """``opts`` with the backlash form at its default: the equations hold the abstract dead
+    zone ``f``, ``G``, ``h`` (the form, exact or smooth, is substituted when the model is lowered),
+    so the option sets that differ only in it share one derivation (the caches are keyed on
+    this)."""
+    return dataclasses.replace(opts, backlash=Options().backlash)
+
+
+def _shared_by_backlash_forms(fn):
+    """``fn(opts, inputs)`` memoized on ``(equation_options(opts), inputs)``."""
+    cached = functools.lru_cache(maxsize=16)(fn)
+
+    @functools.wraps(fn)
+    def wrapper(opts: Options = Options(), inputs: bool = False):
+        return cached(equation_options(opts), inputs)
+
+    return wrapper
+
+
+@_shared_by_backlash_forms
 def gear6(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
     """Lagrange's equations of the 6-DOF model (θ1..θ4, x2, x3) (``opts.constraint`` unused);
     with ``inputs`` the loads are the input symbols (:func:`physics.excitations`)."""
     return _equations(Drivetrain(opts, axial="free", inputs=inputs))
 
 
-@functools.lru_cache(maxsize=16)
+@_shared_by_backlash_forms
 def gear4(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
     """4-DOF model, derivation (a): the no-slip constraint substituted into T, V, D and u.
 
@@ -184,7 +203,7 @@ def gear4(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
                       {"lambda2": mult.lam[0], "lambda3": mult.lam[1]})
 
 
-@functools.lru_cache(maxsize=16)
+@_shared_by_backlash_forms
 def gear4_torsional(opts: Options = Options(), inputs: bool = False) -> EquationsOfMotion:
     """4-DOF torsional model: the axial coordinates held at zero (x2 = x3 = 0).
 
@@ -204,7 +223,7 @@ class ConstrainedResult:
     constraint_jacobian: sp.Matrix  # Φ_q
 
 
-@functools.lru_cache(maxsize=16)
+@_shared_by_backlash_forms
 def multipliers(opts: Options = Options(), inputs: bool = False) -> ConstrainedResult:
     """The 4-DOF model from gear6 by Lagrange multipliers, and the multipliers themselves."""
     six = gear6(dataclasses.replace(opts, constraint="printed"), inputs)  # no constraint

@@ -64,8 +64,25 @@ def _linear_collect(expr: sp.Expr, states: list) -> sp.Expr:
     return out
 
 
+#: compact's results by (expression, states): the variants of one model (the backlash forms
+#: differ only after compaction), its Jacobian and the rows with and without the model inputs
+#: compact many of the same expressions
+_COMPACTED: dict[tuple[sp.Expr, tuple[sp.Symbol, ...]], sp.Expr] = {}
+
+
 def compact(expr: sp.Expr, states: list) -> sp.Expr:
-    """Collect ``expr`` by nonlinear state atoms, then linearly by states, factoring coefficients."""
+    """Collect ``expr`` by nonlinear state atoms, then linearly by states, factoring coefficients.
+
+    Memoized on ``(expr, states)`` (a pure function of the expression's structure).
+    """
+    key = (expr, tuple(states))
+    out = _COMPACTED.get(key)
+    if out is None:
+        out = _COMPACTED[key] = _compact(expr, states)
+    return out
+
+
+def _compact(expr: sp.Expr, states: list) -> sp.Expr:
     sset = set(states)
     e = sp.expand(expr)
     atoms = _nonlinear_atoms(e, sset)
