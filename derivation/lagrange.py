@@ -80,9 +80,14 @@ def state_symbols(names: tuple[str, ...]) -> tuple[list[sp.Symbol], list[sp.Symb
 
 
 def to_states(expr: sp.Expr, q: list, qd: list, qs: list, qds: list) -> sp.Expr:
-    """Replace ``q̇_i(t)`` and ``q_i(t)`` by plain symbols (rates first)."""
-    expr = expr.subs({a: b for a, b in zip(qd, qds, strict=True)})
-    return expr.subs({a: b for a, b in zip(q, qs, strict=True)})
+    """Replace ``q̇_i(t)`` and ``q_i(t)`` by plain symbols.
+
+    One structural replacement (``xreplace``: a rate ``q̇_i(t)`` is matched whole before the
+    ``q_i(t)`` inside it); the expressions hold no higher derivatives (:func:`mass_and_forcing`
+    has taken the accelerations out).
+    """
+    return expr.xreplace({a: b for a, b in zip(qd, qds, strict=True)}
+                         | {a: b for a, b in zip(q, qs, strict=True)})
 
 
 def lagrange_residuals(sys: Drivetrain) -> list[sp.Expr]:
@@ -98,7 +103,7 @@ def mass_and_forcing(residuals: list[sp.Expr], qdd: list) -> tuple[sp.Matrix, sp
     """Split residuals linear in q̈ into ``M q̈ − F``."""
     R = sp.Matrix(residuals)
     M = R.jacobian(qdd)
-    F = -(R.subs({a: 0 for a in qdd}))
+    F = -(R.xreplace({a: 0 for a in qdd}))
     return M.applyfunc(sp.expand), F.applyfunc(sp.expand)
 
 
@@ -236,8 +241,8 @@ def multipliers(opts: Options = Options(), inputs: bool = False) -> ConstrainedR
     Phi_q = phi.jacobian(q6)
     # evaluate on the constraint manifold: x = r θ, ẋ = r θ̇ (Φ_q is constant: Φ̈ = Φ_q q̈)
     on = {x2: r2 * th2, x3: s3 * r3 * th3, qd6[4]: r2 * qd6[1], qd6[5]: s3 * r3 * qd6[2]}
-    M = six.mass_matrix.subs(on)
-    F = six.forcing.subs(on)
+    M = six.mass_matrix.xreplace(on)
+    F = six.forcing.xreplace(on)
     Minv = M.inv()
     S = Phi_q * Minv * Phi_q.T
     lam = -(S.inv() * Phi_q * Minv * F)

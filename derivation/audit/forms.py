@@ -52,11 +52,24 @@ def same(a: sp.Expr | None, b: sp.Expr | None) -> bool:
     """Whether two expressions are equal (rationally simplified; None only equals None)."""
     if a is None or b is None:
         return a is b
+    return _same(a, b)
+
+
+@functools.lru_cache(maxsize=4096)
+def _same(a: sp.Expr, b: sp.Expr) -> bool:
     return sp.cancel(sp.together(sp.expand(a) - sp.expand(b))) == 0
 
 
 def _coeffs(expr: sp.Expr) -> dict[str, sp.Expr]:
-    """Coefficients of the atoms in an expression linear in them ('1': the remainder)."""
+    """Coefficients of the atoms in an expression linear in them ('1': the remainder).
+
+    Memoized on the expression: the repaired transcriptions the audit runs on share most of
+    their equations (a new dict each call)."""
+    return dict(_coeffs_of(expr))
+
+
+@functools.lru_cache(maxsize=1024)
+def _coeffs_of(expr: sp.Expr) -> dict[str, sp.Expr]:
     e = sp.expand(expr)
     out: dict[str, sp.Expr] = {}
     rest = e

@@ -66,12 +66,29 @@ def steady_power_flow(ctx: Context, which: str) -> dict[str, float]:
 
 def _stiffness(forcing: sp.Matrix, q: list[sp.Symbol], qd: list[sp.Symbol]) -> sp.Matrix:
     """Tangent stiffness −∂F/∂q at rest, mesh in contact (h = 1), mean mesh stiffness."""
+    return _tangent_stiffness(sp.ImmutableMatrix(forcing), tuple(q), tuple(qd)).as_mutable()
+
+
+def stiffness_det(K: sp.Matrix) -> tuple[sp.Expr, sp.Expr]:
+    """``det K`` (Berkowitz) as (numerator, denominator), memoized on the matrix (the printed
+    model's is needed twice)."""
+    return _det(sp.ImmutableMatrix(K))
+
+
+@functools.lru_cache(maxsize=16)
+def _det(K: sp.ImmutableMatrix) -> tuple[sp.Expr, sp.Expr]:
+    return sp.fraction(sp.together(K.det(method="berkowitz")))
+
+
+@functools.lru_cache(maxsize=16)
+def _tangent_stiffness(forcing: sp.ImmutableMatrix, q: tuple[sp.Symbol, ...],
+                       qd: tuple[sp.Symbol, ...]) -> sp.ImmutableMatrix:
     Jq = -forcing.jacobian(q)
     rest = {s: 0 for s in qd} | {P["e_0"]: 0, P["K_0"]: 0, P["T_0"]: 0, P["T_j"]: 0}
     Jq = Jq.xreplace(rest)
     Jq = Jq.applyfunc(lambda e: e.replace(bl.h, lambda a: sp.Integer(1)).replace(
         bl.f, lambda a: sp.Integer(0)).doit())
-    return Jq.applyfunc(sp.expand)
+    return sp.ImmutableMatrix(Jq.applyfunc(sp.expand))
 
 
 def _poly_latex(p: sp.Expr, x: sp.Symbol) -> str:
@@ -106,7 +123,7 @@ def rigid_body_findings(ctx: Context) -> list[Finding]:
     q4, qd4 = ctx.g4.states[:4], ctx.g4.states[4:]
     gp = pp.gear4_paper(ctx.tr, switches=False)
     Kp = _stiffness(gp.forcing, q4, qd4)
-    detp_n, detp_d = sp.fraction(sp.together(Kp.det(method="berkowitz")))
+    detp_n, detp_d = stiffness_det(Kp)
     vals = ctx.values["Table 1"]
     km = P["K_m0"]
     d4v = sp.expand(det4.xreplace(vals))

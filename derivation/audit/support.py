@@ -19,7 +19,7 @@ from ..symbols import DESCRIPTION, DIMENSION, P, dimension_dict
 from .context import Context
 from .finding import Finding
 from .formatting import num, plain
-from .physics import _stiffness
+from .physics import _stiffness, stiffness_det
 from .system import printed_model_symbols
 
 #: a requirement: (what the claim needs, check(ctx) -> (holds, what was computed))
@@ -36,9 +36,9 @@ def _tower(ctx: Context) -> tuple[bool, str]:
 def _rotation(ctx: Context) -> tuple[bool, str]:
     gp = pp.gear4_paper(ctx.tr, switches=False)
     K = _stiffness(gp.forcing, gp.states[:4], gp.states[4:])
-    det = sp.factor(sp.together(K.det(method="berkowitz")))
-    return det == 0, ("det K of the printed eqs. (16)–(19) (tangent stiffness at rest, mesh in "
-                      + ("contact) ≡ 0" if det == 0 else "contact) ≢ 0: no rigid-body mode, the "
+    zero = sp.expand(stiffness_det(K)[0]) == 0  # det K ≡ 0: its numerator is the zero polynomial
+    return zero, ("det K of the printed eqs. (16)–(19) (tangent stiffness at rest, mesh in "
+                      + ("contact) ≡ 0" if zero else "contact) ≢ 0: no rigid-body mode, the "
                          "speeds oscillate about zero (`rigid-body-mode`)"))
 
 
