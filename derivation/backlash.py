@@ -14,6 +14,8 @@ generation.
 
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 
 from .symbols import P
@@ -52,6 +54,7 @@ class G(sp.Function):
         return f(self.args[0])
 
 
+@functools.lru_cache(maxsize=256)
 def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     """Exact piecewise ``(G, f, h, h')`` of eq. (6) at deflection ``u``."""
     s = P["sigma"]
@@ -61,6 +64,7 @@ def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     return Ge, fe, he, sp.Integer(0)
 
 
+@functools.lru_cache(maxsize=256)
 def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     """Smooth ``(G, f, h, h')``: each kink of the dead zone rounded by a hyperbola of width epsilon.
 
@@ -85,7 +89,7 @@ def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
 
 def concretize(expr: sp.Expr, backlash: str = "exact") -> sp.Expr:
     """Replace the abstract ``G, f, h, h'`` in ``expr`` by their ``exact`` or ``smooth`` forms."""
-    forms = {"exact": exact_forms, "smooth": smooth_forms}[backlash]
+    forms = {"exact": exact_forms, "smooth": smooth_forms}[backlash]  # memoized per argument
     for i, fn in enumerate((G, f, h, hp)):
         expr = expr.replace(fn, lambda a, i=i: forms(a)[i])
     return expr

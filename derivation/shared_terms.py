@@ -15,6 +15,8 @@ paper's equations, say) keep their own terms.
 
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 
 from .structure import KEY, _linear_collect, _nonlinear_atoms, compact
@@ -115,9 +117,24 @@ def share_backlash_terms(rows: list[sp.Expr], states: list[sp.Symbol],
     Returns the rows, in which a shared part appears as ``g_i·N<k>`` (its other terms
     compacted), and ``(N<k>, its expression (compacted), the rows that use it)``. A row whose
     backlash part is shared with no other row is returned as it was given.
+
+    Memoized: the option sets of a model that differ only in the backlash form share the
+    rows; the parameters count only through those the rows contain (``epsilon`` of the smooth
+    form, say, is in none of them: every test is whether an expression derived from the rows
+    is free of all but the parameters).
     """
-    pset = set(params)
-    linear_in = list(states) + list(inputs)
+    free = set().union(*[r.free_symbols for r in rows])
+    out, defs = _share(tuple(rows), tuple(states), tuple(inputs),
+                       frozenset(p for p in params if p in free), funcs, prefix)
+    return list(out), [(sym, e, list(group)) for sym, e, group in defs]
+
+
+@functools.lru_cache(maxsize=16)
+def _share(rows: tuple[sp.Expr, ...], states: tuple[sp.Symbol, ...],
+           inputs: tuple[sp.Symbol, ...], pset: frozenset, funcs: tuple[type, ...], prefix: str
+           ) -> tuple[tuple[sp.Expr, ...], tuple[tuple[sp.Symbol, sp.Expr, tuple[int, ...]], ...]]:
+    states = list(states)
+    linear_in = states + list(inputs)
     split = [_backlash_parts(r, funcs, linear_in) for r in rows]
     out = list(rows)
     defs: list[tuple[sp.Symbol, sp.Expr, list[int]]] = []
@@ -134,4 +151,4 @@ def share_backlash_terms(rows: list[sp.Expr], states: list[sp.Symbol],
         defs.append((sym, _collected(h, states), group))
         for i, gi in zip(group, g, strict=True):
             out[i] = compact(split[i][0], states) + gi * sym
-    return out, defs
+    return tuple(out), tuple((sym, e, tuple(group)) for sym, e, group in defs)

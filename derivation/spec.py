@@ -240,8 +240,12 @@ def lower(spec: ModelSpec) -> Lowered:
         for a, s in zip(args, usyms, strict=True):
             to_u[fn(a)] = fn(s)
 
+    concrete: dict[sp.Expr, sp.Expr] = {}  # lifted and printed plain: each concretised once
+
     def conc(e: sp.Expr) -> sp.Expr:
-        return bl.concretize(e.xreplace(to_u), spec.options.backlash)
+        if e not in concrete:
+            concrete[e] = bl.concretize(e.xreplace(to_u), spec.options.backlash)
+        return concrete[e]
 
     back = dict(zip(usyms, args, strict=True))
 
