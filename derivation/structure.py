@@ -21,6 +21,8 @@ Sums and products are regrouped so that all parameter-only (resp. time-only) ope
 
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 from sympy.functions.elementary.piecewise import ExprCondPair
 
@@ -38,11 +40,23 @@ def _nonlinear_atoms(expr: sp.Expr, states: set) -> list[sp.Expr]:
     return sorted(out, key=KEY)
 
 
+@functools.cache
+def _factor(e: sp.Expr) -> sp.Expr:
+    """``sp.factor``, memoized: a Jacobian's entries are coefficients the rows have factored."""
+    return sp.factor(e)
+
+
 def _linear_collect(expr: sp.Expr, states: list) -> sp.Expr:
+    """``expr`` collected linearly by ``states``, each coefficient factored (memoized)."""
+    return _linear_collected(expr, tuple(states))
+
+
+@functools.cache
+def _linear_collected(expr: sp.Expr, states: tuple[sp.Symbol, ...]) -> sp.Expr:
     e = sp.expand(expr)
     sset = set(states)
     if e.free_symbols.isdisjoint(sset):
-        return sp.factor(e)
+        return _factor(e)
     # a non-polynomial function of the states (sin(z2 theta2) of the rotating mesh) is held
     # as an opaque factor of its term: the terms are still collected by the states they are
     # linear in
@@ -56,11 +70,11 @@ def _linear_collect(expr: sp.Expr, states: list) -> sp.Expr:
         poly_ok = False
     if not poly_ok:
         return e
-    parts = sp.collect(em, states, evaluate=False)
+    parts = sp.collect(em, list(states), evaluate=False)
     back = {d: a for a, d in opaque.items()}
     out = sp.Integer(0)
     for k in sorted(parts, key=KEY):
-        out += sp.factor(parts[k]).xreplace(back) * k
+        out += _factor(parts[k]).xreplace(back) * k
     return out
 
 
