@@ -113,11 +113,18 @@ def _torque_form(coord: str, acc: dict[str, sp.Expr]) -> Row:
 def printed_row(tr: pp.Transcription, label: str, coord: str | None = None) -> Row:
     """Printed equation ``label`` in the common form (coefficients substituted, mesh → F).
 
-    Memoized per transcription (which hashes by identity); do not mutate the result."""
-    eq = tr.equations[label]
+    Memoized per transcription (which hashes by identity) and on what it reads of it (the
+    repaired transcriptions share most equations); do not mutate the result."""
+    return _printed_row(tr.equations[label], tuple(tr.coefficients.items()), tr.mesh_group,
+                        coord)
+
+
+@functools.lru_cache(maxsize=512)
+def _printed_row(eq: sp.Eq, coefficients: tuple[tuple[str, sp.Expr], ...],
+                 mesh_group: sp.Expr, coord: str | None) -> Row:
     a, c = pp.acceleration_on_left(eq)
-    rhs = eq.rhs.xreplace({pp.COEF[n]: e for n, e in tr.coefficients.items()})
-    rhs = rhs.xreplace({tr.mesh_group: pp.F})
+    rhs = eq.rhs.xreplace({pp.COEF[n]: e for n, e in coefficients})
+    rhs = rhs.xreplace({mesh_group: pp.F})
     co = coord or a.name[:-5]
     N = _coeffs(rhs)
     if c == 1:
