@@ -207,9 +207,8 @@ class Lowered:
 def _intermediate_args(exprs: list[sp.Expr]) -> list[sp.Expr]:
     args = set()
     for e in exprs:
-        for fn in BACKLASH_FUNCS:
-            for a in e.atoms(fn):
-                args.add(a.args[0])
+        for a in e.atoms(*BACKLASH_FUNCS):  # one traversal for the four functions
+            args.add(a.args[0])
     return sorted(args, key=KEY)
 
 
