@@ -40,7 +40,7 @@ def _nonlinear_atoms(expr: sp.Expr, states: set) -> list[sp.Expr]:
     return sorted(out, key=KEY)
 
 
-@functools.cache
+@functools.lru_cache(maxsize=8192)
 def _factor(e: sp.Expr) -> sp.Expr:
     """``sp.factor``, memoized: a Jacobian's entries are coefficients the rows have factored."""
     return sp.factor(e)
@@ -51,7 +51,7 @@ def _linear_collect(expr: sp.Expr, states: list) -> sp.Expr:
     return _linear_collected(expr, tuple(states))
 
 
-@functools.cache
+@functools.lru_cache(maxsize=8192)
 def _linear_collected(expr: sp.Expr, states: tuple[sp.Symbol, ...]) -> sp.Expr:
     e = sp.expand(expr)
     sset = set(states)
@@ -78,25 +78,19 @@ def _linear_collected(expr: sp.Expr, states: tuple[sp.Symbol, ...]) -> sp.Expr:
     return out
 
 
-#: compact's results by (expression, states): the variants of one model (the backlash forms
-#: differ only after compaction), its Jacobian and the rows with and without the model inputs
-#: compact many of the same expressions
-_COMPACTED: dict[tuple[sp.Expr, tuple[sp.Symbol, ...]], sp.Expr] = {}
-
-
 def compact(expr: sp.Expr, states: list) -> sp.Expr:
     """Collect ``expr`` by nonlinear state atoms, then linearly by states, factoring coefficients.
 
-    Memoized on ``(expr, states)`` (a pure function of the expression's structure).
+    Memoized on ``(expr, states)`` (a function of the expression's structure alone): the
+    option sets of a model that differ only in the backlash form (substituted after
+    compaction), its Jacobian and its rows with and without the model inputs compact many of
+    the same expressions.
     """
-    key = (expr, tuple(states))
-    out = _COMPACTED.get(key)
-    if out is None:
-        out = _COMPACTED[key] = _compact(expr, states)
-    return out
+    return _compact(expr, tuple(states))
 
 
-def _compact(expr: sp.Expr, states: list) -> sp.Expr:
+@functools.lru_cache(maxsize=8192)
+def _compact(expr: sp.Expr, states: tuple[sp.Symbol, ...]) -> sp.Expr:
     sset = set(states)
     e = sp.expand(expr)
     atoms = _nonlinear_atoms(e, sset)
