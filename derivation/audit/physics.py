@@ -83,9 +83,10 @@ def _det(K: sp.ImmutableMatrix) -> tuple[sp.Expr, sp.Expr]:
 @functools.lru_cache(maxsize=16)
 def _tangent_stiffness(forcing: sp.ImmutableMatrix, q: tuple[sp.Symbol, ...],
                        qd: tuple[sp.Symbol, ...]) -> sp.ImmutableMatrix:
-    Jq = -forcing.jacobian(q)
+    # at rest first (the rates and the varying parts are independent of q, so they may be set
+    # before differentiating; the expanded entries are the same polynomials)
     rest = {s: 0 for s in qd} | {P["e_0"]: 0, P["K_0"]: 0, P["T_0"]: 0, P["T_j"]: 0}
-    Jq = Jq.xreplace(rest)
+    Jq = -forcing.xreplace(rest).jacobian(q)
     Jq = Jq.applyfunc(lambda e: e.replace(bl.h, lambda a: sp.Integer(1)).replace(
         bl.f, lambda a: sp.Integer(0)).doit())
     return sp.ImmutableMatrix(Jq.applyfunc(sp.expand))
