@@ -90,12 +90,19 @@ def to_states(expr: sp.Expr, q: list, qd: list, qs: list, qds: list) -> sp.Expr:
                          | {a: b for a, b in zip(q, qs, strict=True)})
 
 
+@functools.lru_cache(maxsize=64)
+def _dissipation_force(D: sp.Expr, qdi: sp.Expr) -> sp.Expr:
+    """``∂D/∂q̇_i`` (memoized: the equations and the dissipated power both use it)."""
+    return sp.diff(D, qdi)
+
+
 def lagrange_residuals(sys: Drivetrain) -> list[sp.Expr]:
     """``d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ − Q`` for each coordinate (zero on solutions)."""
     L = sys.T - sys.V
     out = []
     for qi, qdi, Qi in zip(sys.q, sys.qd, sys.Q, strict=True):
-        out.append(sp.diff(sp.diff(L, qdi), t) - sp.diff(L, qi) + sp.diff(sys.D, qdi) - Qi)
+        out.append(sp.diff(sp.diff(L, qdi), t) - sp.diff(L, qi) + _dissipation_force(sys.D, qdi)
+                   - Qi)
     return out
 
 
@@ -114,7 +121,7 @@ def _energy_outputs(sys: Drivetrain, conv, conv_q=None) -> dict[str, sp.Expr]:
     rotating mesh also ∂V/∂φ · θ̇2 (``conv_q`` converts q only, leaving the mesh angle φ(t)).
     """
     p_ext = sum((Qi * qdi for Qi, qdi in zip(sys.Q, sys.qd, strict=True)), sp.Integer(0))
-    p_diss = sum((sp.diff(sys.D, qdi) * qdi for qdi in sys.qd), sp.Integer(0))
+    p_diss = sum((_dissipation_force(sys.D, qdi) * qdi for qdi in sys.qd), sp.Integer(0))
     V = conv(sys.V)
     if sys.mesh_angle is None:
         p_expl = sp.diff(V, t)  # V depends on t through K_m(t) and e(t), q held fixed
