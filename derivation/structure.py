@@ -46,6 +46,31 @@ def _factor(e: sp.Expr) -> sp.Expr:
     return sp.factor(e)
 
 
+def _plainly_linear(em: sp.Expr, gens: set) -> bool:
+    """Whether each term of the expanded ``em`` is a factor free of ``gens`` times at most one of
+    them (then ``em`` is a polynomial of degree 1 in them). False means undecided: a term holds
+    a product or power of them, or one of them otherwise (:func:`_poly_linear` decides)."""
+    for term in sp.Add.make_args(em):
+        n = 0
+        for factor in sp.Mul.make_args(term):
+            if factor in gens:
+                n += 1
+            elif not factor.free_symbols.isdisjoint(gens):
+                return False
+        if n > 1:
+            return False
+    return True
+
+
+def _poly_linear(em: sp.Expr, present: list) -> bool:
+    """Whether ``em`` is a polynomial of degree at most 1 in ``present`` (as SymPy's Poly)."""
+    try:
+        poly = sp.Poly(em, *present)
+        return all(sum(m) <= 1 for m in poly.monoms())
+    except sp.PolynomialError:
+        return False
+
+
 def _linear_collect(expr: sp.Expr, states: list) -> sp.Expr:
     """``expr`` collected linearly by ``states``, each coefficient factored (memoized)."""
     return _linear_collected(expr, tuple(states))
@@ -63,12 +88,7 @@ def _linear_collected(expr: sp.Expr, states: tuple[sp.Symbol, ...]) -> sp.Expr:
     opaque = {a: sp.Symbol(f"_opaque{k}") for k, a in enumerate(_nonlinear_atoms(e, sset))}
     em = e.xreplace(opaque)
     present = [s for s in states if em.has(s)]
-    try:
-        poly = sp.Poly(em, *present)
-        poly_ok = all(sum(m) <= 1 for m in poly.monoms())
-    except sp.PolynomialError:
-        poly_ok = False
-    if not poly_ok:
+    if not (present and _plainly_linear(em, set(present)) or _poly_linear(em, present)):
         return e
     parts = sp.collect(em, list(states), evaluate=False)
     back = {d: a for a, d in opaque.items()}
