@@ -90,6 +90,11 @@ def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
 def concretize(expr: sp.Expr, backlash: str = "exact") -> sp.Expr:
     """Replace the abstract ``G, f, h, h'`` in ``expr`` by their ``exact`` or ``smooth`` forms."""
     forms = {"exact": exact_forms, "smooth": smooth_forms}[backlash]  # memoized per argument
-    for i, fn in enumerate((G, f, h, hp)):
-        expr = expr.replace(fn, lambda a, i=i: forms(a)[i])
-    return expr
+    funcs = (G, f, h, hp)
+    atoms = expr.atoms(*funcs)
+    if any(a.args[0].has(*funcs) for a in atoms):  # nested: from the inside out, one by one
+        for i, fn in enumerate(funcs):
+            expr = expr.replace(fn, lambda a, i=i: forms(a)[i])
+        return expr
+    # one structural replacement (the arguments, mesh deflections, hold none of the functions)
+    return expr.xreplace({a: forms(a.args[0])[funcs.index(type(a))] for a in atoms})
