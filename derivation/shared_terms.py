@@ -59,7 +59,13 @@ def _proportional(ci: Coeffs, cr: Coeffs, params: set) -> bool:
     k0 = sorted(cr, key=KEY)[0]
     if not sp.cancel(ci[k0] / cr[k0]).free_symbols <= params:
         return False
-    return all(sp.cancel(sp.together(ci[k] * cr[k0] - ci[k0] * cr[k])) == 0 for k in cr)
+    return all(_zero(ci[k] * cr[k0] - ci[k0] * cr[k]) for k in cr)
+
+
+def _zero(x: sp.Expr) -> bool:
+    """Whether the rational expression ``x`` is identically zero (its expansion cancelling
+    to 0 settles it; otherwise polynomial cancellation decides)."""
+    return sp.expand(x) == 0 or sp.cancel(sp.together(x)) == 0
 
 
 def _divides(den: sp.Expr, by: sp.Expr) -> bool:
