@@ -133,10 +133,12 @@ def jobs() -> list[tuple[str, dict[str, str]]]:
     return out
 
 
-#: the jobs that share work when they run in one process (memoized there): gear4's
-#: multipliers come from gear6's equations and a variant's option sets that differ only in the
-#: backlash form share its equations and their compaction; the audit reads the paper, as
-#: gear4-paper does. A family is one task of the process pool.
+#: the family of each job, one task of the process pool: a family's jobs run in one process,
+#: in order, and share what it has memoized (gear4's multipliers come from gear6's equations;
+#: a variant's option sets that differ only in the backlash form share its equations and their
+#: compaction). The audit with gear4-paper takes about as long as gear6 and gear4 with
+#: gear4-torsional (the pool hands the families out in this order), so two processes finish
+#: about together; variants not listed form one more family.
 _FAMILY = {"audit": 0, "gear4-paper": 0, "gear6": 1, "gear4": 1, "gear4-torsional": 2}
 
 Task = tuple[str, dict[str, str]] | None  # a model job, or None: the audit
