@@ -78,6 +78,38 @@ def test_casadi_contenders_agree(setup, casadi_c_library):
         assert a.ok, a
 
 
+def _hand_contender(params, tmp_path, scale=None):
+    from gearsym.bench.native import compile_shared
+
+    lib = tmp_path / "c_hand.so"
+    compile_shared(oracles.c_hand.SOURCE, lib, oracles.c_hand.runtime_flags())
+    q = oracles.c_hand.hand_params(params)
+    if scale is not None:
+        q[oracles.c_hand.ORDER.index(scale[0])] *= scale[1]
+    return oracles.c_loop_contender("c-hand", "hand-written C", lib, q, {}, "")
+
+
+def test_the_hand_written_c_kernel_agrees_and_its_check_can_fail(setup, tmp_path):
+    """The hand-written kernel (its own equations, parameter folding and phasors) agrees with
+    gearsym to rounding; with the mesh damping or the backlash changed by 1e-3 it does not."""
+    params, _, _, refs = setup
+    a = _agreement(_hand_contender(params, tmp_path), refs)
+    assert a.ok, a
+    for name in ("C_m", "sigma", "K_l"):
+        bad = _agreement(_hand_contender(params, tmp_path, (name, 1.001)), refs)
+        assert not bad.ok, (name, bad)
+
+
+def test_the_cpu_clock_does_not_count_waiting():
+    """--cpu times the thread's CPU time: a call that sleeps 50 ms costs (almost) nothing."""
+    import time
+
+    from gearsym.bench.timing import timed
+
+    assert timed(lambda n: time.sleep(0.05), 1) >= 0.05e9
+    assert timed(lambda n: time.sleep(0.05), 1, cpu=True) < 0.02e9
+
+
 def test_scipy_contenders_agree_with_the_tight_reference(setup):
     params, _, _, refs = setup
     for method in ("RK45", "DOP853"):
@@ -268,7 +300,7 @@ def test_gearsym_bench_quick_json_runs_and_parses(tmp_path):
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
     keys = {c["key"] for c in report["contenders"]}
-    assert {"python", "numpy", "sympy-c", "casadi-c", "casadi-py", "scipy-rk45",
+    assert {"python", "numpy", "sympy-c", "casadi-c", "c-hand", "casadi-py", "scipy-rk45",
             "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2"} <= keys
     assert report["failed"] == {}
     for c in report["contenders"]:

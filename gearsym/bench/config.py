@@ -25,8 +25,8 @@ ADAPTIVE_RTOL = 2e-5
 #: but gearsym's own (``gearsym``, ``gearsym-ens<threads>``: the raw C loops;
 #: ``gearsym-simulate``, ``gearsym-simulate-ens1``: what a user calls, ``gearsym.simulate`` and
 #: ``gearsym.simulate_ensemble`` end to end, result construction and contact data included)
-ALL_CONTENDERS = ("python", "numpy", "numba", "sympy-c", "casadi-c", "casadi-py", "scipy-rk45",
-                  "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-simulate",
+ALL_CONTENDERS = ("python", "numpy", "numba", "sympy-c", "casadi-c", "c-hand", "casadi-py",
+                  "scipy-rk45", "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-simulate",
                   "gearsym-simulate-ens1")
 #: gearsym's own contenders (built by the harness, not by the checkout's benchmarks/)
 OWN_CONTENDERS = ("gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-simulate",
@@ -53,6 +53,9 @@ class Settings:
         if set, every timed call does exactly this many steps (tiny mode for tests).
     cli_repeats, simulate_repeats, derive_repeats, flag_rounds
         repeats of the subprocess timings and of the flag sweep.
+    cpu
+        time the single-threaded contenders by the calling thread's CPU time instead of the
+        wall clock (a shared machine's other processes inflate wall times unequally).
     """
 
     rounds: int = 15
@@ -65,6 +68,7 @@ class Settings:
     derive_repeats: int = 1
     flag_rounds: int = 5
     flag_target_s: float = 0.1
+    cpu: bool = False
 
     @classmethod
     def full(cls) -> Settings:
@@ -82,7 +86,7 @@ class Settings:
         return Settings(rounds=min(self.rounds, 2), target_s=0.0, check_steps=steps,
                         scipy_steps=steps, fixed_steps=steps, cli_repeats=1,
                         simulate_repeats=1, derive_repeats=1, flag_rounds=1,
-                        flag_target_s=0.0)
+                        flag_target_s=0.0, cpu=self.cpu)
 
     def to_dict(self) -> dict[str, object]:
         """The settings and the fixed work (dt, model, parameters), as the report records them."""

@@ -35,6 +35,9 @@ class Contender:
         ``(rows, NX)`` or ``(members, rows, NX)``.
     kind
         ``"rk4"`` (checked against gearsym's RK4) or ``"adaptive"`` (against DOP853).
+    threads
+        threads the contender computes on (``gearsym bench --cpu`` times only single-threaded
+        contenders by CPU time).
     """
 
     key: str
@@ -44,6 +47,7 @@ class Contender:
     unit: str = "step"
     members: int = 1
     kind: str = "rk4"
+    threads: int = 1
     setup_s: dict[str, float] = field(default_factory=dict)
     flops: dict[str, Any] | None = None
     note: str = ""
@@ -158,6 +162,6 @@ def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
         out.append(Contender(f"gearsym-ens{nt}",
                              f"gearsym gear4_rk4_ensemble, {nm} members, {nt} thread"
                              f"{'s' if nt > 1 else ''}", run_e, traj_e, unit="member-step",
-                             members=nm, setup_s=dict(setup_s),
+                             members=nm, threads=nt, setup_s=dict(setup_s),
                              note="per member-step"))
     return out

@@ -159,7 +159,9 @@ def format_markdown(r: BenchReport) -> str:
             lines.append(f"| {key}: skipped — {why} | | | | | | | | |")
     for key, why in r.failed.items():
         lines.append(f"| {key}: FAILED — {why} | | | | | | | | |")
-    lines += ["", "ns/step: wall time of one call / steps (ensembles: / steps / members; SciPy: "
+    clock = ("the calling thread's CPU time (--cpu; multi-threaded ensembles: wall time)"
+             if r.settings.get("cpu") else "wall time")
+    lines += ["", f"ns/step: {clock} of one call / steps (ensembles: / steps / members; SciPy: "
               "/ (span / dt)). ÷ gearsym: this row's median (minimum) over gearsym's single-"
               "trajectory median (minimum); the minima are the least disturbed rounds. "
               "Set-up: derive = the equations (SymPy, cold subprocess; CasADi: building the SX "

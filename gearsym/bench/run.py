@@ -161,7 +161,7 @@ def _run(settings: Settings, keys: list[str], skip: Sequence[str], command: str,
     # --- timing
     say("calibrating")
     steps = {c.key: calibrate(c, settings) for c in timed}
-    samples = time_rounds(timed, steps, settings.rounds, say)
+    samples = time_rounds(timed, steps, settings.rounds, say, cpu=settings.cpu)
 
     say("measuring the effective clock (dependent imul chain)")
     measured_clock = measure_clock_ghz(work)

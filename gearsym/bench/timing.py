@@ -11,14 +11,17 @@ from .config import Settings
 from .contender import Contender
 
 
-def timed(fn: Callable[[int], Any], n: int) -> float:
-    """Wall time [ns] of ``fn(n)`` with the garbage collector off."""
+def timed(fn: Callable[[int], Any], n: int, cpu: bool = False) -> float:
+    """Time [ns] of ``fn(n)`` with the garbage collector off: the wall clock, or with ``cpu``
+    the calling thread's CPU time (which a shared machine's other processes do not inflate;
+    only for work done on the calling thread)."""
+    clock = time.thread_time_ns if cpu else time.perf_counter_ns
     enabled = gc.isenabled()
     gc.disable()
     try:
-        t0 = time.perf_counter_ns()
+        t0 = clock()
         fn(n)
-        return float(time.perf_counter_ns() - t0)
+        return float(clock() - t0)
     finally:
         if enabled:
             gc.enable()
@@ -41,8 +44,12 @@ def calibrate(c: Contender, settings: Settings) -> int:
 
 
 def time_rounds(contenders: Sequence[Contender], steps: Mapping[str, int], rounds: int,
-                progress: Callable[[str], None] | None = None) -> dict[str, list[float]]:
+                progress: Callable[[str], None] | None = None,
+                cpu: bool = False) -> dict[str, list[float]]:
     """Interleaved timing: every round runs every contender once, the order rotated.
+
+    With ``cpu``, the single-threaded contenders are timed by the calling thread's CPU time,
+    the multi-threaded ones (``threads > 1``) still by the wall clock.
 
     Returns ns per step (per member-step for ensembles), one sample per round.
     """
@@ -52,7 +59,7 @@ def time_rounds(contenders: Sequence[Contender], steps: Mapping[str, int], round
         order = [contenders[(i + r) % k] for i in range(k)]
         for c in order:
             n = steps[c.key]
-            samples[c.key].append(timed(c.run, n) / (n * c.members))
+            samples[c.key].append(timed(c.run, n, cpu and c.threads == 1) / (n * c.members))
         if progress:
             progress(f"timing round {r + 1}/{rounds}")
     return samples

@@ -15,7 +15,7 @@ import sys
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    known = ("python, numpy, numba, sympy-c, casadi-c, casadi-py, scipy-rk45, "
+    known = ("python, numpy, numba, sympy-c, casadi-c, c-hand, casadi-py, scipy-rk45, "
              "scipy-dop853, gearsym, gearsym-ens1, gearsym-ens2, gearsym-simulate, "
              "gearsym-simulate-ens1")
     parser.add_argument("--quick", action="store_true",
@@ -28,6 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="tiny mode: N steps per timed call and in the agreement check")
     parser.add_argument("--rounds", type=int, default=None, metavar="N",
                         help="timing rounds (default 15, --quick 7)")
+    parser.add_argument("--cpu", action="store_true",
+                        help="time single-threaded contenders by their thread's CPU time, not "
+                             "the wall clock (fairer on a shared machine)")
     parser.add_argument("--contenders", default=None, metavar="A,B,...",
                         help=f"comma-separated subset of: {known} (gearsym always runs)")
     parser.add_argument("--skip", action="append", default=[], choices=["flags", "cli", "derive"],
@@ -47,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         if args.rounds < 1:
             raise InputError(f"--rounds must be at least 1, got {args.rounds}")
         settings.rounds = args.rounds
+    settings.cpu = bool(args.cpu)
     contenders = None
     if args.contenders is not None:
         contenders = [c.strip() for c in args.contenders.split(",")]
