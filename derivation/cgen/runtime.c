@@ -259,7 +259,7 @@ static inline void GS_FN(side_rhs)(const double *x, const GS_FN(drive_t) *d, con
 
 /* one RK4 step on one side (as GS_FN(stages), every stage with that side's right-hand side;
    the inputs with a source ws0, wsh, ws1 at t, t + h/2, t + h) */
-static void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, const double *e0,
+static GEARSYM_INLINE void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, const double *e0,
                              const double *eh, const double *e1, const double *ws0,
                              const double *wsh, const double *ws1, double h, int side)
 {
