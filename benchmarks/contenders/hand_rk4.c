@@ -4,7 +4,7 @@
 
    The equations (those of python_rk4.py, from lagrange.gear4().rhs), with the mesh deflection
    u = a2 theta2 + a3 theta3 - e(t), the mesh force F = K_m(t) f(u) + C_m g(u) du/dt (f the
-   backlash, g = [|u| > sigma] its gate):
+   backlash, g = [|u| > sigma or sigma <= 0] its gate):
        I1 th1''            = T_t(t) - T_l - D_t th1'
        (I2 + m2 r2^2) th2'' = T_l - k2 r2^2 th2 - c2 r2^2 th2' - a2 F
        (I3 + m3 r3^2) th3'' = T_h - k3 r3^2 th3 - c3 r3^2 th3' - a3 F
@@ -86,7 +86,7 @@ static inline void hand_rhs(const double *x, const hand_t *c, const hand_ex *e, 
 {
     const double u = c->a2 * x[1] + c->a3 * x[2] - e->e;
     const int above = u > c->sig, below = u < -c->sig;
-    const int g = above | below;
+    const int g = above | below | (c->sig <= 0.0);   /* no backlash: always in contact */
     const double stiff = e->km * (above ? u - c->sig : (below ? u + c->sig : 0.0));
     const double (*v)[4] = c->vel[g];
     k[0] = x[4]; k[1] = x[5]; k[2] = x[6]; k[3] = x[7];
