@@ -258,3 +258,38 @@ def test_lyapunov_map_rings_the_exponents_the_record_does_not_resolve():
                      "lyapunov_stderr": ("point", [0.15, 0.01, 0.01, 0.1])})
     assert _unresolved(ds, ("point",)).tolist() == [True, False, False, False]
     assert _chaotic(ds, ("point",)).tolist() == [False, True, False, False]
+
+
+def test_a_failed_lyapunov_exponent_loses_only_its_own_metrics(monkeypatch):
+    """A point whose exponent cannot be computed keeps its run's metrics (RMS, contact counts,
+    DELs): only the exponent and the class are cleared, and the message says why; the other
+    points are untouched (the same numbers as without the failure)."""
+    from gearsym.simulation import simulate_ensemble
+    from gearsym.sweep import dynamics
+    from gearsym.sweep.metrics import MetricSpec, ensemble_metrics
+
+    m = gearsym.load_model("gear4")
+    P = np.repeat(m.pack(gearsym.load_params("table1"))[None], 3, 0)
+    P[:, m.param_names.index("T_1")] = [20.0, 40.0, 60.0]
+    ens = simulate_ensemble(m, P, t_end=3.0, dt=1e-3, every=3, n_threads=1)
+    spec = MetricSpec(1.0, "mesh_force", 2, lyapunov=True, renorm=0.1, response_class=True,
+                      period=1.0, wohler=4.0)
+    good = ensemble_metrics(ens, spec)
+    real = dynamics.chunk_lyapunov
+
+    def failing(rec, members):
+        out = real(rec, members)
+        out["message"] = list(out["message"])
+        out["message"][1] = "tangent vector overflowed"
+        return out
+
+    monkeypatch.setattr(dynamics, "chunk_lyapunov", failing)
+    got = ensemble_metrics(ens, spec)
+    assert not got["failed"].any()
+    assert got["message"][1] == "Lyapunov exponent failed: tangent vector overflowed"
+    assert math.isnan(got["lyapunov"][1]) and got["response_class"][1] == ""
+    for name in ("rms_mesh_force", "impacts_drive", "fraction_gap", "del_mesh_force"):
+        assert got[name][1] == good[name][1] and np.isfinite(good[name][1]), name
+    for name, arr in good.items():
+        if arr.dtype.kind == "f":
+            np.testing.assert_array_equal(got[name][[0, 2]], arr[[0, 2]], err_msg=name)

@@ -216,6 +216,18 @@ def _fail(out: dict[str, np.ndarray], i: int, message: str) -> None:
     out["message"][i] = message
 
 
+def _fail_group(out: dict[str, np.ndarray], i: int, names: Sequence[str], message: str) -> None:
+    """One opt-in group of metrics (``names``) of point ``i`` could not be computed: those are
+    cleared and the reason added to its message; the point and its other metrics stand."""
+    for name in names:
+        arr = out[name]
+        if arr.dtype.kind == "f":
+            arr[i] = np.nan
+        elif arr.dtype.kind == "O":
+            arr[i] = ""
+    out["message"][i] = "; ".join(m for m in (out["message"][i], message) if m)
+
+
 class Record:
     """The samples of a chunk that the metrics use: the kept rows (``t >= t0 + discard``)
     and, per member, the model outputs from the first row any metric reads."""
@@ -361,13 +373,14 @@ def ensemble_metrics(ens: Any, spec: MetricSpec) -> dict[str, np.ndarray]:
     for name, arr in base.items():
         out[name][:] = arr[:n]
     if spec.lyapunov or spec.response_class:
-        from .dynamics import LYAPUNOV_METRICS, chunk_lyapunov, point_class
+        from .dynamics import CLASS_METRICS, LYAPUNOV_METRICS, chunk_lyapunov, point_class
 
+        group = [*LYAPUNOV_METRICS, *(CLASS_METRICS if spec.response_class else ())]
         ok = [int(i) for i in np.flatnonzero(~out["failed"])]
         lyap = chunk_lyapunov(rec, ok) if ok else {}
         for r, i in enumerate(ok):
             if lyap["message"][r]:
-                _fail(out, i, "metrics failed: " + lyap["message"][r])
+                _fail_group(out, i, group, "Lyapunov exponent failed: " + lyap["message"][r])
                 continue
             for name in LYAPUNOV_METRICS:
                 out[name][i] = lyap[name][r]
@@ -376,16 +389,19 @@ def ensemble_metrics(ens: Any, spec: MetricSpec) -> dict[str, np.ndarray]:
                     out["response_class"][i], out["period_multiple"][i] = point_class(
                         rec, i, float(lyap["lyapunov"][r]), float(lyap["lyapunov_stderr"][r]))
                 except (GearsymError, ValueError, FloatingPointError) as err:
-                    _fail(out, i, "metrics failed: " + " ".join(str(err).split()))
-    for i in range(n) if spec.wohler is not None else ():
-        if out["failed"][i]:
-            continue
-        try:
-            from .loads import point_loads
+                    _fail_group(out, i, list(CLASS_METRICS),
+                                "response class failed: " + " ".join(str(err).split()))
+    if spec.wohler is not None:
+        from .loads import del_metrics, point_loads
 
-            point_loads(rec, i, out)
-        except (GearsymError, ValueError, FloatingPointError) as err:
-            _fail(out, i, "metrics failed: " + " ".join(str(err).split()))
+        for i in range(n):
+            if out["failed"][i]:
+                continue
+            try:
+                point_loads(rec, i, out)
+            except (GearsymError, ValueError, FloatingPointError) as err:
+                _fail_group(out, i, list(del_metrics()),
+                            "damage-equivalent loads failed: " + " ".join(str(err).split()))
     if spec.twin is not None:
         from .twin import compare_twins
 

@@ -94,7 +94,8 @@ def assemble(parts: Sequence[tuple[np.ndarray, Mapping[str, np.ndarray]]], n_poi
 
 _ATTRS = {
     "regime": ("Kahraman-Singh regime of the mesh after the transient", ""),
-    "message": ("why the point failed (empty if it did not)", ""),
+    "message": ("why the point failed, or which of its opt-in metrics could not be computed "
+                "(empty if nothing failed)", ""),
     "failed": ("the point diverged or its metrics could not be computed", ""),
     "status": ("RK4 steps completed (fewer than n_steps: diverged)", ""),
     "peak_freq_hz": ("frequency of the spectral peaks, strongest first", "Hz"),
