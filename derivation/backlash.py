@@ -7,6 +7,12 @@ small and exactly comparable (no Piecewise inside ``simplify``):
 * ``f(u)`` the dead-zone deflection of eq. (6);
 * ``h(u) = f'(u)`` its slope (1 in contact, 0 in the gap), which gates the mesh damping.
 
+The gap is ``|u| <= sigma`` with ``sigma > 0``: a boundary point ``u = +-sigma`` belongs to it
+(eq. 6 leaves it undefined; ``f`` is continuous there). Without backlash (``sigma = 0``) there is
+no gap: ``f(u) = u`` and the teeth are always in contact, so the gate is 1 everywhere, ``u = 0``
+included. The exact gate is therefore ``h(u) = 1`` if ``u > sigma`` or ``u < -sigma`` or
+``sigma <= 0``, else 0.
+
 :func:`concretize` replaces them by the exact piecewise forms or by a smooth (C-infinity)
 approximation of width ``epsilon`` for gradient-based optimisation, just before code
 generation.
@@ -53,10 +59,16 @@ class G(sp.Function):
 
 
 def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
-    """Exact piecewise ``(G, f, h, h')`` of eq. (6) at deflection ``u``."""
+    """Exact piecewise ``(G, f, h, h')`` of eq. (6) at deflection ``u``.
+
+    The gap (``f = 0``, ``h = 0``) is ``-sigma <= u <= sigma`` for ``sigma > 0``; for
+    ``sigma <= 0`` it is empty: ``h = 1`` everywhere (``f`` is ``u`` there in any case).
+    """
     s = P["sigma"]
     fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (0, True))
-    he = sp.Piecewise((1, u > s), (1, u < -s), (0, True))
+    # sigma <= 0: no gap, always in contact (without it the gate is 0 at u = 0 exactly, and
+    # a run from rest took its first RK4 stage without mesh damping: a first-order error)
+    he = sp.Piecewise((1, u > s), (1, u < -s), (1, s <= 0), (0, True))
     Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (0, True))
     return Ge, fe, he, sp.Integer(0)
 
