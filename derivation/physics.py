@@ -44,7 +44,8 @@ MESH = ("time", "rotation")
 #: "options" schema; :class:`Options` has one field per key, in this order)
 OPTION_SCHEMA: dict[str, tuple[tuple[str, ...], str]] = {
     "mesh_damping": (MESH_DAMPING, "mesh damping force: gated = C_m d/dt f(u) = C_m h(u) u_dot, "
-                     "zero inside the backlash (the paper's C_m f'(u)); always = C_m u_dot"),
+                     "zero inside the backlash |u| <= sigma, in contact everywhere when "
+                     "sigma = 0 (the paper's C_m f'(u)); always = C_m u_dot"),
     "backlash": (BACKLASH, "backlash dead zone f(u) of eq. (6): exact = piecewise; smooth = "
                  "smoothed with width epsilon (for gradient-based optimisation)"),
     "generator": (GENERATOR, "generator back-EMF torque ripple: time = T_j sin(w_j t) as "
@@ -76,7 +77,9 @@ class Options:
 
     mesh_damping
         ``gated``: the mesh damping force is ``C_m d/dt f(u) = C_m h(u) u̇`` (zero inside the
-        backlash), the reading of the paper's ``C_m f'(u)``; ``always``: ``C_m u̇``.
+        backlash ``|u| <= sigma``; with ``sigma = 0`` there is no backlash and the gate is 1
+        everywhere, ``u = 0`` included), the reading of the paper's ``C_m f'(u)``;
+        ``always``: ``C_m u̇``.
     backlash
         ``exact`` piecewise dead zone of eq. (6); ``smooth`` with width ``epsilon``.
     generator

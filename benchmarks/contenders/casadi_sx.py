@@ -42,7 +42,8 @@ def casadi_rhs_function(param_names: Sequence[str]) -> Any:
     K_m = P["K_m0"] + P["K_0"] * ca.sin(2 * ca.pi * P["f_m"] * t) ** 2
     sig = P["sigma"]
     f = ca.if_else(u > sig, u - sig, ca.if_else(u < -sig, u + sig, 0))
-    gate = ca.if_else(ca.logic_or(u > sig, u < -sig), 1, 0)
+    # the damping gate: in contact, or no backlash at all (sigma = 0: no gap)
+    gate = ca.if_else(ca.logic_or(ca.logic_or(u > sig, u < -sig), sig <= 0), 1, 0)
     F = K_m * f + P["C_m"] * gate * ud
     T_l = P["K_l"] * (x[0] - x[1]) + P["C_l"] * (x[4] - x[5])
     T_h = P["K_h"] * (x[3] - x[2]) + P["C_h"] * (x[7] - x[6])

@@ -57,6 +57,8 @@ def numba_kernel() -> Callable[..., Any]:
         elif u < -sigma:
             s = math.sin(w_m * t)
             F = (K_m0 + K_0 * s * s) * (u + sigma) + C_m * ud
+        elif sigma <= 0.0:  # no backlash: always in contact (u = 0 here, so f(u) = 0)
+            F = C_m * ud
         T_l = K_l * (x[0] - x[1]) + C_l * (x[4] - x[5])
         T_h = K_h * (x[3] - x[2]) + C_h * (x[7] - x[6])
         dx[0] = x[4]

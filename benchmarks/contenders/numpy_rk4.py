@@ -46,7 +46,8 @@ def make_numpy_rhs(params: Mapping[str, float]) -> ArrayRhs:
         u = a @ q - e_0 * s[1]
         ud = a @ qd - e_0 * w[1] * np.cos(w[1] * t)
         f = np.where(u > sigma, u - sigma, np.where(u < -sigma, u + sigma, 0.0))
-        F = (K_m0 + K_0 * s[0] ** 2) * f + C_m * (abs(u) > sigma) * ud
+        # the damping gate: in contact, or no backlash at all (sigma = 0: no gap)
+        F = (K_m0 + K_0 * s[0] ** 2) * f + C_m * ((abs(u) > sigma) or (sigma <= 0.0)) * ud
         load = np.array([T_1 + T_0 * s[2], 0.0, 0.0, T_m0 + T_j * np.sin(w_j * t)])
         return np.concatenate((qd, minv * (load - K @ q - C @ qd - a * F)))
 

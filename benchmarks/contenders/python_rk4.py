@@ -69,6 +69,8 @@ def make_python_rhs(params: Mapping[str, float]) -> Rhs:
             F = (K_m0 + K_0 * sin(w_m * t) ** 2) * (u - sigma) + C_m * ud
         elif u < -sigma:
             F = (K_m0 + K_0 * sin(w_m * t) ** 2) * (u + sigma) + C_m * ud
+        elif sigma <= 0.0:  # no backlash: always in contact (u = 0 here, so f(u) = 0)
+            F = C_m * ud
         else:
             F = 0.0
         T_l = K_l * (th1 - th2) + C_l * (w1 - w2)

@@ -205,4 +205,5 @@ def eq6_findings(ctx: Context) -> list[Finding]:
         "At σ = 1: " + "; ".join(f"f({sp.sstr(p)}) is undefined, f({sp.sstr(p)} ∓ 1e-9) = "
                                 f"{num(a)}, {num(b)}" for p, a, b in holes) + ".",
         "None for the dynamics (a set of measure zero, f continuous); a code generator must "
-        "still assign the boundary to one branch (gearsym: the gap).")]
+        "still assign the boundary to one branch (gearsym: the gap; with σ = 0 there is no "
+        "gap: f(u) = u, and the gated damping's h(u) is 1 at u = 0 too).")]

@@ -2,7 +2,9 @@
 
 The exact dead zone makes the right-hand side piecewise in the mesh deflection u: drive-side
 contact ``u > sigma`` (side +1), the gap ``-sigma <= u <= sigma`` (side 0, no mesh force and,
-with the gated damping, no mesh damping) and back-side contact ``u < -sigma`` (side -1). The
+with the gated damping, no mesh damping) and back-side contact ``u < -sigma`` (side -1); the
+sides are decided at ``sigma = 1``, so the gate's ``sigma <= 0`` branch (no backlash: no gap,
+the gate 1 everywhere) is on no side: with ``sigma = 0`` nothing is located. The
 event-located RK4 integrates each substep with the right-hand side of the side it is on,
 continued smoothly beyond the boundary, so that the stages of a substep that ends on the
 boundary do not mix two branches. :func:`one_sided` derives those right-hand sides from the
