@@ -11,7 +11,7 @@ The gap is ``|u| <= sigma`` with ``sigma > 0``: a boundary point ``u = +-sigma``
 (eq. 6 leaves it undefined; ``f`` is continuous there). Without backlash (``sigma = 0``) there is
 no gap: ``f(u) = u`` and the teeth are always in contact, so the gate is 1 everywhere, ``u = 0``
 included. The exact gate is therefore ``h(u) = 1`` if ``u > sigma`` or ``u < -sigma`` or
-``sigma <= 0``, else 0.
+``sigma <= 0``, else 0 (and ``G``, ``f`` take their contact forms when ``sigma <= 0``).
 
 :func:`concretize` replaces them by the exact piecewise forms or by a smooth (C-infinity)
 approximation of width ``epsilon`` for gradient-based optimisation, just before code
@@ -61,15 +61,20 @@ class G(sp.Function):
 def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     """Exact piecewise ``(G, f, h, h')`` of eq. (6) at deflection ``u``.
 
-    The gap (``f = 0``, ``h = 0``) is ``-sigma <= u <= sigma`` for ``sigma > 0``; for
-    ``sigma <= 0`` it is empty: ``h = 1`` everywhere (``f`` is ``u`` there in any case).
+    The gap (``G = f = h = 0``) is ``-sigma <= u <= sigma`` for ``sigma > 0``; for
+    ``sigma <= 0`` it is empty: the contact forms ``G = u^2/2``, ``f = u``, ``h = 1`` hold
+    everywhere, ``u = 0`` included. That third branch is reached only at ``sigma = 0``,
+    ``u = 0``, where its values equal the gap's (``G = f = 0``) except ``h``; it also gives an
+    algorithmic derivative of ``f`` (CasADi's Jacobian) of 1 there, as the symbolic ``h``.
     """
     s = P["sigma"]
-    fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (0, True))
     # sigma <= 0: no gap, always in contact (without it the gate is 0 at u = 0 exactly, and
     # a run from rest took its first RK4 stage without mesh damping: a first-order error)
-    he = sp.Piecewise((1, u > s), (1, u < -s), (1, s <= 0), (0, True))
-    Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (0, True))
+    none = s <= 0
+    fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (u, none), (0, True))
+    he = sp.Piecewise((1, u > s), (1, u < -s), (1, none), (0, True))
+    Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (u**2 / 2, none),
+                      (0, True))
     return Ge, fe, he, sp.Integer(0)
 
 
