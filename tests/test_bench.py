@@ -101,6 +101,27 @@ def test_numba_contender_agrees(setup):
     assert a.ok, a
 
 
+def test_the_contenders_agree_without_backlash(setup, casadi_c_library):
+    """sigma = 0: no gap, the gated mesh damping acts at u = 0 too. From rest u = 0 and
+    du/dt = -e_0 2 pi f_e, so a contender whose gate is 0 at u = 0 misses C_m du/dt in its
+    first stage; with a soft, strongly damped mesh that is far outside the tolerance."""
+    params, model, _, _ = setup
+    q = params.replace(sigma=0.0, K_m0=1.0, K_0=0.2, C_m=1.0, e_0=0.1, T_1=0.0, T_m0=0.0)
+    p = model.pack(q)
+    refs = bench.reference_trajectories(model, p, N_STEPS, EVERY)
+    lib, fn = casadi_c_library
+    cs = [oracles.python_contender(q), oracles.numpy_contender(q),
+          oracles.c_loop_contender("casadi-c", "CasADi C", lib, p, {}, ""),
+          oracles.casadi_py_contender(fn, p, {})]
+    try:
+        cs.append(oracles.numba_contender(q))
+    except ImportError:
+        pass
+    for c in cs:
+        a = _agreement(c, refs)
+        assert a.ok, a
+
+
 def test_check_rejects_any_parameter_perturbed_by_1e_3(setup):
     """Any one parameter changed by 1e-3 (relative) in one contender fails the check.
 
