@@ -82,7 +82,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -308,37 +308,6 @@ def check_graze_tol(graze_tol: float) -> float:
     if not (np.isfinite(v) and 0 <= v < 1):
         raise InputError(f"graze_tol must be a fraction of sigma in [0, 1), got {graze_tol!r}")
     return v
-
-
-def in_loop(loop: Callable[[np.ndarray], Any], t0: float, discards: Sequence[float],
-            graze_tol: float, sigmas: Sequence[float], dt: float, source: str,
-            cap: int | None = None, start_cap: int | None = None
-            ) -> tuple[Any, list[dict[float, ContactStats]]]:
-    """Run ``loop(cs)`` (an RK4 loop given its accumulator blocks, shape (members, spans,
-    block)) and read its contact statistics: ``(what loop returned, per member {discard:
-    ContactStats})``. A run whose buffers overflowed is run again with room for every entry
-    (the loops are deterministic), so the arrays are complete. ``loop`` must start from the
-    same initial state each time it is called. With ``cap`` given, ``loop`` runs once with
-    that capacity (``truncated`` says whether it sufficed); ``start_cap`` is the capacity of
-    the first run otherwise (default :data:`gearsym.backend.cstats.DEFAULT_CAP`)."""
-    from .backend import cstats
-
-    starts = [float(t0) + d for d in discards]
-    fixed = cap is not None
-    if cap is None:
-        cap = cstats.DEFAULT_CAP if start_cap is None else int(start_cap)
-    while True:
-        cs = cstats.allocate(starts, graze_tol, cap, members=len(sigmas))
-        result = loop(cs)
-        reads = [[cstats.read(b) for b in member] for member in cs]
-        need = max(r["needed_cap"] for member in reads for r in member)
-        if need <= cap or fixed:
-            break
-        cap = need
-    stats = [{d: stats_from_loop(r, sig, dt, source, graze_tol)
-              for d, r in zip(discards, member, strict=True) if r["segments"]}
-             for member, sig in zip(reads, sigmas, strict=True)]
-    return result, stats
 
 
 def _regime(contact_sides: str, n_separations: int) -> str:

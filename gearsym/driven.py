@@ -29,10 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from .contact import GRAZE_TOL, in_loop
+from .contact import GRAZE_TOL
 from .errors import InputError, SimulationError
 from .inputs.sources import InputPlan
 from .inputs.table import PiecewisePolynomial
+from .loopstats import in_loop
 from .model import Model
 from .params import Params
 from .rk4_steps import RK4_STABLE_IMAGINARY, RK4_STABLE_RADIUS

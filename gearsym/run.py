@@ -363,8 +363,10 @@ class EnsembleRun:
                  params: Sequence[Params] | None = None, w: np.ndarray | None = None,
                  contact_stats: Sequence[dict[float, Any]] | None = None) -> None:
         self.t, self.x, self.p, self.status = t, x, p, status
-        #: per member, the contact statistics its loop accumulated (see :meth:`Run.contact`)
-        self.contact_stats = list(contact_stats) if contact_stats is not None else None
+        #: per member, the contact statistics its loop accumulated (see :meth:`Run.contact`;
+        #: from the compiled loops a sequence that reads a member when it is first asked for)
+        self.contact_stats = (None if contact_stats is None else contact_stats
+                              if isinstance(contact_stats, Sequence) else list(contact_stats))
         self.w = w
         self.model = model
         self.dt = float(dt)

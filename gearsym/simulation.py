@@ -30,11 +30,12 @@ from typing import Any
 
 import numpy as np
 
-from . import limits
-from .contact import GRAZE_TOL, check_discards, check_graze_tol, in_loop
+from . import ensemble_rows, limits
+from .contact import GRAZE_TOL, check_discards, check_graze_tol
 from .driven import divergence as _divergence
 from .driven import fixed_step_in
 from .errors import InputError, SimulationError
+from .loopstats import in_loop
 from .model import Model, as_model
 from .params import Params
 from .run import EnsembleRun, Run
@@ -437,12 +438,18 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
         plist = [ps] * n_x0
         P = np.repeat(model.pack(ps)[None, :], n_x0, 0)
     elif isinstance(params, Sequence):
-        plist = [model.as_params(pm) for pm in params]
-        packed: dict[int, np.ndarray] = {}  # one set repeated is packed once
-        for pm in plist:
-            if id(pm) not in packed:
-                packed[id(pm)] = model.pack(pm)
-        P = np.array([packed[id(pm)] for pm in plist]).reshape(len(plist), model.np)
+        # one set repeated is validated and packed once (the entry is kept with its result,
+        # so that no other entry can take its id)
+        seen: dict[int, tuple[Any, Params, np.ndarray]] = {}
+        plist, packed = [], []
+        for pm in params:
+            got = seen.get(id(pm))
+            if got is None:
+                ps = model.as_params(pm)
+                got = seen[id(pm)] = (pm, ps, model.pack(ps))
+            plist.append(got[1])
+            packed.append(got[2])
+        P = np.array(packed).reshape(len(plist), model.np)
     else:
         raise InputError(f"params must be parameter sets or an array, not "
                          f"{type(params).__name__}")
@@ -468,26 +475,21 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     if inputs is not None or controller is not None:
         return _ensemble_in(model, plist, P, X, t0, dt, n_steps, every, inputs, controller,
                             control_interval, int(n_threads), spans)
-    rows = n_steps // every + 1
-    out = np.empty((nm, rows, model.nx))  # a diverged member's later rows: NaN (_dead_rows)
+    out, rows = ensemble_rows.allocate(nm, n_steps // every + 1, model.nx, n_steps % every > 0)
     status = np.zeros(nm, dtype=np.int64)
     t_start = time.perf_counter()
     X0 = X.copy()
 
     def loop(cs: np.ndarray) -> None:
         X[:] = X0
-        model.backend.rk4_ensemble(t0, dt, n_steps, every, X, P, out, status, int(n_threads),
+        model.backend.rk4_ensemble(t0, dt, n_steps, every, X, P, rows, status, int(n_threads),
                                    cs)
 
     _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps",
                         **_ensemble_caps(nm, contact_events))
-    _dead_rows(out, status, n_steps, every)
+    out = ensemble_rows.finish(out, rows, X, status, n_steps, every)
     wall = time.perf_counter() - t_start
-    steps = _sample_steps(n_steps, every)
-    if n_steps % every:  # the final state, after the last whole output interval
-        last = np.where((status >= n_steps)[:, None], X, np.nan)
-        out = np.concatenate([out, last[:, None, :]], axis=1)
-    t = t0 + dt * steps
+    t = t0 + dt * _sample_steps(n_steps, every)
     return EnsembleRun(t, out, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": wall, "n_threads": n_threads},
                        params=plist, contact_stats=cstats)
@@ -571,15 +573,6 @@ def replay(run: Run, **overrides: Any) -> Run:
     return simulate(run.model, run.params, **(replay_arguments(run) | overrides))
 
 
-def _dead_rows(out: np.ndarray, status: np.ndarray, n_steps: int, every: int) -> None:
-    """NaN in the rows a diverged member never wrote: those after its last finite state (the
-    loops store the state of step ``k`` in row ``k // every`` and stop at the first
-    non-finite one, ``status`` being the steps completed). The array is allocated without
-    filling, so that a large ensemble's samples are written once."""
-    for m in np.flatnonzero(status < n_steps):
-        out[m, int(status[m]) // every + 1:] = np.nan
-
-
 def _ensemble_caps(members: int, events: bool) -> dict[str, int]:
     """The accumulator capacity of an ensemble's loop: none for the event arrays when they
     are not wanted (one run, exact counts), else a first run with room for 256 entries per
@@ -598,26 +591,22 @@ def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X
     """An ensemble with open-loop sources and built-in controllers: one compiled call, the
     members on OpenMP threads, each the loop with sources alone bit for bit."""
     nm = len(P)
-    rows = n_steps // every + 1
-    out = np.empty((nm, rows, model.nx))  # a diverged member's later rows: NaN (_dead_rows)
+    out, rows = ensemble_rows.allocate(nm, n_steps // every + 1, model.nx, n_steps % every > 0)
     # the inputs at every stored row and at t_end (a row of its own after a partial interval)
-    wout = np.full((nm, rows + (n_steps % every > 0), model.nw), np.nan)
+    wout = np.full((nm, out.shape[1], model.nw), np.nan)
     status = np.zeros(nm, dtype=np.int64)
     X0 = X.copy()
 
     def loop(cs: np.ndarray) -> None:
         X[:] = X0
         model.backend.rk4_in_ensemble(float(t0), float(dt), n_steps, every, X, P,
-                                      [pl.flat() for pl in plans], out, wout, status,
+                                      [pl.flat() for pl in plans], rows, wout, status,
                                       n_threads, cs)
 
     _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps",
                         **_ensemble_caps(nm, True))
-    _dead_rows(out, status, n_steps, every)
+    out = ensemble_rows.finish(out, rows, X, status, n_steps, every)
     steps = _sample_steps(n_steps, every)
-    if n_steps % every:  # the final state, after the last whole output interval
-        last = np.where((status >= n_steps)[:, None], X, np.nan)
-        out = np.concatenate([out, last[:, None, :]], axis=1)
     return EnsembleRun(t0 + dt * steps, out, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,
                         "n_threads": n_threads, "inputs": [pl.provenance() for pl in plans]},

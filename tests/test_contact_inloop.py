@@ -137,6 +137,49 @@ def test_ensemble_blocks_equal_their_single_runs_bitwise(gear4, table1):
                 np.testing.assert_array_equal(a[key], b[key], err_msg=key)
     assert cstats.read(cs[0, 0])["imp_drive"] > 0  # the impacting member impacts
 
+def test_blocks_read_at_once_equal_each_block_read_alone(gear4, table1):
+    """cstats.Blocks (the headers and kept entries of many blocks copied out at once) reads
+    as cstats.read of each block: with room for every entry, with a capacity that truncates
+    the arrays (counts exact, the first entries kept) and with none."""
+    cs_ = cases(table1)
+    ps = [cs_["impacting"][0], cs_["rattling"][0], cs_["in-contact"][0]]
+    P = np.array([gear4.pack(p) for p in ps])
+    n, starts = 4000, [0.0, 1.5]
+    for cap in (cstats.DEFAULT_CAP, 3, 0):
+        cs = cstats.allocate(starts, 0.02, cap, members=len(ps))
+        status = np.zeros(len(ps), np.int64)
+        gear4.backend.rk4_ensemble(0.0, DT, n, n, np.zeros((len(ps), gear4.nx)), P, None,
+                                   status, 1, cs)
+        assert (status == n).all()
+        blocks = cstats.Blocks(cs)
+        alone = [[cstats.read(cs[m, k]) for k in range(len(starts))] for m in range(len(ps))]
+        assert blocks.needed_cap == max(r["needed_cap"] for rs in alone for r in rs) > 3
+        for m in range(len(ps)):
+            for k in range(len(starts)):
+                a, b = blocks.read(m, k), alone[m][k]
+                assert a.keys() == b.keys()
+                for key in a:
+                    np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+                    assert type(a[key]) is type(b[key]), key
+                assert blocks.segments[m, k] == (b["segments"] > 0)
+                assert b["truncated"] == (b["needed_cap"] > cap)
+        assert any(r["truncated"] for rs in alone for r in rs) == (cap < 4096)
+
+
+def test_ensemble_statistics_are_a_sequence_read_on_access(gear4, table1):
+    cs_ = cases(table1)
+    ps = [cs_["impacting"][0], cs_["rattling"][0], cs_["in-contact"][0]]
+    ens = simulate_ensemble(gear4, ps, t_end=2.0, dt=DT, every=100, contact_discard=(0.0, 1.5))
+    per = ens.contact_stats
+    assert len(per) == 3 and per[-1] is per[2] and per[2] is per[2]  # read once
+    assert [a is b for a, b in zip(per[1:], list(per)[1:], strict=True)] == [True, True]
+    assert all(sorted(d) == [0.0, 1.5] for d in per)
+    with pytest.raises(IndexError):
+        per[3]
+    with pytest.raises(IndexError):
+        per[-4]
+
+
 def _tm_table(params, t_end):
     ts = np.arange(0.0, t_end + 0.005, 0.01)
     return from_samples(ts, params["T_m0"] * (1.0 + 0.3 * np.sin(2.0 * ts)), "cubic",

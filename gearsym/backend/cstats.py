@@ -23,7 +23,7 @@ import numpy as np
 from .. import _manifest
 from ..errors import ModelError
 
-__all__ = ["DEFAULT_CAP", "Layout", "layout", "allocate", "read", "Twin"]
+__all__ = ["DEFAULT_CAP", "Blocks", "Layout", "layout", "allocate", "read", "Twin"]
 
 #: entries kept per buffer unless asked otherwise (an overflowing run is integrated again
 #: with room for every entry: see :func:`gearsym.simulation.simulate`)
@@ -72,23 +72,32 @@ def allocate(starts: Sequence[float], graze_tol: float, cap: int = DEFAULT_CAP,
 
 def read(block: np.ndarray) -> dict[str, Any]:
     """The results of one block: counts, times, the kept buffer entries, ``truncated``."""
-    lay, f = layout(), layout().f
-    cap = int(block[f["cap"]])
+    lay = layout()
+    cap = int(block[lay.f["cap"]])
+    return _results(block[: lay.head],
+                    [block[lay.head + k * cap: lay.head + (k + 1) * cap]
+                     for k in range(len(lay.buffers))])
+
+
+def _results(head: np.ndarray, bufs: Sequence[np.ndarray]) -> dict[str, Any]:
+    """:func:`read` of a block given as its header and its buffers (each holding at least
+    its kept entries)."""
+    f = layout().f
+    cap = int(head[f["cap"]])
 
     def buf(k: int, n: int) -> np.ndarray:
-        start = lay.head + k * cap
-        return block[start: start + min(n, cap)].copy()
+        return bufs[k][: min(n, cap)].copy()
 
-    cnt = {k: int(block[f[k]]) for k in ("sep_drive", "sep_back", "imp_drive", "imp_back",
-                                         "grazes", "hidden", "segments")}
+    cnt = {k: int(head[f[k]]) for k in ("sep_drive", "sep_back", "imp_drive", "imp_back",
+                                        "grazes", "hidden", "segments")}
     n_imp, n_sep = cnt["imp_drive"] + cnt["imp_back"], cnt["sep_drive"] + cnt["sep_back"]
     return cnt | {
-        "t_start": float(block[f["t_first"]]), "t_end": float(block[f["t_last"]]),
-        "time_drive": float(block[f["time_drive"]] + block[f["time_drive_c"]]),
-        "time_back": float(block[f["time_back"]] + block[f["time_back_c"]]),
-        "has_drive": bool(block[f["has_drive"]]), "has_back": bool(block[f["has_back"]]),
-        "first_contact": float(block[f["first_contact"]]),
-        "last_contact": float(block[f["last_contact"]]),
+        "t_start": float(head[f["t_first"]]), "t_end": float(head[f["t_last"]]),
+        "time_drive": float(head[f["time_drive"]] + head[f["time_drive_c"]]),
+        "time_back": float(head[f["time_back"]] + head[f["time_back_c"]]),
+        "has_drive": bool(head[f["has_drive"]]), "has_back": bool(head[f["has_back"]]),
+        "first_contact": float(head[f["first_contact"]]),
+        "last_contact": float(head[f["last_contact"]]),
         "impact_times": buf(0, n_imp), "impact_sides": buf(1, n_imp).astype(np.int8),
         "impact_velocities": buf(2, n_imp), "separation_times": buf(3, n_sep),
         "separation_sides": buf(4, n_sep).astype(np.int8),
@@ -96,6 +105,41 @@ def read(block: np.ndarray) -> dict[str, Any]:
         "truncated": max(n_imp, n_sep, cnt["grazes"]) > cap,
         "needed_cap": max(n_imp, n_sep, cnt["grazes"]),
     }
+
+
+class Blocks:
+    """Many blocks of one capacity (shape ``(members, spans, size)``), read at once: their
+    headers and the kept buffer entries copied out (the buffers' unused room is left behind),
+    each block's :func:`read` on demand.
+
+    Attributes
+    ----------
+    needed_cap : int
+        the largest number of entries any buffer of any block was offered (the capacity
+        that would have kept every entry).
+    segments : ndarray of bool, shape (members, spans)
+        the blocks that accumulated at least one step.
+    """
+
+    def __init__(self, cs: np.ndarray) -> None:
+        lay = layout()
+        f, head = lay.f, lay.head
+        self.head = cs[..., :head].copy()
+        cap = int(cs.reshape(-1, cs.shape[-1])[0, f["cap"]]) if cs.size else 0
+        h = self.head
+        n_imp = h[..., f["imp_drive"]] + h[..., f["imp_back"]]
+        n_sep = h[..., f["sep_drive"]] + h[..., f["sep_back"]]
+        n_gr = h[..., f["grazes"]]
+        most = [int(n.max(initial=0.0)) for n in (n_imp, n_sep, n_gr)]
+        self.needed_cap = max(most)
+        kept = [min(cap, most[i]) for i in (0, 0, 0, 1, 1, 2, 2)]
+        self.bufs = [cs[..., head + k * cap: head + k * cap + n].copy()
+                     for k, n in enumerate(kept)]
+        self.segments = h[..., f["segments"]] != 0.0
+
+    def read(self, member: int, span: int) -> dict[str, Any]:
+        """:func:`read` of block ``(member, span)``."""
+        return _results(self.head[member, span], [b[member, span] for b in self.bufs])
 
 
 class Twin:
