@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import time
 from pathlib import Path
 
 from .errors import InputError
@@ -22,6 +23,11 @@ __all__ = ["ResourceLimitError", "available_memory", "check_disk", "check_memory
 MEMORY_FRACTION = 0.8
 #: the longest run time [s] a request may be estimated to take before it is refused
 TIME_LIMIT_S = 6 * 3600.0
+#: a reading of the available memory younger than this [s] admits a request of at most half
+#: the limit it gives without reading again (a run's fixed cost: /proc/meminfo opened once)
+RECENT_S = 1.0
+
+_recent: tuple[float, int] = (-float("inf"), 0)  # (time.monotonic(), available bytes)
 
 
 class ResourceLimitError(InputError):
@@ -54,7 +60,8 @@ def available_memory() -> int:
 
 def check_memory(nbytes: float, what: str, fix: str, *, force: bool = False,
                  seconds: float | None = None) -> None:
-    """Refuse ``what`` if it needs more than :data:`MEMORY_FRACTION` of the available memory.
+    """Refuse ``what`` if it needs more than :data:`MEMORY_FRACTION` of the available memory
+    (read again unless a reading younger than :data:`RECENT_S` admits it twice over).
 
     Parameters
     ----------
@@ -67,8 +74,16 @@ def check_memory(nbytes: float, what: str, fix: str, *, force: bool = False,
     seconds
         an estimate of the run time, quoted in the message when known.
     """
-    limit = MEMORY_FRACTION * available_memory()
-    if force or nbytes <= limit:
+    global _recent
+    if force:
+        return
+    when, avail = _recent
+    if time.monotonic() - when < RECENT_S and nbytes <= 0.5 * MEMORY_FRACTION * avail:
+        return
+    avail = available_memory()
+    _recent = (time.monotonic(), avail)
+    limit = MEMORY_FRACTION * avail
+    if nbytes <= limit:
         return
     took = f", about {_duration(seconds)}" if seconds else ""
     raise ResourceLimitError(f"{what} needs about {format_bytes(nbytes)} of memory{took}; "

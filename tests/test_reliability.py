@@ -9,6 +9,7 @@ import json
 import string
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -75,6 +76,32 @@ def test_huge_run_through_the_api_is_refused_with_the_estimate(table1):
         gearsym.simulate("gear4", table1, t_end=1e12)
     with pytest.raises(ResourceLimitError):
         gearsym.simulate_ensemble("gear4", [table1] * 4, t_end=1e9)
+
+
+def test_a_recent_memory_reading_admits_only_requests_well_within_it(monkeypatch):
+    from gearsym import limits
+
+    readings = []
+
+    def reading() -> int:
+        readings.append(1)
+        return avail
+
+    monkeypatch.setattr(limits, "available_memory", reading)
+    monkeypatch.setattr(limits, "_recent", (-float("inf"), 0))
+    avail = 1000
+    limits.check_memory(100, "a", "b")
+    limits.check_memory(400, "a", "b")  # half the limit of a reading younger than RECENT_S
+    assert len(readings) == 1
+    avail = 100  # the memory went away: a request beyond half the last limit reads again
+    with pytest.raises(ResourceLimitError, match="80 B can be used"):
+        limits.check_memory(401, "a", "b")
+    assert len(readings) == 2
+    # a reading older than RECENT_S that would admit the request is read again
+    monkeypatch.setattr(limits, "_recent", (time.monotonic() - 2 * limits.RECENT_S, 1000))
+    with pytest.raises(ResourceLimitError):
+        limits.check_memory(100, "a", "b")
+    assert len(readings) == 3
 
 
 # ---------------------------------------------------------------------------------------------
