@@ -255,7 +255,8 @@ def _sample_times(t0: float, dt: float, n_steps: int, every: int) -> np.ndarray:
     if n_steps % every:
         t[-1] = n_steps
     t *= dt
-    t += t0
+    if t0 != 0.0:  # k·dt >= 0, so adding a zero of either sign leaves it as it is
+        t += t0
     return t
 
 
