@@ -79,25 +79,27 @@ def read(block: np.ndarray) -> dict[str, Any]:
                      for k in range(len(lay.buffers))])
 
 
+_COUNTS = ("sep_drive", "sep_back", "imp_drive", "imp_back", "grazes", "hidden", "segments")
+
+
 def _results(head: np.ndarray, bufs: Sequence[np.ndarray]) -> dict[str, Any]:
     """:func:`read` of a block given as its header and its buffers (each holding at least
     its kept entries)."""
     f = layout().f
-    cap = int(head[f["cap"]])
+    h = head.tolist()  # Python floats: the same values, without a NumPy scalar per field
+    cap = int(h[f["cap"]])
 
     def buf(k: int, n: int) -> np.ndarray:
         return bufs[k][: min(n, cap)].copy()
 
-    cnt = {k: int(head[f[k]]) for k in ("sep_drive", "sep_back", "imp_drive", "imp_back",
-                                        "grazes", "hidden", "segments")}
+    cnt = {k: int(h[f[k]]) for k in _COUNTS}
     n_imp, n_sep = cnt["imp_drive"] + cnt["imp_back"], cnt["sep_drive"] + cnt["sep_back"]
     return cnt | {
-        "t_start": float(head[f["t_first"]]), "t_end": float(head[f["t_last"]]),
-        "time_drive": float(head[f["time_drive"]] + head[f["time_drive_c"]]),
-        "time_back": float(head[f["time_back"]] + head[f["time_back_c"]]),
-        "has_drive": bool(head[f["has_drive"]]), "has_back": bool(head[f["has_back"]]),
-        "first_contact": float(head[f["first_contact"]]),
-        "last_contact": float(head[f["last_contact"]]),
+        "t_start": h[f["t_first"]], "t_end": h[f["t_last"]],
+        "time_drive": h[f["time_drive"]] + h[f["time_drive_c"]],
+        "time_back": h[f["time_back"]] + h[f["time_back_c"]],
+        "has_drive": bool(h[f["has_drive"]]), "has_back": bool(h[f["has_back"]]),
+        "first_contact": h[f["first_contact"]], "last_contact": h[f["last_contact"]],
         "impact_times": buf(0, n_imp), "impact_sides": buf(1, n_imp).astype(np.int8),
         "impact_velocities": buf(2, n_imp), "separation_times": buf(3, n_sep),
         "separation_sides": buf(4, n_sep).astype(np.int8),
@@ -105,6 +107,13 @@ def _results(head: np.ndarray, bufs: Sequence[np.ndarray]) -> dict[str, Any]:
         "truncated": max(n_imp, n_sep, cnt["grazes"]) > cap,
         "needed_cap": max(n_imp, n_sep, cnt["grazes"]),
     }
+
+
+#: the header counts of the entries offered to the impact, separation and graze buffers, and
+#: the 0/1 matrix that sums them per kind (sums of whole numbers below 2**53: exact)
+_OFFERED = ("imp_drive", "imp_back", "sep_drive", "sep_back", "grazes")
+_TO_BUFFERS = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0],
+                        [0.0, 0.0, 1.0]])
 
 
 class Blocks:
@@ -127,10 +136,8 @@ class Blocks:
         self.head = cs[..., :head].copy()
         cap = int(cs.reshape(-1, cs.shape[-1])[0, f["cap"]]) if cs.size else 0
         h = self.head
-        n_imp = h[..., f["imp_drive"]] + h[..., f["imp_back"]]
-        n_sep = h[..., f["sep_drive"]] + h[..., f["sep_back"]]
-        n_gr = h[..., f["grazes"]]
-        most = [int(n.max(initial=0.0)) for n in (n_imp, n_sep, n_gr)]
+        offered = h.reshape(-1, head)[:, [f[n] for n in _OFFERED]] @ _TO_BUFFERS
+        most = [int(v) for v in offered.max(axis=0, initial=0.0).tolist()]
         self.needed_cap = max(most)
         kept = [min(cap, most[i]) for i in (0, 0, 0, 1, 1, 2, 2)]
         self.bufs = [cs[..., head + k * cap: head + k * cap + n].copy()
