@@ -11,8 +11,6 @@ samples are neither copied nor held twice.
 
 from __future__ import annotations
 
-import ctypes
-
 import numpy as np
 
 __all__ = ["allocate", "finish"]
@@ -38,10 +36,11 @@ def finish(out: np.ndarray, loop: np.ndarray, X: np.ndarray, status: np.ndarray,
     if out.shape[1] == loop.shape[1]:
         return out
     rows, nx = loop.shape[1:]
-    size, base = rows * nx * 8, out.ctypes.data
+    flat, size = out.reshape(-1), rows * nx
     # member m moves from m * rows to m * (rows + 1) rows: the last member first, so that no
-    # member is overwritten before it has moved (memmove: a member may overlap its new place)
+    # member is overwritten before it has moved (a member may overlap its new place: NumPy
+    # copies overlapping slices as if through a buffer)
     for m in range(len(out) - 1, 0, -1):
-        ctypes.memmove(base + m * (size + nx * 8), base + m * size, size)
+        flat[m * (size + nx): m * (size + nx) + size] = flat[m * size: (m + 1) * size]
     out[:, rows] = np.where((status >= n_steps)[:, None], X, np.nan)
     return out
