@@ -23,7 +23,7 @@ import numpy as np
 from .. import _manifest
 from ..errors import ModelError
 
-__all__ = ["DEFAULT_CAP", "Layout", "layout", "allocate", "read", "Twin"]
+__all__ = ["DEFAULT_CAP", "Blocks", "Layout", "layout", "allocate", "read", "Twin"]
 
 #: entries kept per buffer unless asked otherwise (an overflowing run is integrated again
 #: with room for every entry: see :func:`gearsym.simulation.simulate`)
@@ -72,23 +72,34 @@ def allocate(starts: Sequence[float], graze_tol: float, cap: int = DEFAULT_CAP,
 
 def read(block: np.ndarray) -> dict[str, Any]:
     """The results of one block: counts, times, the kept buffer entries, ``truncated``."""
-    lay, f = layout(), layout().f
-    cap = int(block[f["cap"]])
+    lay = layout()
+    cap = int(block[lay.f["cap"]])
+    return _results(block[: lay.head],
+                    [block[lay.head + k * cap: lay.head + (k + 1) * cap]
+                     for k in range(len(lay.buffers))])
+
+
+_COUNTS = ("sep_drive", "sep_back", "imp_drive", "imp_back", "grazes", "hidden", "segments")
+
+
+def _results(head: np.ndarray, bufs: Sequence[np.ndarray]) -> dict[str, Any]:
+    """:func:`read` of a block given as its header and its buffers (each holding at least
+    its kept entries)."""
+    f = layout().f
+    h = head.tolist()  # Python floats: the same values, without a NumPy scalar per field
+    cap = int(h[f["cap"]])
 
     def buf(k: int, n: int) -> np.ndarray:
-        start = lay.head + k * cap
-        return block[start: start + min(n, cap)].copy()
+        return bufs[k][: min(n, cap)].copy()
 
-    cnt = {k: int(block[f[k]]) for k in ("sep_drive", "sep_back", "imp_drive", "imp_back",
-                                         "grazes", "hidden", "segments")}
+    cnt = {k: int(h[f[k]]) for k in _COUNTS}
     n_imp, n_sep = cnt["imp_drive"] + cnt["imp_back"], cnt["sep_drive"] + cnt["sep_back"]
     return cnt | {
-        "t_start": float(block[f["t_first"]]), "t_end": float(block[f["t_last"]]),
-        "time_drive": float(block[f["time_drive"]] + block[f["time_drive_c"]]),
-        "time_back": float(block[f["time_back"]] + block[f["time_back_c"]]),
-        "has_drive": bool(block[f["has_drive"]]), "has_back": bool(block[f["has_back"]]),
-        "first_contact": float(block[f["first_contact"]]),
-        "last_contact": float(block[f["last_contact"]]),
+        "t_start": h[f["t_first"]], "t_end": h[f["t_last"]],
+        "time_drive": h[f["time_drive"]] + h[f["time_drive_c"]],
+        "time_back": h[f["time_back"]] + h[f["time_back_c"]],
+        "has_drive": bool(h[f["has_drive"]]), "has_back": bool(h[f["has_back"]]),
+        "first_contact": h[f["first_contact"]], "last_contact": h[f["last_contact"]],
         "impact_times": buf(0, n_imp), "impact_sides": buf(1, n_imp).astype(np.int8),
         "impact_velocities": buf(2, n_imp), "separation_times": buf(3, n_sep),
         "separation_sides": buf(4, n_sep).astype(np.int8),
@@ -96,6 +107,46 @@ def read(block: np.ndarray) -> dict[str, Any]:
         "truncated": max(n_imp, n_sep, cnt["grazes"]) > cap,
         "needed_cap": max(n_imp, n_sep, cnt["grazes"]),
     }
+
+
+#: the header counts of the entries offered to the impact, separation and graze buffers, and
+#: the 0/1 matrix that sums them per kind (sums of whole numbers below 2**53: exact)
+_OFFERED = ("imp_drive", "imp_back", "sep_drive", "sep_back", "grazes")
+_TO_BUFFERS = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0],
+                        [0.0, 0.0, 1.0]])
+
+
+class Blocks:
+    """Many blocks of one capacity (shape ``(members, spans, size)``), read at once: their
+    headers and the kept buffer entries copied out (the buffers' unused room is left behind),
+    each block's :func:`read` on demand.
+
+    Attributes
+    ----------
+    needed_cap : int
+        the largest number of entries any buffer of any block was offered (the capacity
+        that would have kept every entry).
+    segments : ndarray of bool, shape (members, spans)
+        the blocks that accumulated at least one step.
+    """
+
+    def __init__(self, cs: np.ndarray) -> None:
+        lay = layout()
+        f, head = lay.f, lay.head
+        self.head = cs[..., :head].copy()
+        cap = int(cs.reshape(-1, cs.shape[-1])[0, f["cap"]]) if cs.size else 0
+        h = self.head
+        offered = h.reshape(-1, head)[:, [f[n] for n in _OFFERED]] @ _TO_BUFFERS
+        most = [int(v) for v in offered.max(axis=0, initial=0.0).tolist()]
+        self.needed_cap = max(most)
+        kept = [min(cap, most[i]) for i in (0, 0, 0, 1, 1, 2, 2)]
+        self.bufs = [cs[..., head + k * cap: head + k * cap + n].copy()
+                     for k, n in enumerate(kept)]
+        self.segments = h[..., f["segments"]] != 0.0
+
+    def read(self, member: int, span: int) -> dict[str, Any]:
+        """:func:`read` of block ``(member, span)``."""
+        return _results(self.head[member, span], [b[member, span] for b in self.bufs])
 
 
 class Twin:
