@@ -78,6 +78,38 @@ def test_casadi_contenders_agree(setup, casadi_c_library):
         assert a.ok, a
 
 
+def _hand_contender(params, tmp_path, scale=None):
+    from gearsym.bench.native import compile_shared
+
+    lib = tmp_path / "c_hand.so"
+    compile_shared(oracles.c_hand.SOURCE, lib, oracles.c_hand.runtime_flags())
+    q = oracles.c_hand.hand_params(params)
+    if scale is not None:
+        q[oracles.c_hand.ORDER.index(scale[0])] *= scale[1]
+    return oracles.c_loop_contender("c-hand", "hand-written C", lib, q, {}, "")
+
+
+def test_the_hand_written_c_kernel_agrees_and_its_check_can_fail(setup, tmp_path):
+    """The hand-written kernel (its own equations, parameter folding and phasors) agrees with
+    gearsym to rounding; with the mesh damping or the backlash changed by 1e-3 it does not."""
+    params, _, _, refs = setup
+    a = _agreement(_hand_contender(params, tmp_path), refs)
+    assert a.ok, a
+    for name in ("C_m", "sigma", "K_l"):
+        bad = _agreement(_hand_contender(params, tmp_path, (name, 1.001)), refs)
+        assert not bad.ok, (name, bad)
+
+
+def test_the_cpu_clock_does_not_count_waiting():
+    """--cpu times the thread's CPU time: a call that sleeps 50 ms costs (almost) nothing."""
+    import time
+
+    from gearsym.bench.timing import timed
+
+    assert timed(lambda n: time.sleep(0.05), 1) >= 0.05e9
+    assert timed(lambda n: time.sleep(0.05), 1, cpu=True) < 0.02e9
+
+
 def test_scipy_contenders_agree_with_the_tight_reference(setup):
     params, _, _, refs = setup
     for method in ("RK45", "DOP853"):
@@ -99,6 +131,27 @@ def test_numba_contender_agrees(setup):
     params, _, _, refs = setup
     a = _agreement(oracles.numba_contender(params), refs)
     assert a.ok, a
+
+
+def test_the_contenders_agree_without_backlash(setup, casadi_c_library):
+    """sigma = 0: no gap, the gated mesh damping acts at u = 0 too. From rest u = 0 and
+    du/dt = -e_0 2 pi f_e, so a contender whose gate is 0 at u = 0 misses C_m du/dt in its
+    first stage; with a soft, strongly damped mesh that is far outside the tolerance."""
+    params, model, _, _ = setup
+    q = params.replace(sigma=0.0, K_m0=1.0, K_0=0.2, C_m=1.0, e_0=0.1, T_1=0.0, T_m0=0.0)
+    p = model.pack(q)
+    refs = bench.reference_trajectories(model, p, N_STEPS, EVERY)
+    lib, fn = casadi_c_library
+    cs = [oracles.python_contender(q), oracles.numpy_contender(q),
+          oracles.c_loop_contender("casadi-c", "CasADi C", lib, p, {}, ""),
+          oracles.casadi_py_contender(fn, p, {})]
+    try:
+        cs.append(oracles.numba_contender(q))
+    except ImportError:
+        pass
+    for c in cs:
+        a = _agreement(c, refs)
+        assert a.ok, a
 
 
 def test_check_rejects_any_parameter_perturbed_by_1e_3(setup):
@@ -268,7 +321,7 @@ def test_gearsym_bench_quick_json_runs_and_parses(tmp_path):
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
     keys = {c["key"] for c in report["contenders"]}
-    assert {"python", "numpy", "sympy-c", "casadi-c", "casadi-py", "scipy-rk45",
+    assert {"python", "numpy", "sympy-c", "casadi-c", "c-hand", "casadi-py", "scipy-rk45",
             "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2"} <= keys
     assert report["failed"] == {}
     for c in report["contenders"]:

@@ -82,8 +82,10 @@ static void GS_FN(rotate)(const double *ph, const double *rot, double *out)
     (void)ph; (void)rot; (void)out;
 }
 
-/* one RK4 step with the excitations at t, t+h/2, t+h given */
-static void GS_FN(stages)(double *x, const double *pp, const double *e0, const double *eh,
+/* one RK4 step with the excitations at t, t+h/2, t+h given; inlined into the loops
+   (measured: the call kept the coefficients the vectoriser packs from being hoisted out of
+   the loop — gear6 1.3x, gear4 1.05x slower as a call) */
+static GEARSYM_INLINE void GS_FN(stages)(double *x, const double *pp, const double *e0, const double *eh,
                        const double *e1, double h)
 {
     double k1[GS_NX], k2[GS_NX], k3[GS_NX], k4[GS_NX], xs[GS_NX];
@@ -257,7 +259,7 @@ static inline void GS_FN(side_rhs)(const double *x, const GS_FN(drive_t) *d, con
 
 /* one RK4 step on one side (as GS_FN(stages), every stage with that side's right-hand side;
    the inputs with a source ws0, wsh, ws1 at t, t + h/2, t + h) */
-static void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, const double *e0,
+static GEARSYM_INLINE void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, const double *e0,
                              const double *eh, const double *e1, const double *ws0,
                              const double *wsh, const double *ws1, double h, int side)
 {
