@@ -58,23 +58,31 @@ class G(sp.Function):
         return f(self.args[0])
 
 
-def exact_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
+def exact_forms(u: sp.Expr, ad: bool = False) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     """Exact piecewise ``(G, f, h, h')`` of eq. (6) at deflection ``u``.
 
     The gap (``G = f = h = 0``) is ``-sigma <= u <= sigma`` for ``sigma > 0``; for
     ``sigma <= 0`` it is empty: the contact forms ``G = u^2/2``, ``f = u``, ``h = 1`` hold
     everywhere, ``u = 0`` included. That third branch is reached only at ``sigma = 0``,
-    ``u = 0``, where its values equal the gap's (``G = f = 0``) except ``h``; it also gives an
-    algorithmic derivative of ``f`` (CasADi's Jacobian) of 1 there, as the symbolic ``h``.
+    ``u = 0``, where the values of ``G`` and ``f`` equal the gap's (0) and only ``h`` differs:
+    ``h`` always has it. ``G`` and ``f`` have it only with ``ad`` (the forms an algorithmic
+    derivative is taken of: CasADi's, whose derivative of ``f`` there is then 1, as the
+    symbolic ``h``); the compiled forms leave it out, their values being the same — a
+    three-level select in the mesh force made the ensemble's block kernel unvectorisable
+    (4x slower per member).
     """
     s = P["sigma"]
     # sigma <= 0: no gap, always in contact (without it the gate is 0 at u = 0 exactly, and
     # a run from rest took its first RK4 stage without mesh damping: a first-order error)
     none = s <= 0
-    fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (u, none), (0, True))
     he = sp.Piecewise((1, u > s), (1, u < -s), (1, none), (0, True))
-    Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (u**2 / 2, none),
-                      (0, True))
+    if ad:
+        fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (u, none), (0, True))
+        Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s),
+                          (u**2 / 2, none), (0, True))
+    else:
+        fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (0, True))
+        Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (0, True))
     return Ge, fe, he, sp.Integer(0)
 
 
@@ -100,9 +108,10 @@ def smooth_forms(u: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     return Gs, fs, hs, hps
 
 
-def concretize(expr: sp.Expr, backlash: str = "exact") -> sp.Expr:
-    """Replace the abstract ``G, f, h, h'`` in ``expr`` by their ``exact`` or ``smooth`` forms."""
-    forms = {"exact": exact_forms, "smooth": smooth_forms}[backlash]
+def concretize(expr: sp.Expr, backlash: str = "exact", ad: bool = False) -> sp.Expr:
+    """Replace the abstract ``G, f, h, h'`` in ``expr`` by their ``exact`` or ``smooth`` forms
+    (``ad``: the exact forms an algorithmic derivative is taken of, see :func:`exact_forms`)."""
+    forms = {"exact": lambda a: exact_forms(a, ad), "smooth": smooth_forms}[backlash]
     for i, fn in enumerate((G, f, h, hp)):
         expr = expr.replace(fn, lambda a, i=i: forms(a)[i])
     return expr

@@ -240,13 +240,13 @@ def lower(spec: ModelSpec) -> Lowered:
         for a, s in zip(args, usyms, strict=True):
             to_u[fn(a)] = fn(s)
 
-    def conc(e: sp.Expr) -> sp.Expr:
-        return bl.concretize(e.xreplace(to_u), spec.options.backlash)
+    def conc(e: sp.Expr, ad: bool = False) -> sp.Expr:
+        return bl.concretize(e.xreplace(to_u), spec.options.backlash, ad)
 
     back = dict(zip(usyms, args, strict=True))
 
-    def plain(e: sp.Expr) -> sp.Expr:
-        return conc(e).xreplace(back)
+    def plain(e: sp.Expr) -> sp.Expr:  # what CasADi differentiates algorithmically
+        return conc(e, ad=True).xreplace(back)
 
     lf = Lifter(spec.params, t)
 

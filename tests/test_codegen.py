@@ -489,3 +489,30 @@ def test_outputs_along_a_trajectory_use_the_models_backend(load_c, table1):
     for i, name in enumerate(m.output_names):
         assert np.array_equal(before[name], ref[:, i]), name
         assert np.array_equal(after[name], ref[:, i]), f"{name}: outputs() left the C backend"
+
+
+def test_the_ensemble_kernel_is_vectorised(c_model):
+    """The fused block kernel (``<v>_block_run``: the ensemble's RK4 steps of a block of
+    members) compiles to packed arithmetic — the reason it exists. A kernel the vectoriser
+    gives up on still gives the right numbers but runs ~4x slower per member (seen once: a
+    three-level select in the mesh force); no timing needed to see it, the instructions say it.
+    """
+    import platform
+    import shutil
+    import subprocess
+
+    from gearsym import build
+
+    objdump = shutil.which("objdump")
+    if objdump is None or platform.machine() not in ("x86_64", "AMD64"):
+        pytest.skip("needs objdump on x86-64")
+    backend = c_model.backend
+    lib = build.build(backend.directory / f"{backend.prefix}.c")
+    text = subprocess.run([objdump, "-d", "--no-show-raw-insn", str(lib)], capture_output=True,
+                          text=True, check=True).stdout
+    m = re.search(rf"<{backend.prefix}_block_run>:\n(.*?)\n\n", text, re.S)
+    assert m, "no block kernel in the library"
+    body = m.group(1)
+    packed = len(re.findall(r"\sv?(?:add|sub|mul)pd\s", body))
+    scalar = len(re.findall(r"\sv?(?:add|sub|mul)sd\s", body))
+    assert packed > 3 * scalar, (packed, scalar)

@@ -84,7 +84,7 @@ static void GS_FN(rotate)(const double *ph, const double *rot, double *out)
 
 /* one RK4 step with the excitations at t, t+h/2, t+h given; inlined into the loops
    (measured: the call kept the coefficients the vectoriser packs from being hoisted out of
-   the loop — gear6 1.3x, gear4 1.05x slower as a call) */
+   the loop — up to 1.3x slower as a call) */
 static GEARSYM_INLINE void GS_FN(stages)(double *x, const double *pp, const double *e0, const double *eh,
                        const double *e1, double h)
 {
