@@ -239,17 +239,17 @@ def lower(spec: ModelSpec) -> Lowered:
         for a, s in zip(args, usyms, strict=True):
             to_u[fn(a)] = fn(s)
 
-    concrete: dict[sp.Expr, sp.Expr] = {}  # lifted and printed plain: each concretised once
+    concrete: dict[tuple[sp.Expr, bool], sp.Expr] = {}  # each expression concretised once
 
-    def conc(e: sp.Expr) -> sp.Expr:
-        if e not in concrete:
-            concrete[e] = bl.concretize(e.xreplace(to_u), spec.options.backlash)
-        return concrete[e]
+    def conc(e: sp.Expr, ad: bool = False) -> sp.Expr:
+        if (e, ad) not in concrete:
+            concrete[(e, ad)] = bl.concretize(e.xreplace(to_u), spec.options.backlash, ad)
+        return concrete[(e, ad)]
 
     back = dict(zip(usyms, args, strict=True))
 
-    def plain(e: sp.Expr) -> sp.Expr:
-        return conc(e).xreplace(back)
+    def plain(e: sp.Expr) -> sp.Expr:  # what CasADi differentiates algorithmically
+        return conc(e, ad=True).xreplace(back)
 
     lf = Lifter(spec.params, t)
 
