@@ -57,7 +57,8 @@ def same(a: sp.Expr | None, b: sp.Expr | None) -> bool:
 
 @functools.lru_cache(maxsize=4096)
 def _same(a: sp.Expr, b: sp.Expr) -> bool:
-    return sp.cancel(sp.together(sp.expand(a) - sp.expand(b))) == 0
+    d = sp.expand(a) - sp.expand(b)
+    return d == 0 or sp.cancel(sp.together(d)) == 0  # equal expansions settle it
 
 
 def _coeffs(expr: sp.Expr) -> dict[str, sp.Expr]:
