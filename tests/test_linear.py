@@ -93,6 +93,27 @@ def test_no_contact_is_a_clear_error(table1):
         linear.operating_point(model, table1.replace(T_1=0.0, T_m0=0.0))
 
 
+def test_without_backlash_the_unloaded_rest_is_in_contact(table1):
+    """With sigma = 0 the teeth always touch: the unloaded gear4 rests at u = 0 in contact (no
+    gap to fall into), and its linearisation holds the mesh stiffness: the rows of the wheels
+    are the finite differences of the right-hand side there (a gate of 0 at u = 0 would drop
+    K_m and C_m from them; constant stiffness, so that the averaged system is the system)."""
+    model = _model("gear4")
+    p = table1.replace(sigma=0.0, T_1=0.0, T_m0=0.0, T_0=0.0, T_j=0.0, e_0=0.0, K_0=0.0)
+    op = linear.operating_point(model, p)
+    assert op.u == 0.0 and op.side == "drive"
+    lin = linear.linearize(model, p)
+    pv = model.pack(p)
+    n = model.nx
+    fd = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = 1e-7
+        fd[:, j] = (model.rhs(0.0, op.x + e, pv) - model.rhs(0.0, op.x - e, pv)) / 2e-7
+    np.testing.assert_allclose(lin.A, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
+    assert np.abs(lin.A[5, 1]) > 1.0   # the mesh stiffness on wheel 2's row
+
+
 def test_back_side_when_the_load_reverses(table1):
     model = _model("gear6")
     # generator motoring harder than the turbine drives: the back flanks carry the load

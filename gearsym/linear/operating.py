@@ -265,7 +265,7 @@ def _solve_side(model: Model, p: np.ndarray, side: str, g: np.ndarray, u0: float
     if not np.all(np.isfinite(xs)) or residual > 1e-10 * max(scale, 1e-300):
         out.update(ok=False, reason=f"Newton did not converge (max|q''| = {residual:.3g}"
                                     + (f"; {message}" if message else "") + ")")
-    elif not s * u > sigma:
+    elif not (s * u > sigma or (sigma <= 0 and s * u >= 0)):  # no backlash: u = 0 in contact
         out.update(ok=False, reason=f"the solution has u = {u:.6g} m, not on the {side} side "
                                     f"(|u| > sigma = {sigma:.3g} m)")
     elif not converged:
