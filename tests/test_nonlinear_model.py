@@ -108,3 +108,25 @@ def test_the_nonlinear_verbs_run_and_refuse_bad_input(tmp_path):
                 ("lyapunov", "--renorm", "0.00015")):
         rc, _, err = run(*bad)
         assert rc == 2 and err.count("\n") == 1 and err.startswith("gearsym: error: "), err
+
+
+def test_contact_changes_count_the_jumps_of_the_gated_damping():
+    """The count that tells a user how far to trust the exponents counts where the gated mesh
+    damping jumps: with backlash, an unloaded gear4 driven by its torque ripple rattles through
+    the gap (intervals ending on another side than they began); without backlash the same run
+    swings u through 0 with the teeth always in contact, and nothing jumps."""
+    from gearsym.nonlinear.model import contact_changed
+
+    m = gearsym.load_model("gear4")
+    p = gearsym.load_params("table1").replace(T_1=0.0, T_m0=0.0, T_0=5.0)
+    run = gearsym.simulate(m, p.replace(sigma=0.0), t_end=20.0, dt=1e-3, every=10)
+    u = run.signal("u")
+    assert (u > 0).any() and (u < 0).any()             # u does change sign
+    res0 = model_lyapunov(m, p.replace(sigma=0.0), t_end=20.0, dt=1e-3, renorm=0.1)
+    assert res0.contact_changes == 0
+    res1 = model_lyapunov(m, p.replace(sigma=1e-3), t_end=20.0, dt=1e-3, renorm=0.1)
+    assert res1.contact_changes > 0
+    assert contact_changed(np.array([2e-3, -2e-3]), 1e-3)
+    assert not contact_changed(np.array([2e-3, 1.5e-3]), 1e-3)
+    assert contact_changed(np.array([2e-3, 0.0]), 1e-3)          # drive side to the gap
+    assert not contact_changed(np.array([2e-3, -2e-3]), 0.0)

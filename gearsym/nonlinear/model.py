@@ -87,8 +87,7 @@ def _tangent_step(model: Model, p: np.ndarray, dt: float, counter: dict[str, int
             raise SimulationError(f"the variational equations became non-finite at "
                                   f"t = {t + done * dt:.6g} s")
         u0 = model.backend.mesh_u(t, interval, np.vstack([x, xT]), p)
-        side = np.sign(np.where(np.abs(u0) > sigma, u0, 0.0))
-        counter["contact_changes"] += int(side[0] != side[1])
+        counter["contact_changes"] += int(contact_changed(u0, sigma))
         return xT, M @ Q
 
     return step
@@ -121,6 +120,16 @@ class ModelLyapunov:
 
     def plot(self, path: str | None = None) -> Any:
         return self.result.plot(path)
+
+
+def contact_changed(u: np.ndarray, sigma: float) -> bool:
+    """Whether the mesh deflections ``u[0]`` and ``u[1]`` (an interval's ends) lie on different
+    contact sides (drive ``u > sigma``, gap, back ``u < -sigma``): where the gated damping
+    jumps. Without backlash (``sigma <= 0``) the teeth always touch and nothing jumps."""
+    if sigma <= 0:
+        return False
+    side = np.sign(np.where(np.abs(u) > sigma, u, 0.0))
+    return bool(side[0] != side[1])
 
 
 def model_lyapunov(model: Model | str, params: Any, *, t_end: float, dt: float = 1e-3,

@@ -66,6 +66,7 @@ def chunk_lyapunov(rec: Any, members: Sequence[int]) -> dict[str, np.ndarray]:
     (why, empty where it did not).
     """
     from ..nonlinear.lyapunov import _qr_positive
+    from ..nonlinear.model import contact_changed
 
     ens, spec, model = rec.ens, rec.spec, rec.model
     backend = model.backend
@@ -94,8 +95,7 @@ def chunk_lyapunov(rec: Any, members: Sequence[int]) -> dict[str, np.ndarray]:
                               f"t = {t + done * dt:.6g} s")
                 continue
             u = backend.mesh_u(t, tau, np.vstack([X[r], xT]), P[r])
-            side = np.sign(np.where(np.abs(u) > sigma[r], u, 0.0))
-            changes[r] += side[0] != side[1]
+            changes[r] += contact_changed(u, float(sigma[r]))
             V[r] = M @ V[r]
             X[r] = xT
         with np.errstate(over="ignore", invalid="ignore"):
