@@ -496,6 +496,7 @@ def test_the_ensemble_kernel_is_vectorised(c_model):
     members) compiles to packed arithmetic — the reason it exists. A kernel the vectoriser
     gives up on still gives the right numbers but runs ~4x slower per member (seen once: a
     three-level select in the mesh force); no timing needed to see it, the instructions say it.
+    (Built for the machine: on baseline x86-64, SSE2 only, gcc leaves it scalar anyway.)
     """
     import platform
     import shutil
@@ -506,6 +507,9 @@ def test_the_ensemble_kernel_is_vectorised(c_model):
     objdump = shutil.which("objdump")
     if objdump is None or platform.machine() not in ("x86_64", "AMD64"):
         pytest.skip("needs objdump on x86-64")
+    if "-march=native" not in build.flags(build.compiler()):
+        # baseline x86-64 (SSE2 only): gcc does not vectorise the block kernel (measured)
+        pytest.skip("the library is built without -march=native (GEARSYM_PORTABLE)")
     backend = c_model.backend
     lib = build.build(backend.directory / f"{backend.prefix}.c")
     text = subprocess.run([objdump, "-d", "--no-show-raw-insn", str(lib)], capture_output=True,
