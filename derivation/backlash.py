@@ -79,13 +79,9 @@ def exact_forms(u: sp.Expr, ad: bool = False) -> tuple[sp.Expr, sp.Expr, sp.Expr
     # a run from rest took its first RK4 stage without mesh damping: a first-order error)
     none = s <= 0
     he = sp.Piecewise((1, u > s), (1, u < -s), (1, none), (0, True))
-    if ad:
-        fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (u, none), (0, True))
-        Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s),
-                          (u**2 / 2, none), (0, True))
-    else:
-        fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), (0, True))
-        Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s), (0, True))
+    fe = sp.Piecewise((u - s, u > s), (u + s, u < -s), *([(u, none)] if ad else []), (0, True))
+    Ge = sp.Piecewise(((u - s) ** 2 / 2, u > s), ((u + s) ** 2 / 2, u < -s),
+                      *([(u**2 / 2, none)] if ad else []), (0, True))
     return Ge, fe, he, sp.Integer(0)
 
 

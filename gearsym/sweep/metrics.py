@@ -204,14 +204,19 @@ def empty_metrics(n: int, spec: MetricSpec) -> dict[str, np.ndarray]:
     return out
 
 
+def _clear(arr: np.ndarray, i: int) -> None:
+    """Entry ``i`` of a metric as "not computed": NaN, empty text, False."""
+    if arr.dtype.kind == "f":
+        arr[i] = np.nan
+    elif arr.dtype.kind == "O":
+        arr[i] = ""
+    elif arr.dtype.kind == "b":
+        arr[i] = False
+
+
 def _fail(out: dict[str, np.ndarray], i: int, message: str) -> None:
     for arr in out.values():
-        if arr.dtype.kind == "f":
-            arr[i] = np.nan
-        elif arr.dtype.kind == "O":
-            arr[i] = ""
-        elif arr.dtype.kind == "b":
-            arr[i] = False
+        _clear(arr, i)
     out["failed"][i] = True
     out["message"][i] = message
 
@@ -220,11 +225,7 @@ def _fail_group(out: dict[str, np.ndarray], i: int, names: Sequence[str], messag
     """One opt-in group of metrics (``names``) of point ``i`` could not be computed: those are
     cleared and the reason added to its message; the point and its other metrics stand."""
     for name in names:
-        arr = out[name]
-        if arr.dtype.kind == "f":
-            arr[i] = np.nan
-        elif arr.dtype.kind == "O":
-            arr[i] = ""
+        _clear(out[name], i)
     out["message"][i] = "; ".join(m for m in (out["message"][i], message) if m)
 
 
