@@ -16,25 +16,22 @@ medians. To compare two checkouts, run it alternately in each with the same ``--
 from __future__ import annotations
 
 import argparse
-import gc
 import os
 import statistics
-import time
 
 import gearsym
 from gearsym.bench.config import DT, ENSEMBLE_MEMBERS, Settings
-from gearsym.bench.contender import gearsym_contenders, user_contenders
-from gearsym.bench.timing import calibrate
+from gearsym.bench.contender import Contender, gearsym_contenders, user_contenders
+from gearsym.bench.timing import calibrate, time_rounds
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=15)
-    ap.add_argument("--cpu", action="store_true", help="time the process's CPU time")
+    ap.add_argument("--cpu", action="store_true", help="time the thread's CPU time")
     ap.add_argument("--steps", type=int, help="steps of the single runs (default: calibrated)")
     ap.add_argument("--ens-steps", type=int, help="steps of the ensembles (default: calibrated)")
     a = ap.parse_args()
-    clock = time.process_time_ns if a.cpu else time.perf_counter_ns
     m = gearsym.load_model("gear4")
     par = gearsym.load_params("table1")
     raw, ens = gearsym_contenders(m, m.pack(par), {}, [1])
@@ -48,27 +45,25 @@ def main() -> None:
     def sim(every: int | None):
         return lambda k: gearsym.simulate(m, par, t_end=k * DT, dt=DT, every=every or k)
 
-    todo = [("raw gear4_rk4", raw.run, n, 1, None), ("simulate every=N", sim(None), n, 1, 0),
-            ("simulate every=10", user["gearsym-simulate"].run, n, 1, 0),
-            ("simulate every=1", sim(1), n, 1, 0),
-            ("raw ensemble", ens.run, ne, nm, None),
-            ("simulate_ensemble", user["gearsym-simulate-ens1"].run, ne, nm, 4)]
-    res: dict[str, list[float]] = {k: [] for k, *_ in todo}
+    def timed(key: str, run, members: int = 1) -> Contender:
+        return Contender(key, key, run, lambda k, e: None, members=members)
+
+    # (contender, steps, index of the contender its ratio is to)
+    todo = [(timed("raw gear4_rk4", raw.run), n, None),
+            (timed("simulate every=N", sim(None)), n, 0),
+            (timed("simulate every=10", user["gearsym-simulate"].run), n, 0),
+            (timed("simulate every=1", sim(1)), n, 0),
+            (timed("raw ensemble", ens.run, nm), ne, None),
+            (timed("simulate_ensemble", user["gearsym-simulate-ens1"].run, nm), ne, 4)]
     print(f"steps {n} (single), {ne} x {nm} members (ensemble); load average "
           f"{os.getloadavg()[0]:.2f}; {'CPU time' if a.cpu else 'wall clock'}")
-    for r in range(a.rounds):
-        for i in range(len(todo)):
-            key, run, k, members, _ = todo[(i + r) % len(todo)]
-            gc.disable()
-            t = clock()
-            run(k)
-            dt = clock() - t
-            gc.enable()
-            res[key].append(dt / (k * members))
-    for key, _, _, _, base in todo:
-        med = statistics.median(res[key])
-        ref = statistics.median(res[todo[base][0]]) if base is not None else med
-        print(f"{key:20s} median {med:7.2f} ns  min {min(res[key]):7.2f}  ratio {med / ref:.3f}")
+    res = time_rounds([c for c, _, _ in todo], {c.key: k for c, k, _ in todo}, a.rounds,
+                      cpu=a.cpu)
+    for c, _, base in todo:
+        med = statistics.median(res[c.key])
+        ref = statistics.median(res[todo[base][0].key]) if base is not None else med
+        print(f"{c.key:20s} median {med:7.2f} ns  min {min(res[c.key]):7.2f}  "
+              f"ratio {med / ref:.3f}")
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
 
 
