@@ -137,6 +137,36 @@ def test_ensemble_blocks_equal_their_single_runs_bitwise(gear4, table1):
                 np.testing.assert_array_equal(a[key], b[key], err_msg=key)
     assert cstats.read(cs[0, 0])["imp_drive"] > 0  # the impacting member impacts
 
+def test_ensemble_windows_near_the_graze_band_equal_their_single_runs(gear4, table1):
+    """The ensemble tests a window of steps at once when a bound says that every member passes
+    every step's test, else step by step. Members in contact (Table 1, dt = 0.01: the chords'
+    bows reach ~4e-5) whose closest approach to the boundary sweeps through the graze band
+    finely (sigma from 1.6e-3 to 2.4e-3 with graze_tol 1: the band graze_tol * sigma moves
+    while u - sigma, ~1.8e-3 at its least, does not) absorb, graze and replay as their single
+    runs, bit for bit."""
+    dt, n, starts, tol = 0.01, 2000, [0.0, 0.7], 1.0
+    ps = [table1.replace(sigma=s) for s in np.linspace(1.6e-3, 2.4e-3, 121)]  # 8 blocks
+    P = np.array([gear4.pack(p) for p in ps])
+    X = np.zeros((len(ps), gear4.nx))
+    status = np.zeros(len(ps), np.int64)
+    cs = cstats.allocate(starts, tol, members=len(ps))
+    gear4.backend.rk4_ensemble(0.0, dt, n, n, X, P, None, status, 1, cs)
+    assert (status == n).all()
+    head, grazes = cstats.layout().head, []
+    for m in range(len(ps)):
+        x, one = np.zeros(gear4.nx), cstats.allocate(starts, tol)[0]
+        assert gear4.backend.rk4(0.0, dt, n, n, x, P[m], None, one) == n
+        np.testing.assert_array_equal(X[m], x)
+        np.testing.assert_array_equal(cs[m, :, :head], one[:, :head], err_msg=str(m))
+        for k in range(len(starts)):
+            a, b = cstats.read(cs[m, k]), cstats.read(one[k])
+            for key in a:
+                np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+        grazes.append(cstats.read(one[1])["grazes"])
+    # the sweep crosses the band: members that never come near it and members that graze
+    assert grazes[0] == 0 and grazes[-1] > 0
+
+
 def test_blocks_read_at_once_equal_each_block_read_alone(gear4, table1):
     """cstats.Blocks (the headers and kept entries of many blocks copied out at once) reads
     as cstats.read of each block: with room for every entry, with a capacity that truncates

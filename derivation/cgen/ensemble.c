@@ -19,8 +19,13 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     double ppm[B_][GS_NPP_], xm[GS_NX], em[GS_NE_], sigm[B_], u, du;
     GS_FN(cs_fast_t) fm[B_];
     /* the register state of every member's GS_FN(cs_fast_t), struct-of-arrays (see below) */
-    double cpt[B_], cpu[B_], cpdu[B_], cd[B_], ctw[B_], ctol[B_], cside[B_], ub[2 * B_];
+    double cpt[B_], cpu[B_], cpdu[B_], cd[B_], ctw[B_], ctol[B_], cside[B_];
     int64_t cn[B_], cfree[B_], cslow[B_], n_slow;
+    /* the window: u, du/dt (wub[k][0..B_), wub[k][B_..2 B_)) and the time of the steps not yet
+       tested, from step wn0 on (see GS_FN(cs_window)) */
+    double wub[GS_CS_BATCH][2 * B_], wt[GS_CS_BATCH];
+    double wlo[B_], whi[B_], wv[B_], wd[B_], wprev[B_];
+    int64_t dstep[B_], wbad[B_], wn0 = 0, nw = 0;
     int64_t alive[B_], n, row = 1, n_dead = 0;
     const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
     int b, i;
@@ -34,6 +39,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         for (i = 0; i < GS_NPH; ++i) { phb0[i * B_ + b] = ph[i]; rotb[i * B_ + b] = rot[i]; }
         for (i = 0; i < GS_NX; ++i) xb[i * B_ + b] = x[m * GS_NX + i];
         alive[b] = (m0 + b < n_members) ? 1 : 0;
+        dstep[b] = alive[b] ? INT64_MAX : -1;  /* the step a member stopped at (-1: padding) */
         if (m0 + b < n_members && out)
             memcpy(out + m * rows * GS_NX, x + m * GS_NX, sizeof(double) * GS_NX);
         memcpy(ppm[b], pp, sizeof pp);
@@ -51,9 +57,11 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
        pdu, n): the block keeps that state, and what the test reads (t_wait, -inf in mode 0;
        cfree: mode 1; side, tol), in arrays, tests every member at once (the test of
        GS_FN(cs_fast_step), vectorised) and sends only the members that fail it through
-       GS_FN(cs_fast_step) (the state written to the member's struct before, read back after).
-       The single run defers its steps in batches (GS_FN(cs_fast_push_x)) that take the same
-       path step by step, so the blocks get the same values. */
+       GS_FN(cs_fast_step) (the state written to the member's struct before, read back after),
+       a window of GS_CS_BATCH steps at a time (the whole window at once when a bound says that
+       every member passes every step's test). The single run defers its steps in batches
+       (GS_FN(cs_fast_push_x)) that take the same path step by step, so the blocks get the same
+       values. */
 #define GS_CS_GET_(b_)                                                                  \
     do {                                                                                \
         cpt[b_] = fm[b_].pt; cpu[b_] = fm[b_].pu; cpdu[b_] = fm[b_].pdu; cn[b_] = fm[b_].n; \
@@ -106,6 +114,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                     for (i = 0; i < GS_NX; ++i) if (!isfinite(xb[i * B_ + b])) ok = 0;
                     if (!ok) {
                         alive[b] = 0;
+                        dstep[b] = n;
                         ++n_dead;
                         status[m] = n;
                         for (i = 0; i < GS_NX; ++i) x[m * GS_NX + i] = xb[i * B_ + b];
@@ -113,44 +122,125 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                 }
             }
             if (n_cs > 0) {
-                const double tb = t0 + (double)(n + 1) * h;
-                GS_FN(u_block)(xb, ppb, e0, ub);
-                n_slow = 0;
-                for (b = 0; b < B_; ++b) {
-                    /* GS_FN(cs_fast_step)'s test, branch-free: the side of u1 (GS_FN(cs_side))
-                       is the member's and GS_FN(cs_far) holds on it. cs_far's
-                       !(cs_min(x, y) - bow < tol) is !(x - bow < tol) & !(y - bow < tol)
-                       (x - bow rounds monotonically in x; a NaN compares false in both), so
-                       d0, d1: the distance inside the side of u0, u1 to its nearer boundary,
-                       written as cs_far writes it (on the gap, the cs_min of both); d0 kept
-                       from the step before (cd) */
-                    const double u1 = ub[b], du1 = ub[B_ + b], sig = sigm[b], tol = ctol[b];
-                    const double u0 = cpu[b], side = cside[b];
-                    const double bow = GS_FN(cs_bow)(tb - cpt[b], u0, cpdu[b], u1, du1);
-                    const double a1 = u1 - sig, b1 = u1 + sig, g1 = GS_CS_MIN_(-a1, b1);
-                    const int64_t on_d = side == 1.0, on_b = side == -1.0;
-                    const double d1 = on_d ? a1 : (on_b ? -b1 : g1), d0 = cd[b];
-                    const int64_t above = u1 > sig, below = (above ^ 1) & (u1 < -sig);
-                    const int64_t on = (on_d & above) | (on_b & below)
-                                       | ((on_d | on_b | above | below) ^ 1);
-                    const int64_t ok = (cpt[b] < ctw[b])
-                        & (cfree[b] | (on & !(d0 - bow < tol) & !(d1 - bow < tol)));
-                    const int64_t take = ok & alive[b];
-                    cpt[b] = take ? tb : cpt[b];
-                    cpu[b] = take ? u1 : cpu[b];
-                    cpdu[b] = take ? du1 : cpdu[b];
-                    cd[b] = take ? d1 : d0;  /* the side is kept */
-                    cn[b] += take;
-                    cslow[b] = (ok ^ 1) & alive[b];
-                    n_slow |= cslow[b];
-                }
-                if (n_slow)
-                    for (b = 0; b < B_; ++b) {
-                        if (!cslow[b]) continue;
-                        GS_CS_PUT_(b);
-                        GS_FN(cs_fast_step)(&fm[b], tb, ub[b], ub[B_ + b]);
-                        GS_CS_GET_(b);
+                /* the step's u, du/dt into the window; tested a window at a time */
+                if (nw == 0) wn0 = n;
+                wt[nw] = t0 + (double)(n + 1) * h;
+                GS_FN(u_block)(xb, ppb, e0, wub[nw]);
+                if (++nw == GS_CS_BATCH || n + 1 == n_steps) {
+                    /* A window of nw steps. Every member's exact per-step test (below) passes
+                       on each of them when a bound over the whole window does, which costs a
+                       min, a max and two largest values per member-step instead of the
+                       test's selects: the bow of each step's chord (GS_FN(cs_bow), with its
+                       step length, the |du/dt| at its ends and its |u1 - u0|) is at most
+                       W = 4/27 (Q + Q), Q = H V + D, with H the longest step, V the largest
+                       |du/dt| and D the largest |u1 - u0| of the window (each rounding
+                       monotone: the bound holds for the rounded bows), and the distance
+                       inside the side of each point is at least M, that of the window's
+                       extreme u or of the point before (the distance is monotone in u), so
+                       the test's d - bow >= tol holds at every step when M - W >= tol, all
+                       points on the member's side. When any member fails the bound (or
+                       stops inside the window) the window goes through the exact test step
+                       by step, from its stored u and du/dt: the same steps are absorbed
+                       either way, bit for bit. */
+                    double hw = 0.0;
+                    int64_t fail = 0;
+                    int j;
+                    for (j = 1; j < nw; ++j) {
+                        const double dt_ = wt[j] - wt[j - 1];
+                        hw = dt_ > hw ? dt_ : hw;
                     }
+                    for (b = 0; b < B_; ++b) {
+                        wlo[b] = INFINITY; whi[b] = -INFINITY; wd[b] = 0.0;
+                        wv[b] = fabs(cpdu[b]); wprev[b] = cpu[b];
+                        wbad[b] = !(fabs(cpu[b]) <= DBL_MAX) | !(wv[b] <= DBL_MAX);
+                    }
+                    for (j = 0; j < nw; ++j)
+                        for (b = 0; b < B_; ++b) {  /* vectorised over the members */
+                            const double uj = wub[j][b], vj = fabs(wub[j][B_ + b]);
+                            const double dj = fabs(uj - wprev[b]);
+                            wbad[b] |= !(fabs(uj) <= DBL_MAX) | !(vj <= DBL_MAX);
+                            wlo[b] = uj < wlo[b] ? uj : wlo[b];
+                            whi[b] = uj > whi[b] ? uj : whi[b];
+                            wv[b] = vj > wv[b] ? vj : wv[b];
+                            wd[b] = dj > wd[b] ? dj : wd[b];
+                            wprev[b] = uj;
+                        }
+                    for (b = 0; b < B_; ++b) {
+                        const double sig = sigm[b], side = cside[b], lo = wlo[b], hi = whi[b];
+                        const int64_t on_d = side == 1.0, on_b = side == -1.0, above = hi > sig;
+                        const double hb = wt[0] - cpt[b], hm = hb > hw ? hb : hw;
+                        const double q = hm * wv[b] + wd[b], wb = (4.0 / 27.0) * (q + q);
+                        const double dg = GS_CS_MIN_(-(hi - sig), lo + sig);
+                        const double dm = GS_CS_MIN_(cd[b], on_d ? lo - sig
+                                                              : (on_b ? -(hi + sig) : dg));
+                        const int64_t on = on_d ? (lo > sig)
+                                                : ((above ^ 1) & (on_b ? (hi < -sig)
+                                                                       : !(lo < -sig)));
+                        const double ts = nw > 1 ? wt[nw - 2] : cpt[b];  /* the last start */
+                        const int64_t ok = (wbad[b] ^ 1) & (ts < ctw[b])
+                                           & (cfree[b] | (on & !(dm - wb < ctol[b])));
+                        fail |= (dstep[b] > wn0) & ((ok & alive[b]) ^ 1);
+                    }
+                    if (!fail)
+                        for (b = 0; b < B_; ++b) {  /* every living member takes the window */
+                            const double u1 = wub[nw - 1][b], sig = sigm[b], side = cside[b];
+                            const double a1 = u1 - sig, b1 = u1 + sig, g1 = GS_CS_MIN_(-a1, b1);
+                            const int64_t take = alive[b];
+                            cpt[b] = take ? wt[nw - 1] : cpt[b];
+                            cpu[b] = take ? u1 : cpu[b];
+                            cpdu[b] = take ? wub[nw - 1][B_ + b] : cpdu[b];
+                            cd[b] = take ? (side == 1.0 ? a1 : (side == -1.0 ? -b1 : g1)) : cd[b];
+                            cn[b] += take * nw;
+                        }
+                    else
+                        for (j = 0; j < nw; ++j) {
+                            const double tb = wt[j], *ub = wub[j];
+                            n_slow = 0;
+                            for (b = 0; b < B_; ++b) {
+                                /* GS_FN(cs_fast_step)'s test, branch-free: the side of u1
+                                   (GS_FN(cs_side)) is the member's and GS_FN(cs_far) holds on
+                                   it. cs_far's !(cs_min(x, y) - bow < tol) is
+                                   !(x - bow < tol) & !(y - bow < tol) (x - bow rounds
+                                   monotonically in x; a NaN compares false in both), so d0,
+                                   d1: the distance inside the side of u0, u1 to its nearer
+                                   boundary, written as cs_far writes it (on the gap, the
+                                   cs_min of both); d0 kept from the step before (cd). A
+                                   member counts while it runs (dstep). */
+                                const double u1 = ub[b], du1 = ub[B_ + b], sig = sigm[b];
+                                const double u0 = cpu[b], side = cside[b], tol = ctol[b];
+                                const double bow = GS_FN(cs_bow)(tb - cpt[b], u0, cpdu[b], u1,
+                                                                 du1);
+                                const double a1 = u1 - sig, b1 = u1 + sig;
+                                const double g1 = GS_CS_MIN_(-a1, b1);
+                                const int64_t on_d = side == 1.0, on_b = side == -1.0;
+                                const double d1 = on_d ? a1 : (on_b ? -b1 : g1), d0 = cd[b];
+                                const int64_t above = u1 > sig;
+                                const int64_t below = (above ^ 1) & (u1 < -sig);
+                                const int64_t on = (on_d & above) | (on_b & below)
+                                                   | ((on_d | on_b | above | below) ^ 1);
+                                const int64_t ok = (cpt[b] < ctw[b])
+                                    & (cfree[b] | (on & !(d0 - bow < tol)
+                                                   & !(d1 - bow < tol)));
+                                const int64_t live = dstep[b] > wn0 + j;
+                                const int64_t take = ok & live;
+                                cpt[b] = take ? tb : cpt[b];
+                                cpu[b] = take ? u1 : cpu[b];
+                                cpdu[b] = take ? du1 : cpdu[b];
+                                cd[b] = take ? d1 : d0;  /* the side is kept */
+                                cn[b] += take;
+                                cslow[b] = (ok ^ 1) & live;
+                                n_slow |= cslow[b];
+                            }
+                            if (n_slow)
+                                for (b = 0; b < B_; ++b) {
+                                    if (!cslow[b]) continue;
+                                    GS_CS_PUT_(b);
+                                    GS_FN(cs_fast_step)(&fm[b], tb, ub[b], ub[B_ + b]);
+                                    GS_CS_GET_(b);
+                                }
+                        }
+                    nw = 0;
+                }
             }
             if (out && (n + 1) % every == 0)
                 for (b = 0; b < B_; ++b) {
