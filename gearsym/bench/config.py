@@ -23,14 +23,20 @@ ADAPTIVE_RTOL = 2e-5
 
 #: every contender key, in report order: the checkout's ``benchmarks/contenders`` defines all
 #: but gearsym's own (``gearsym``, ``gearsym-ens<threads>``: the raw C loops;
-#: ``gearsym-simulate``, ``gearsym-simulate-ens1``: what a user calls, ``gearsym.simulate`` and
-#: ``gearsym.simulate_ensemble`` end to end, result construction and contact data included)
+#: ``gearsym-samples``, ``gearsym-samples-ens1``: the raw loops storing every 10th state in a
+#: fresh array, as the user paths' loops do; ``gearsym-simulate``, ``gearsym-simulate-ens1``:
+#: what a user calls, ``gearsym.simulate`` and ``gearsym.simulate_ensemble`` end to end, result
+#: construction and contact data included)
 ALL_CONTENDERS = ("python", "numpy", "numba", "sympy-c", "casadi-c", "c-hand", "casadi-py",
-                  "scipy-rk45", "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-simulate",
+                  "scipy-rk45", "scipy-dop853", "gearsym", "gearsym-ens1", "gearsym-ens2",
+                  "gearsym-samples", "gearsym-samples-ens1", "gearsym-simulate",
                   "gearsym-simulate-ens1")
+#: the user paths and the raw loops that do their sampling (the reference of their overhead)
+USER_REFERENCES = {"gearsym-simulate": "gearsym-samples",
+                   "gearsym-simulate-ens1": "gearsym-samples-ens1"}
 #: gearsym's own contenders (built by the harness, not by the checkout's benchmarks/)
-OWN_CONTENDERS = ("gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-simulate",
-                  "gearsym-simulate-ens1")
+OWN_CONTENDERS = ("gearsym", "gearsym-ens1", "gearsym-ens2", "gearsym-samples",
+                  "gearsym-samples-ens1", "gearsym-simulate", "gearsym-simulate-ens1")
 #: the parts of a run besides the contenders (each can be skipped)
 PARTS = ("flags", "cli", "derive")
 

@@ -95,6 +95,20 @@ def user_contenders(model: Any, params: Mapping[str, float], setup_s: dict[str, 
     from ..simulation import simulate, simulate_ensemble
 
     out = []
+    p = np.ascontiguousarray(model.pack(params), dtype=float)
+    rk4 = model.cfunc("rk4")
+    if "gearsym-samples" in keys:
+
+        def run_r(n: int) -> None:
+            x = np.zeros(NX)
+            rows = np.empty((n // every + 2, NX))  # as simulate's: room for the final row
+            rk4(0.0, DT, n, every, ptr(x), ptr(p), ptr(rows), 0, None)
+
+        out.append(Contender("gearsym-samples",
+                             f"gearsym gear4_rk4 storing every {every}th state (fresh array)",
+                             run_r, lambda n, k: _raw_trajectory(rk4, p, n, k),
+                             setup_s=dict(setup_s),
+                             note="the raw loop doing the user path's sampling: its reference"))
     if "gearsym-simulate" in keys:
         def run_s(n: int) -> None:
             simulate(model, params, t_end=n * DT, dt=DT, every=every)
@@ -105,8 +119,27 @@ def user_contenders(model: Any, params: Mapping[str, float], setup_s: dict[str, 
         out.append(Contender("gearsym-simulate", f"gearsym.simulate (every={every}), end to end",
                              run_s, traj_s, setup_s=dict(setup_s),
                              note="the user path: result and contact data included"))
+    nm = ENSEMBLE_MEMBERS
+    if "gearsym-samples-ens1" in keys:
+        ens = model.cfunc("rk4_ensemble")
+        P = np.ascontiguousarray(np.repeat(p[None, :], nm, 0))
+
+        def ens_rows(n: int, k: int) -> np.ndarray:
+            X = np.zeros((nm, NX))
+            status = np.zeros(nm, dtype=np.int64)
+            rows = np.empty((nm, n // k + 1 + (n % k > 0), NX))  # the final row included
+            ens(nm, 0.0, DT, n, k, ptr(X), ptr(P), ptr(rows), arg(ens, 8, status), 1, 0, None)
+            return rows
+
+        out.append(Contender("gearsym-samples-ens1",
+                             f"gearsym gear4_rk4_ensemble, {nm} members, 1 thread, storing "
+                             f"every {every}th state (fresh array)",
+                             lambda n: ens_rows(n, every),
+                             lambda n, k: ens_rows(n, k)[:, : n // k + 1],  # the samples
+                             unit="member-step", members=nm, setup_s=dict(setup_s),
+                             note="per member-step; the raw ensemble doing the user path's "
+                                  "sampling: its reference"))
     if "gearsym-simulate-ens1" in keys:
-        nm = ENSEMBLE_MEMBERS
         sets = [params] * nm
 
         def run_e(n: int) -> None:
@@ -122,6 +155,16 @@ def user_contenders(model: Any, params: Mapping[str, float], setup_s: dict[str, 
     return out
 
 
+def _raw_trajectory(rk4: Any, p: np.ndarray, n: int, every: int) -> np.ndarray:
+    """The states of ``<v>_rk4`` from rest at steps ``0, every, …`` (the agreement check)."""
+    x = np.zeros(NX)
+    out = np.empty((n // every + 1, NX))
+    done = rk4(0.0, DT, n, every, ptr(x), ptr(p), ptr(out), 0, None)
+    if done != n:
+        raise RuntimeError(f"gearsym's RK4 stopped after {done} of {n} steps")
+    return out
+
+
 def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
                        threads: Sequence[int]) -> list[Contender]:
     """gearsym's single trajectory and its ensembles (one per thread count)."""
@@ -133,15 +176,8 @@ def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
         x = np.zeros(NX)
         rk4(0.0, DT, n, 1, ptr(x), ptr(pc), None, 0, None)
 
-    def traj(n: int, every: int) -> np.ndarray:
-        x = np.zeros(NX)
-        out = np.empty((n // every + 1, NX))
-        done = rk4(0.0, DT, n, every, ptr(x), ptr(pc), ptr(out), 0, None)
-        if done != n:
-            raise RuntimeError(f"gearsym's RK4 stopped after {done} of {n} steps")
-        return out
-
-    out = [Contender("gearsym", "gearsym gear4_rk4 (one trajectory)", run, traj,
+    out = [Contender("gearsym", "gearsym gear4_rk4 (one trajectory)", run,
+                     lambda n, every: _raw_trajectory(rk4, pc, n, every),
                      setup_s=dict(setup_s))]
     nm = ENSEMBLE_MEMBERS
     P = np.ascontiguousarray(np.repeat(pc[None, :], nm, 0))

@@ -17,7 +17,7 @@ from ..errors import InputError
 from . import checkout
 from .agreement import check_agreement, reference_trajectories
 from .clock import measure_clock_ghz
-from .config import ALL_CONTENDERS, DT, MODEL, PARAMS, PARTS, Settings
+from .config import ALL_CONTENDERS, DT, MODEL, PARAMS, PARTS, USER_REFERENCES, Settings
 from .contender import (
     BuildContext,
     Contender,
@@ -85,6 +85,9 @@ def run_bench(settings: Settings | None = None, contenders: Sequence[str] | None
         raise InputError(f"unknown part(s) to skip {', '.join(bad)} (known: {', '.join(PARTS)})")
     if "gearsym" not in keys:
         keys.append("gearsym")
+    for user, ref in USER_REFERENCES.items():  # a user path is timed with its reference
+        if user in keys and ref not in keys:
+            keys.append(ref)
     builders = checkout.contenders().BUILDERS
     targets = load_targets(checkout.targets_file())
     say = progress or (lambda _m: None)
