@@ -1,46 +1,36 @@
-"""The sample array of an ensemble's compiled loop: allocated once, for the loop's rows and the
-final state's row, and finished in place.
+"""The sample array of an ensemble's compiled loop: its row count, its allocation, and the rows
+a diverged member never wrote.
 
-The loops write member ``m``'s row ``r`` (the state of step ``r * every``) at
-``(m * rows + r) * nx``: ``rows = n_steps // every + 1`` rows per member, back to back. When
-``n_steps`` is not a multiple of ``every`` the result has one more row per member, the state at
-``t_end``; the loop's rows are then moved apart inside the same memory (the result is
-``(members, rows + 1, nx)``) rather than copied into a new array, so a large ensemble's
-samples are neither copied nor held twice.
+The loops (``<v>_rk4_ensemble``, ``<v>_rk4_in_ensemble`` and the CasADi backend's) write
+member ``m``'s row ``r`` at ``(m * rows + r) * nx``: the states of steps ``0, every,
+2 every, …`` and, when ``every`` does not divide ``n_steps``, one more row, the state at
+``t_end``, written by the loop for a member that completed every step. The result is the
+loop's array itself, ``(members, rows, nx)``; only a diverged member's rows are finished here.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["allocate", "finish"]
+__all__ = ["allocate", "count", "finish"]
 
 
-def allocate(members: int, rows: int, nx: int, final: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``(out, loop)``: the result, shape ``(members, rows + final, nx)``, and the loop's
-    array, shape ``(members, rows, nx)``, C-contiguous at the start of the same memory. Not
+def count(n_steps: int, every: int) -> int:
+    """The rows per member: ``n_steps // every + 1``, one more when ``every`` does not divide
+    ``n_steps`` (the final state's)."""
+    return n_steps // every + 1 + int(n_steps % every != 0)
+
+
+def allocate(members: int, n_steps: int, every: int, nx: int) -> np.ndarray:
+    """The loop's array, shape ``(members, count(n_steps, every), nx)``, C-contiguous. Not
     filled: the loop writes every row of a member that completes, :func:`finish` the rest."""
-    flat = np.empty(members * (rows + int(final)) * nx)
-    return (flat.reshape(members, rows + int(final), nx),
-            flat[: members * rows * nx].reshape(members, rows, nx))
+    return np.empty((members, count(n_steps, every), nx))
 
 
-def finish(out: np.ndarray, loop: np.ndarray, X: np.ndarray, status: np.ndarray,
-           n_steps: int, every: int) -> np.ndarray:
-    """The result of :func:`allocate` once the loop has run: NaN in the rows a diverged member
-    never wrote (those after its last finite state: the loops stop at the first non-finite
-    one, ``status`` being the steps completed) and, when ``out`` has the final row, the loop's
-    rows moved into place and the final states ``X`` (NaN for a diverged member) after them."""
+def finish(out: np.ndarray, status: np.ndarray, n_steps: int, every: int) -> np.ndarray:
+    """``out`` once the loop has run, NaN in the rows a diverged member never wrote: those
+    after its last finite stored state (the loops stop at the first non-finite one,
+    ``status`` being the steps completed), the final row included."""
     for m in np.flatnonzero(status < n_steps):
-        loop[m, int(status[m]) // every + 1:] = np.nan
-    if out.shape[1] == loop.shape[1]:
-        return out
-    rows, nx = loop.shape[1:]
-    flat, size = out.reshape(-1), rows * nx
-    # member m moves from m * rows to m * (rows + 1) rows: the last member first, so that no
-    # member is overwritten before it has moved (a member may overlap its new place: NumPy
-    # copies overlapping slices as if through a buffer)
-    for m in range(len(out) - 1, 0, -1):
-        flat[m * (size + nx): m * (size + nx) + size] = flat[m * size: (m + 1) * size]
-    out[:, rows] = np.where((status >= n_steps)[:, None], X, np.nan)
+        out[m, int(status[m]) // every + 1:] = np.nan
     return out

@@ -476,19 +476,18 @@ def simulate_ensemble(model: Model | str, params: Any, t_end: float = 200.0, dt:
     if inputs is not None or controller is not None:
         return _ensemble_in(model, plist, P, X, t0, dt, n_steps, every, inputs, controller,
                             control_interval, int(n_threads), spans)
-    out, loop_out = ensemble_rows.allocate(nm, n_steps // every + 1, model.nx, n_steps % every > 0)
+    out = ensemble_rows.allocate(nm, n_steps, every, model.nx)
     status = np.zeros(nm, dtype=np.int64)
     t_start = time.perf_counter()
     X0 = X.copy()
 
     def loop(cs: np.ndarray) -> None:
         X[:] = X0
-        model.backend.rk4_ensemble(t0, dt, n_steps, every, X, P, loop_out, status, int(n_threads),
-                                   cs)
+        model.backend.rk4_ensemble(t0, dt, n_steps, every, X, P, out, status, int(n_threads), cs)
 
     _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps",
                         **_ensemble_caps(nm, contact_events))
-    out = ensemble_rows.finish(out, loop_out, X, status, n_steps, every)
+    out = ensemble_rows.finish(out, status, n_steps, every)
     wall = time.perf_counter() - t_start
     t = t0 + dt * _sample_steps(n_steps, every)
     return EnsembleRun(t, out, P, status, model, dt,
@@ -592,7 +591,7 @@ def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X
     """An ensemble with open-loop sources and built-in controllers: one compiled call, the
     members on OpenMP threads, each the loop with sources alone bit for bit."""
     nm = len(P)
-    out, loop_out = ensemble_rows.allocate(nm, n_steps // every + 1, model.nx, n_steps % every > 0)
+    out = ensemble_rows.allocate(nm, n_steps, every, model.nx)
     # the inputs at every stored row and at t_end (a row of its own after a partial interval)
     wout = np.full((nm, out.shape[1], model.nw), np.nan)
     status = np.zeros(nm, dtype=np.int64)
@@ -601,12 +600,12 @@ def _ensemble_in_loop(model: Model, plist: list[Params] | None, P: np.ndarray, X
     def loop(cs: np.ndarray) -> None:
         X[:] = X0
         model.backend.rk4_in_ensemble(float(t0), float(dt), n_steps, every, X, P,
-                                      [pl.flat() for pl in plans], loop_out, wout, status,
+                                      [pl.flat() for pl in plans], out, wout, status,
                                       n_threads, cs)
 
     _, cstats = in_loop(loop, t0, spans[0], spans[1], _sigmas(model, P), dt, "steps",
                         **_ensemble_caps(nm, True))
-    out = ensemble_rows.finish(out, loop_out, X, status, n_steps, every)
+    out = ensemble_rows.finish(out, status, n_steps, every)
     steps = _sample_steps(n_steps, every)
     return EnsembleRun(t0 + dt * steps, out, P, status, model, dt,
                        {"n_steps": n_steps, "wall_time_s": time.perf_counter() - t_start,

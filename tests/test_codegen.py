@@ -369,7 +369,7 @@ def test_rk4_loop_matches_repeated_steps(c_model, start):
 
 def test_abi_version_and_mesh_index(c_model):
     """The library reports the manifest's ABI version and the output index of u (int64_t)."""
-    assert c_model.cfunc("abi_version")() == _manifest.manifest()["c_abi"]["version"] == 4
+    assert c_model.cfunc("abi_version")() == _manifest.manifest()["c_abi"]["version"] == 5
     assert c_model.cfunc("mesh_index")() == c_model.output_names.index("u")
 
 
@@ -381,18 +381,30 @@ def ensemble_block(model) -> int:
     return int(m.group(1))
 
 
+def ensemble_out(nm: int, n_steps: int, every: int, nx: int, fill: float = np.nan):
+    """``(out, guard)``: an ensemble's sample array, ``fill`` everywhere, sized from the
+    layout's rule (1 + n_steps // every rows per member, one more for the final state when
+    every does not divide n_steps), and one guard row of ``fill`` after it in the same
+    memory (a loop that writes past its rows writes there)."""
+    rows = n_steps // every + 1 + (1 if n_steps % every else 0)
+    flat = np.full(nm * rows * nx + nx, fill)
+    return flat[:-nx].reshape(nm, rows, nx), flat[-nx:]
+
+
 @pytest.mark.parametrize("n_threads", [1, 2])
+@pytest.mark.parametrize("n_steps", [400, 399])  # every = 7 does not divide 400, divides 399
 def test_rk4_ensemble_is_bit_identical_to_single_runs(c_model, draw_params, draw_states,
-                                                      n_threads):
+                                                      n_threads, n_steps):
+    """Every member's rows are its single run's, then (after a partial output interval) its
+    single run's final state as one more row, bit for bit."""
     rng = np.random.default_rng(17)
-    nm, t0, n_steps, every = 19, 0.3, 400, 7
+    nm, t0, every = 19, 0.3, 7
     block = ensemble_block(c_model)
     assert nm > block and nm % block != 0  # a full SIMD block and a partly filled one
     P = draw_params(c_model, rng, nm, spread=0.2)  # a different parameter set per member
     X0 = draw_states(c_model, P, rng)
-    rows = n_steps // every + 1
     X = X0.copy()
-    out = np.full((nm, rows, c_model.nx), np.nan)
+    out, guard = ensemble_out(nm, n_steps, every, c_model.nx)
     status = np.zeros(nm, dtype=np.int64)
     ok = c_model.cfunc("rk4_ensemble")(nm, t0, DT, n_steps, every, ptr(X), ptr(P), ptr(out),
                                        status.ctypes.data_as(LP), n_threads, 0, None)
@@ -401,8 +413,10 @@ def test_rk4_ensemble_is_bit_identical_to_single_runs(c_model, draw_params, draw
     for m in range(nm):
         done, x1, out1 = run_rk4(c_model, t0, DT, n_steps, every, X0[m], P[m])
         assert done == n_steps
-        assert np.array_equal(out[m], out1), f"member {m}: trajectory differs"
+        want = out1 if n_steps % every == 0 else np.vstack([out1, x1])
+        assert np.array_equal(out[m], want), f"member {m}: trajectory differs"
         assert np.array_equal(X[m], x1), f"member {m}: final state differs"
+    assert np.isnan(guard).all()  # nothing written past the last member's rows
     assert not np.array_equal(out[0], out[1])  # the members really are different runs
 
 
@@ -415,15 +429,19 @@ def test_rk4_divergence_is_reported(c_model, start):
     assert np.isfinite(out[: done + 1]).all()  # stored rows are the finite states before it
 
 
-def test_rk4_ensemble_divergence_of_one_member(c_model, start):
-    """One unstable member stops alone, with the same step count and state as its single run."""
+@pytest.mark.parametrize("n_steps", [500, 503])  # every = 5 divides 500, not 503
+def test_rk4_ensemble_divergence_of_one_member(c_model, start, n_steps):
+    """One unstable member stops alone, with the same step count and state as its single run:
+    its rows up to its last finite stored state are the single run's, the rest (the final
+    row included) left as they were; its neighbours in the same block are their single runs,
+    final rows included."""
     p, x0 = start(c_model, 10)
     P = np.tile(p, (3, 1))
     P[1, c_model.param_names.index("K_m0")] *= 1e6  # mesh mode far beyond RK4's limit at DT
     X0 = np.tile(x0, (3, 1))
-    n_steps, every = 500, 5
+    every, sentinel = 5, 7.25
     X = X0.copy()
-    out = np.zeros((3, n_steps // every + 1, c_model.nx))
+    out, guard = ensemble_out(3, n_steps, every, c_model.nx, sentinel)
     status = np.zeros(3, dtype=np.int64)
     ok = c_model.cfunc("rk4_ensemble")(3, 0.0, DT, n_steps, every, ptr(X), ptr(P), ptr(out),
                                        status.ctypes.data_as(LP), 1, 0, None)
@@ -431,12 +449,21 @@ def test_rk4_ensemble_divergence_of_one_member(c_model, start):
     assert status[0] == status[2] == n_steps and status[1] < n_steps
     assert not np.isfinite(X[1]).all() and np.isfinite(X[[0, 2]]).all()
     x1 = X0[1].copy()
-    out1 = np.zeros((n_steps // every + 1, c_model.nx))
+    out1 = np.full((n_steps // every + 1, c_model.nx), sentinel)
     done = c_model.cfunc("rk4")(0.0, DT, n_steps, every, ptr(x1), ptr(P[1]), ptr(out1), 0,
                                 None)
     assert done == status[1]
     assert np.array_equal(x1, X[1], equal_nan=True)
-    assert np.array_equal(out1, out[1], equal_nan=True)
+    k = done // every + 1  # the rows the single run stored
+    assert np.isfinite(out1[:k]).all() and (out1[k:] == sentinel).all()
+    assert np.array_equal(out[1, :k], out1[:k])
+    assert (out[1, k:] == sentinel).all() and out.shape[1] > k
+    for m in (0, 2):
+        d, xm, outm = run_rk4(c_model, 0.0, DT, n_steps, every, X0[m], P[m])
+        assert d == n_steps
+        want = outm if n_steps % every == 0 else np.vstack([outm, xm])
+        assert np.array_equal(out[m], want)
+    assert (guard == sentinel).all()
 
 
 def test_rk4_monodromy_is_the_derivative_of_the_rk4_map(c_model, start):

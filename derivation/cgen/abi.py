@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ABI_VERSION = 4
+ABI_VERSION = 5
 
 #: the header of a contact-statistics accumulator (the ``cs`` blocks of the RK4 loops), in
 #: order: inputs, results, the running state (see ``contact.c``). After the header come

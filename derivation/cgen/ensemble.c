@@ -22,7 +22,9 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     double cpt[B_], cpu[B_], cpdu[B_], cd[B_], ctw[B_], ctol[B_], cside[B_], ub[2 * B_];
     int64_t cn[B_], cfree[B_], cslow[B_], n_slow;
     int64_t alive[B_], n, row = 1, n_dead = 0;
-    const int64_t rows = n_steps / (every < 1 ? 1 : every) + 1;
+    /* a member's rows in out: x0, every every-th state, and the state at the end when
+       every does not divide n_steps */
+    const int64_t ev = every < 1 ? 1 : every, rows = n_steps / ev + 1 + (n_steps % ev != 0);
     int b, i;
     if (every < 1) every = 1;
     for (b = 0; b < B_; ++b) {
@@ -172,6 +174,9 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
         if (!alive[b]) continue;
         status[m] = n_steps;
         for (i = 0; i < GS_NX; ++i) x[m * GS_NX + i] = xb[i * B_ + b];
+        if (out && row < rows)  /* the final row: every does not divide n_steps */
+            for (i = 0; i < GS_NX; ++i)
+                out[(m * rows + row) * GS_NX + i] = xb[i * B_ + b];
     }
 }
 #undef GS_CS_MEMBER_

@@ -406,16 +406,20 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps,
 
 /* independent runs of GS_FN(rk4_in), one per member, on n_threads OpenMP threads (0 =
    default): x n_members x NX, p n_members x NP, src n_members x NSRC (offsets into the one
-   tab), out n_members x rows x NX and wout n_members x wrows x NW (rows = 1 + n_steps/every,
-   wrows as GS_FN(rk4_in); either may be NULL), status[m] = what GS_FN(rk4_in) returned for member m. Each member is
-   GS_FN(rk4_in) alone, bit for bit. Returns the number of members that completed every step. */
+   tab), out n_members x rows x NX and wout n_members x rows x NW (rows = 1 + n_steps/every,
+   one more when every does not divide n_steps; either may be NULL): a member's rows of out
+   are GS_FN(rk4_in)'s, then, in that extra row, its final state x when it completed every
+   step (a member that did not leaves the rows after its last stored state unwritten), and
+   its wout GS_FN(rk4_in)'s; status[m] = what GS_FN(rk4_in) returned for member m. Each
+   member is GS_FN(rk4_in) alone, bit for bit. Returns the number of members that completed
+   every step. */
 int64_t GS_FN(rk4_in_ensemble)(int64_t n_members, double t0, double h, int64_t n_steps,
                                int64_t every, double *x, const double *p, const int64_t *src,
                                const double *tab, double *out, double *wout, int64_t *status,
                                int64_t n_threads, int64_t n_cs, double *cs)
 {
     const int64_t ev = every < 1 ? 1 : every;
-    const int64_t rows = n_steps / ev + 1, wrows = rows + (n_steps % ev != 0);
+    const int64_t rows = n_steps / ev + 1 + (n_steps % ev != 0);
     int64_t m, ok = 0, k, stride = 0;
     double *a = cs;
     if (!cs) n_cs = 0;
@@ -424,11 +428,15 @@ int64_t GS_FN(rk4_in_ensemble)(int64_t n_members, double t0, double h, int64_t n
     if (n_threads <= 0) n_threads = (int64_t)omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads((int)n_threads)
 #endif
-    for (m = 0; m < n_members; ++m)
+    for (m = 0; m < n_members; ++m) {
         status[m] = GS_FN(rk4_in)(t0, h, n_steps, every, x + m * GS_NX, p + m * GS_NP,
                                   src + m * GS_NSRC, tab, out ? out + m * rows * GS_NX : NULL,
-                                  wout ? wout + m * wrows * GS_NW : NULL, n_cs,
+                                  wout ? wout + m * rows * GS_NW : NULL, n_cs,
                                   n_cs > 0 ? cs + m * stride : NULL);
+        if (out && n_steps % ev != 0 && status[m] == n_steps)  /* the final row */
+            memcpy(out + (m * rows + rows - 1) * GS_NX, x + m * GS_NX,
+                   sizeof(double) * GS_NX);
+    }
     (void)n_threads;
     for (m = 0; m < n_members; ++m) if (status[m] == n_steps) ++ok;
     return ok;

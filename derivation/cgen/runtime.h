@@ -91,7 +91,9 @@
  *                          status, n_threads, n_cs, cs)
  *       n_members runs of GS_FN(rk4_in) on OpenMP threads (x, p, src, out, wout per member,
  *       the offsets of every member's src into one tab; status[m] as GS_FN(rk4_in) returns),
- *       each bit-identical to the same run alone. Returns the members that completed.
+ *       each bit-identical to the same run alone. out: n_members x rows x NX and wout:
+ *       n_members x rows x NW, rows as in GS_FN(rk4_ensemble) (the final state's row of out
+ *       written as there). Returns the members that completed.
  *   GS_FN(rk4_events)(t0, h, n_steps, every, x, p, out, n_events, n_cs, cs)
  *       as GS_FN(rk4), but every step and substep is integrated with the right-hand side of
  *       the side of +-sigma it is on (GS_FN(rhs_side)), and a step in which the mesh
@@ -118,10 +120,14 @@
  *   GS_FN(rk4_ensemble)(n_members, t0, h, n_steps, every, x, p, out, status, n_threads,
  *                       n_cs, cs)
  *       n_members independent runs (x: n_members x NX, p: n_members x NP, out: n_members x
- *       rows x NX, status[m] = steps completed); blocks of BLOCK members are integrated as
- *       struct-of-arrays (vectorised) on n_threads OpenMP threads (0 = default); every member
- *       is bit-identical to the same run through GS_FN(rk4). Returns the number
- *       of members that completed every step.
+ *       rows x NX or NULL, status[m] = steps completed); blocks of BLOCK members are
+ *       integrated as struct-of-arrays (vectorised) on n_threads OpenMP threads (0 =
+ *       default); every member is bit-identical to the same run through GS_FN(rk4). A
+ *       member's rows: GS_FN(rk4)'s 1 + n_steps/every, then, when every does not divide
+ *       n_steps, one more, its final state (the x it ends with), so rows = 1 + n_steps/every
+ *       + (n_steps % every != 0). A member that stops early (non-finite) writes its rows up
+ *       to its last finite stored state and leaves the rest, the final row included,
+ *       untouched. Returns the number of members that completed every step.
  *   GS_FN(rk4_monodromy)(t0, period, n_steps, x, p, M)
  *       integrates the state and the variational equations dPhi/dt = J Phi, Phi(t0) = I,
  *       over one period with RK4; M (NX x NX, row-major) is the monodromy matrix. Returns

@@ -26,6 +26,8 @@ arrays written to are caller-owned and C-contiguous):
 ``rk4_events(t0, h, n, every, x, p, out)``     RK4 split at the contact events; returns
                                                ``(steps completed, events located)``
 ``rk4_ensemble(t0, h, n, every, X, P, out, status, n_threads)``  many members at once
+                                  (each member's rows of ``rk4``, then its final state
+                                  when ``every`` does not divide ``n``)
 ``monodromy(t0, period, n, x, p)``             state after one period and the monodromy
                                                matrix of the variational equations
 ``casadi_functions()``            the CasADi functions (``rhs``, ``jac_x``, ``jac_p``, ``out``,
@@ -163,7 +165,11 @@ class Backend(ABC):
     def rk4_ensemble(self, t0: float, h: float, n_steps: int, every: int, X: np.ndarray,
                      P: np.ndarray, out: np.ndarray, status: np.ndarray,
                      n_threads: int, cs: np.ndarray | None = None) -> None:
-        """Many members; ``cs`` (or None) shape ``(members, n_cs, block)``."""
+        """Many members; ``out`` (or None) shape ``(members, rows, nx)``: each member's rows
+        of :meth:`rk4` (``1 + n_steps // every``), then, when ``every`` does not divide
+        ``n_steps``, one more row, the final state of a member that completed every step (a
+        member that stopped early leaves its rows after its last stored state unwritten);
+        ``cs`` (or None) shape ``(members, n_cs, block)``."""
 
     @abstractmethod
     def monodromy(self, t0: float, period: float, n_steps: int, x: np.ndarray,

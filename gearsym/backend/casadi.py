@@ -54,6 +54,17 @@ def _table(tab: Any, t: float, tp: float) -> float:
     return float(tab(t, piece_of=tp, clamp=True))
 
 
+def _final_rows(n_steps: int, every: int, X: np.ndarray, out: np.ndarray | None,
+                status: np.ndarray) -> None:
+    """The ensembles' last row of ``out`` (members, rows, nx), as the C loops write it: when
+    ``every`` does not divide ``n_steps``, the final state ``X`` of each member that completed
+    every step."""
+    every = max(1, every)
+    if out is not None and n_steps % every:
+        done = status == n_steps
+        out[done, n_steps // every + 1] = X[done]
+
+
 class CasadiBackend(Backend):
     """The model's CasADi functions (see the module docstring)."""
 
@@ -337,6 +348,7 @@ class CasadiBackend(Backend):
                                     None if out is None else out[m],
                                     None if wout is None else wout[m],
                                     None if cs is None else cs[m])
+        _final_rows(n_steps, every, X, out, status)
 
     def rk4_events(self, t0: float, h: float, n_steps: int, every: int, x: np.ndarray,
                    p: np.ndarray, out: np.ndarray | None,
@@ -355,8 +367,9 @@ class CasadiBackend(Backend):
                      P: np.ndarray, out: np.ndarray, status: np.ndarray,
                      n_threads: int, cs: np.ndarray | None = None) -> None:
         for m in range(len(X)):
-            status[m] = self.rk4(t0, h, n_steps, every, X[m], P[m], out[m],
-                                 None if cs is None else cs[m])
+            status[m] = self.rk4(t0, h, n_steps, every, X[m], P[m],
+                                 None if out is None else out[m], None if cs is None else cs[m])
+        _final_rows(n_steps, every, X, out, status)
 
     def monodromy(self, t0: float, period: float, n_steps: int, x: np.ndarray,
                   p: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:

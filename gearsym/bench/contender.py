@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import ensemble_rows
 from .config import DT, ENSEMBLE_MEMBERS, NX
 from .native import arg, ptr
 
@@ -154,10 +155,10 @@ def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
         def traj_e(n: int, every: int, nt: int = nt) -> np.ndarray:
             X = np.zeros((nm, NX))
             status = np.zeros(nm, dtype=np.int64)
-            res = np.empty((nm, n // every + 1, NX))
+            res = ensemble_rows.allocate(nm, n, every, NX)  # the final state's row too
             ens(nm, 0.0, DT, n, every, ptr(X), ptr(P), ptr(res), arg(ens, 8, status), nt, 0,
                 None)
-            return res
+            return ensemble_rows.finish(res, status, n, every)
 
         out.append(Contender(f"gearsym-ens{nt}",
                              f"gearsym gear4_rk4_ensemble, {nm} members, {nt} thread"
