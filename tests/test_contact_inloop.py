@@ -119,7 +119,7 @@ def test_ensemble_blocks_equal_their_single_runs_bitwise(gear4, table1):
     n, starts, tol = 2000, [0.0, 0.7], 0.02
     P = np.array([gear4.pack(p) for p in ps])
     X = np.zeros((len(ps), gear4.nx))
-    out = np.empty((len(ps), n // 7 + 1, gear4.nx))
+    out = np.empty((len(ps), n // 7 + 2, gear4.nx))  # 7 does not divide n: the final row
     status = np.zeros(len(ps), np.int64)
     cs = cstats.allocate(starts, tol, members=len(ps))
     gear4.backend.rk4_ensemble(0.0, DT, n, 7, X, P, out, status, 1, cs)

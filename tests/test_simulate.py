@@ -358,7 +358,8 @@ def test_per_step_mesh_deflection_equals_the_output_u(name, table1):
 def test_ensemble_member_that_diverges_has_its_single_runs_samples_then_nan(gear4, table1,
                                                                            every):
     # the ensemble's samples are allocated unfilled: a diverged member's rows after its last
-    # finite state must be NaN, the rows before it its single run's samples bit for bit
+    # finite state must be NaN (the final row too: 7 does not divide 1500), the rows before
+    # it its single run's samples bit for bit, its neighbours their single runs
     bad = table1.replace(K_m0=1e10)  # a mesh mode far beyond RK4's limit at dt = 0.01
     for inputs in (None, {"T_m": 5.0}):
         ens = simulate_ensemble(gear4, [table1, bad, table1], t_end=15.0, dt=0.01,
@@ -370,4 +371,5 @@ def test_ensemble_member_that_diverges_has_its_single_runs_samples_then_nan(gear
         k = len(kept.t)
         assert np.array_equal(ens.x[1, :k], kept.x)
         assert np.all(np.isnan(ens.x[1, k:])) and ens.x.shape[1] > k
-        assert np.all(np.isfinite(ens.x[[0, 2]]))
+        alone = simulate(gear4, table1, t_end=15.0, dt=0.01, every=every, inputs=inputs)
+        assert np.array_equal(ens.x[0], alone.x) and np.array_equal(ens.x[2], alone.x)
