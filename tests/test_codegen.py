@@ -517,6 +517,7 @@ def test_the_ensemble_kernel_is_vectorised(c_model):
     m = re.search(rf"<{backend.prefix}_block_run>:\n(.*?)\n\n", text, re.S)
     assert m, "no block kernel in the library"
     body = m.group(1)
-    packed = len(re.findall(r"\sv?(?:add|sub|mul)pd\s", body))
-    scalar = len(re.findall(r"\sv?(?:add|sub|mul)sd\s", body))
+    # the arithmetic: add, sub, mul and the fused multiply-adds (vfmadd231pd, vfnmadd132sd …)
+    packed = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})pd\s", body))
+    scalar = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})sd\s", body))
     assert packed > 3 * scalar, (packed, scalar)

@@ -76,7 +76,7 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         names + "\n",
         _index_names(lo),
         functions.scalar_functions(v, len(spec.states), len(lo.inputs), b),
-        ensemble.step_block(v, b),
+        ensemble.step_block(v, b, len(spec.states)),
         ensemble.excite_block(v, b),
         ensemble.u_block(v, b),
         "\n",

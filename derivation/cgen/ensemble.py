@@ -5,8 +5,9 @@ as struct-of-arrays (member ``b`` of quantity ``i`` at ``[i * BLOCK + b]``): the
 stay in registers (no memory traffic between four separate kernels) and gcc vectorises the
 loop across members. The statements are the scalar path's (:mod:`.functions`), with the
 access macros pointed at the block layout, and the phasors advance by the same rotation
-expressions: the operations and their order are those of the scalar path, so every member
-is bit-identical to the same run alone (no FP contraction, no reassociation).
+expressions: the operations and their order are those of the scalar path, the same ones
+fused (``MADD``, C99's fma, written out: the compiler contracts nothing), so every member is
+bit-identical to the same run alone (no implicit contraction, no reassociation).
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ def _phasor_stage(V: str, src_ph: str, dst: str, e_dst: str, b: Bodies) -> list[
     return [f"for (j = 0; j + 1 < {V}_NPH; j += 2) {{",
             f"    const double s = {src_ph}, c = {c_};",
             f"    const double rs = rot[j * {V}_BLOCK + b], rc = rot[(j + 1) * {V}_BLOCK + b];",
-            f"    {dst}[j] = s * rc + c * rs;",
-            f"    {dst}[j + 1] = c * rc - s * rs;",
+            f"    {dst}[j] = MADD(s * rc, c, rs);",
+            f"    {dst}[j + 1] = MADD(c * rc, -s, rs);",
             "}",
             "{",
             f"#define PH(i) {dst}[i]\n#define E(i) {e_dst}[i]",
@@ -31,8 +32,13 @@ def _phasor_stage(V: str, src_ph: str, dst: str, e_dst: str, b: Bodies) -> list[
             "}"]
 
 
-def step_block(v: str, b: Bodies) -> str:
-    """``<v>_step_block``: one RK4 step of every member of a block (in place)."""
+def step_block(v: str, b: Bodies, nx: int) -> str:
+    """``<v>_step_block``: one RK4 step of every member of a block (in place).
+
+    The stage combinations (``nx`` states) are written out one statement per state, not as
+    loops: gcc 12 unrolls a loop of fma calls over 12 states (gear6) no more, and a loop left
+    inside the loop over the members keeps it from being vectorised (measured).
+    """
     V = v.upper()
     stage = [f"double xs[{V}_NX], k1[{V}_NX], k2[{V}_NX], k3[{V}_NX], k4[{V}_NX];",
              f"double phh[{V}_NPH_], ph1[{V}_NPH_], eh[{V}_NE_], e1[{V}_NE_], wv[{V}_NW];",
@@ -47,16 +53,17 @@ def step_block(v: str, b: Bodies) -> str:
                                         ("xs", "e1", "k4", "h * k3")):
         if comb is not None:
             kk, ko = comb.split(" * ")
-            stage.append(f"for (i = 0; i < {V}_NX; ++i) xs[i] = xb[i * {V}_BLOCK + b] + "
-                         f"{kk} * {ko}[i];")
+            stage += [f"xs[{i}] = MADD(xb[{i} * {V}_BLOCK + b], {kk}, {ko}[{i}]);"
+                      for i in range(nx)]
         xm = f"xb[(i)*{V}_BLOCK + b]" if src_x == "x" else "xs[i]"
         em = f"e0[(i)*{V}_BLOCK + b]" if e_name == "e0" else f"{e_name}[i]"
         # the built-in inputs, then the right-hand side fed with them (as the scalar path)
         stage += ["{", f"#define X(i) {xm}\n#define E(i) {em}\n#define OUT(i) wv[i]",
                   "{", *win, "}", "#undef OUT", f"#define W(i) wv[i]\n#define OUT(i) {k_name}[i]",
                   "{", *rhs, "}", "#undef X\n#undef E\n#undef W\n#undef OUT", "}"]
-    stage.append(f"for (i = 0; i < {V}_NX; ++i) xb[i * {V}_BLOCK + b] = xb[i * {V}_BLOCK + b] "
-                 "+ h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);")
+    stage.append("/* x + h/6 (k1 + 2 k2 + 2 k3 + k4) */")
+    stage += [f"xb[{i} * {V}_BLOCK + b] = MADD(xb[{i} * {V}_BLOCK + b], h6, "
+              f"MADD(MADD(k1[{i}], 2.0, k2[{i}]), 2.0, k3[{i}]) + k4[{i}]);" for i in range(nx)]
     # the next step starts from the phasors and excitations at t + h
     stage.append(f"for (j = 0; j < {V}_NPH; ++j) ph0[j * {V}_BLOCK + b] = ph1[j];")
     stage += [f"e0[{k} * {V}_BLOCK + b] = e1[{k}];" for k in b.excite_rhs_index]

@@ -53,7 +53,9 @@ class Bodies:
 
 
 def _phasor_arg(pr, a: sp.Expr, b: sp.Expr) -> str:
-    return pr.doprint(a) + "*t" + ("" if b == 0 else " + " + pr.doprint(b))
+    """The phasor's argument a*t + b (fused, as the printer fuses a sum)."""
+    return (pr.doprint(a) + "*t" if b == 0
+            else f"MADD({pr.doprint(b)}, {pr.doprint(a)}, t)")
 
 
 def bodies(lo: Lowered, output_names: list[str]) -> Bodies:  # noqa: C901 (one per level)

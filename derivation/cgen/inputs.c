@@ -170,19 +170,20 @@ static void GS_FN(stages_in)(double *x, const double *pp, const double *e0, cons
     GS_FN(w_core)(x, pp, e0, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = ws0[i];
     GS_FN(rhs_core_in)(x, pp, e0, w, k1);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k1[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k1[i]);
     GS_FN(w_core)(xs, pp, eh, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = wsh[i];
     GS_FN(rhs_core_in)(xs, pp, eh, w, k2);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k2[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k2[i]);
     GS_FN(w_core)(xs, pp, eh, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = wsh[i];
     GS_FN(rhs_core_in)(xs, pp, eh, w, k3);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + h * k3[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], h, k3[i]);
     GS_FN(w_core)(xs, pp, e1, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = ws1[i];
     GS_FN(rhs_core_in)(xs, pp, e1, w, k4);
-    for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (i = 0; i < GS_NX; ++i)  /* x + h/6 (k1 + 2 k2 + 2 k3 + k4) */
+        x[i] = MADD(x[i], h6, MADD(MADD(k1[i], 2.0, k2[i]), 2.0, k3[i]) + k4[i]);
 }
 
 /* the source values of every input at time t, the tables on their piece of tp (the middle

@@ -9,6 +9,13 @@
 #include <omp.h>
 #endif
 
+/* c + a*b rounded once (C99's fma): every sum of products in this file is written with it,
+   the terms in the order of the sum (s + a*b + c*d is MADD(MADD(s, a, b), c, d)), so the
+   scalar path and the vectorised block kernels fuse the same operations; the compiler adds
+   no contraction of its own (-ffp-contract=off). With FMA instructions at compile time fma()
+   is one vfmadd, without them a call of libm's fma (exact: the same bits, slower) */
+#define MADD(c, a, b) fma(a, b, c)
+
 /* 512-bit vectors pay off in the ensemble blocks only (measured; the scalar RK4
    loop is faster without them), so they are asked for per function */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVX512F__)

@@ -4,6 +4,12 @@ Expressions of a :class:`~derivation.spec.Lowered` model are printed with access
 (``X(i)``, ``PP(i)``, ``E(i)``, ``PH(i)``, ``W(i)``, ``OUT(i)``) that each generated function
 defines for its own memory layout, so one printed body serves a single state vector and a
 block of ensemble members alike.
+
+Every product added to something is fused with that addition: the printer writes a sum
+``s + a*b`` as ``MADD(s, a, b)`` (the prelude defines ``MADD(c, a, b)`` as C99's
+``fma(a, b, c)``: ``c + a*b`` rounded once), by one rule (:meth:`Printer._print_Add`), so the
+scalar path and the block kernels that print the same expressions compute the same fused
+operations, whatever the compiler's (disabled) contraction would have chosen.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ import re
 
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
+from sympy.printing.precedence import precedence
 
 from ..spec import Lowered
 
@@ -39,6 +46,78 @@ class Printer(C99CodePrinter):
             if late and len(late) < len(terms):
                 terms = [t for t in terms if not self._is_late(t)] + late
         return terms
+
+    def _factor(self, rest: sp.Expr) -> str:
+        """``rest`` as the factor after an indicator: parenthesized unless one MADD call."""
+        text = self._print(rest)
+        return text if text.startswith("MADD(") and _one_call(text) else f"({text})"
+
+    def _product(self, term: sp.Expr) -> tuple[str, str] | None:
+        """``(a, b)`` when ``term`` prints as the product ``a*b`` (its last operation a
+        multiplication: no division, at least two factors), else None."""
+        if not isinstance(term, sp.Mul):
+            return None
+        text = self._print(term)
+        for k, f in enumerate(term.args):  # the indicator product of _print_Mul
+            if isinstance(f, sp.Piecewise) and all(v in (0, 1) for v, _ in f.args):
+                rest = sp.Mul(*(term.args[:k] + term.args[k + 1:]))
+                a, b = self._print(f), self._factor(rest)
+                return (a, b) if f"{a}*{b}" == text else None
+        c, rest = term.as_coeff_Mul()
+        sign = "-" if c < 0 else ""
+        base = sp.Mul(-c, rest) if c < 0 else term  # as CodePrinter._print_Mul splits it
+        factors = (base.as_ordered_factors() if self.order not in ("old", "none")
+                   else sp.Mul.make_args(base))
+        if len(factors) < 2 or any(f.is_Pow and f.exp.is_negative for f in factors):
+            return None
+        prec = precedence(term)
+        parts = [self.parenthesize(f, prec) for f in factors]
+        a, b = sign + "*".join(parts[:-1]), parts[-1]
+        # only where the product is printed exactly so: the fused form then computes that
+        # product's last multiplication and the addition with one rounding
+        return (a, b) if f"{a}*{b}" == text else None
+
+    def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:  # noqa: N802
+        # The sum is evaluated left to right in the order of _as_ordered_terms (the late terms
+        # last). Each `+` of the partial sum s and the next term t fuses one multiplication
+        # into it: t's when t is a product a*b (MADD(s, a, b)), else s's when s is still the
+        # first term alone and that is a product a*b (MADD(t, a, b)); otherwise a plain +.
+        # A `- a*b` is MADD(s, -a, b) (the negation is exact). A sum with a select (a
+        # Piecewise) in it is left unfused: a select that flows into an fma makes gcc 12's
+        # if-conversion give up on the ensemble's block loop (measured: not vectorised)
+        if expr.has(sp.Piecewise):
+            return super()._print_Add(expr, order=order)
+        prec = precedence(expr)
+        acc: str | None = None
+        bare: tuple[str, str] | None = None  # the first term, while it is the sum alone
+        for term in self._as_ordered_terms(expr, order=order):
+            ab = self._product(term)
+            if ab is not None:
+                if acc is None:
+                    acc, bare = f"{ab[0]}*{ab[1]}", ab
+                else:
+                    acc, bare = f"MADD({acc}, {ab[0]}, {ab[1]})", None
+                continue
+            t = self._print(term)
+            sign = ""
+            if t.startswith("-") and not term.is_Add:
+                sign, t = "-", t[1:]
+            if precedence(term) < prec or term.is_Add:
+                t = f"({t})"
+            if acc is None:
+                acc = sign + t
+            elif bare is not None:
+                acc, bare = f"MADD({sign}{t}, {bare[0]}, {bare[1]})", None
+            else:
+                acc = f"{acc} {sign or '+'} {t}"
+        return acc if acc is not None else "0"
+
+    def parenthesize(self, item: sp.Basic, level: int, strict: bool = False) -> str:
+        text = super().parenthesize(item, level, strict)
+        # a sum printed as one MADD(...) call needs no parentheses of its own
+        if text.startswith("(MADD(") and text.endswith("))") and _one_call(text[1:-1]):
+            return text[1:-1]
+        return text
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802 (SymPy printer protocol)
         name = self._map.get(expr)
@@ -82,7 +161,7 @@ class Printer(C99CodePrinter):
         for k, a in enumerate(expr.args):
             if isinstance(a, sp.Piecewise) and all(v in (0, 1) for v, _ in a.args):
                 rest = sp.Mul(*(expr.args[:k] + expr.args[k + 1:]))
-                return f"{self._print(a)}*({self._print(rest)})"
+                return f"{self._print(a)}*{self._factor(rest)}"
         return super()._print_Mul(expr)
 
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:  # noqa: N802
@@ -92,6 +171,19 @@ class Printer(C99CodePrinter):
         for e, c in reversed(expr.args[:-1]):
             out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
         return out
+
+
+def _one_call(text: str) -> bool:
+    """Whether ``text`` is a single call ``NAME(...)`` (its first parenthesis closes last)."""
+    depth = 0
+    for k, ch in enumerate(text):
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+            if depth == 0:
+                return k == len(text) - 1
+    return False
 
 
 def cse_block(assign: list[tuple[str, sp.Expr]], printer: Printer, tmp: str,

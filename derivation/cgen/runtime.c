@@ -76,8 +76,8 @@ static void GS_FN(rotate)(const double *ph, const double *rot, double *out)
     int k;
     for (k = 0; k + 1 < GS_NPH; k += 2) {
         const double s = ph[k], c = ph[k + 1];
-        out[k] = s * rot[k + 1] + c * rot[k];
-        out[k + 1] = c * rot[k + 1] - s * rot[k];
+        out[k] = MADD(s * rot[k + 1], c, rot[k]);       /* s cos + c sin */
+        out[k + 1] = MADD(c * rot[k + 1], -s, rot[k]);  /* c cos - s sin */
     }
     (void)ph; (void)rot; (void)out;
 }
@@ -92,13 +92,14 @@ static GEARSYM_INLINE void GS_FN(stages)(double *x, const double *pp, const doub
     const double hh = 0.5 * h, h6 = h / 6.0;
     int i;
     GS_FN(rhs_core)(x, pp, e0, k1);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k1[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k1[i]);
     GS_FN(rhs_core)(xs, pp, eh, k2);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k2[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k2[i]);
     GS_FN(rhs_core)(xs, pp, eh, k3);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + h * k3[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], h, k3[i]);
     GS_FN(rhs_core)(xs, pp, e1, k4);
-    for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (i = 0; i < GS_NX; ++i)  /* x + h/6 (k1 + 2 k2 + 2 k3 + k4) */
+        x[i] = MADD(x[i], h6, MADD(MADD(k1[i], 2.0, k2[i]), 2.0, k3[i]) + k4[i]);
 }
 
 void GS_FN(rk4_step)(double t, double h, double *x, const double *p)
@@ -267,13 +268,14 @@ static GEARSYM_INLINE void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, 
     const double hh = 0.5 * h, h6 = h / 6.0;
     int i;
     GS_FN(side_rhs)(x, d, e0, ws0, side, k1);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k1[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k1[i]);
     GS_FN(side_rhs)(xs, d, eh, wsh, side, k2);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k2[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k2[i]);
     GS_FN(side_rhs)(xs, d, eh, wsh, side, k3);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + h * k3[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], h, k3[i]);
     GS_FN(side_rhs)(xs, d, e1, ws1, side, k4);
-    for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (i = 0; i < GS_NX; ++i)  /* x + h/6 (k1 + 2 k2 + 2 k3 + k4) */
+        x[i] = MADD(x[i], h6, MADD(MADD(k1[i], 2.0, k2[i]), 2.0, k3[i]) + k4[i]);
 }
 
 /* one RK4 substep of length h from (t, x) on one side, with exact sin/cos and the inputs'
@@ -496,7 +498,7 @@ static void GS_FN(var_rhs)(const double *z, const double *pp, const double *e, d
     for (i = 0; i < GS_NX; ++i)
         for (j = 0; j < GS_NX; ++j) {
             double s = 0.0;
-            for (k = 0; k < GS_NX; ++k) s += J[i * GS_NX + k] * z[GS_NX + k * GS_NX + j];
+            for (k = 0; k < GS_NX; ++k) s = MADD(s, J[i * GS_NX + k], z[GS_NX + k * GS_NX + j]);
             dz[GS_NX + i * GS_NX + j] = s;
         }
 }
@@ -520,13 +522,14 @@ int64_t GS_FN(rk4_monodromy)(double t0, double period, int64_t n_steps, double *
         GS_FN(phasors)(t + hh, pp, ph); GS_FN(excite)(t + hh, ph, pp, eh);
         GS_FN(phasors)(t + h, pp, ph); GS_FN(excite)(t + h, ph, pp, e1);
         GS_FN(var_rhs)(z, pp, e0, k1);
-        for (i = 0; i < NZ; ++i) zs[i] = z[i] + hh * k1[i];
+        for (i = 0; i < NZ; ++i) zs[i] = MADD(z[i], hh, k1[i]);
         GS_FN(var_rhs)(zs, pp, eh, k2);
-        for (i = 0; i < NZ; ++i) zs[i] = z[i] + hh * k2[i];
+        for (i = 0; i < NZ; ++i) zs[i] = MADD(z[i], hh, k2[i]);
         GS_FN(var_rhs)(zs, pp, eh, k3);
-        for (i = 0; i < NZ; ++i) zs[i] = z[i] + h * k3[i];
+        for (i = 0; i < NZ; ++i) zs[i] = MADD(z[i], h, k3[i]);
         GS_FN(var_rhs)(zs, pp, e1, k4);
-        for (i = 0; i < NZ; ++i) z[i] = z[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        for (i = 0; i < NZ; ++i)  /* z + h/6 (k1 + 2 k2 + 2 k3 + k4) */
+            z[i] = MADD(z[i], h6, MADD(MADD(k1[i], 2.0, k2[i]), 2.0, k3[i]) + k4[i]);
         for (i = 0; i < NZ; ++i) if (!isfinite(z[i])) return n;
     }
     memcpy(x, z, sizeof(double) * GS_NX);
