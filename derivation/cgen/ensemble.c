@@ -7,6 +7,7 @@
  */
 /* ---------------------------------------------------------------- ensembles */
 #define B_ GS_BLOCK
+GEARSYM_FMA_CLONES
 GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double t0, double h,
                                           int64_t n_steps, int64_t every, double *x,
                                           const double *p, double *out, int64_t *status,

@@ -42,7 +42,7 @@ def step_block(v: str, b: Bodies, nx: int) -> str:
     V = v.upper()
     stage = [f"double xs[{V}_NX], k1[{V}_NX], k2[{V}_NX], k3[{V}_NX], k4[{V}_NX];",
              f"double phh[{V}_NPH_], ph1[{V}_NPH_], eh[{V}_NE_], e1[{V}_NE_], wv[{V}_NW];",
-             "int i, j;"]
+             "int j;"]
     # phasors at t + h/2 and t + h, advanced by the same rotation expressions as the scalar path
     stage += _phasor_stage(V, f"ph0[j * {V}_BLOCK + b]", "phh", "eh", b)
     stage += _phasor_stage(V, "phh[j]", "ph1", "e1", b)

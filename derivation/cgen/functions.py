@@ -201,10 +201,11 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
                        ["    (void)p; (void)pp;"] + b.prepare_rhs, pmac),
         macro_function(f"static void {v}_phasors_rhs(double t, const double *pp, double *ph)",
                        ["    (void)t; (void)pp; (void)ph;"] + b.phasors_rhs, phmac),
-        macro_function(f"void {v}_phasors(double t, const double *pp, double *ph)",
+        macro_function(f"GEARSYM_FMA_CLONES void {v}_phasors(double t, const double *pp, "
+                       "double *ph)",
                        b.phasors or ["    (void)t; (void)pp; (void)ph;"], phmac),
-        macro_function(f"void {v}_excite(double t, const double *ph, const double *pp, "
-                       "double *e)", exc_pre + b.excite, emac),
+        macro_function(f"GEARSYM_FMA_CLONES void {v}_excite(double t, const double *ph, "
+                       "const double *pp, double *e)", exc_pre + b.excite, emac),
         macro_function(f"static inline void {v}_w_core({CX} x, {CX} pp, {CX} e, "
                        "double *restrict out)", pre + b.win, scal),
         macro_function(f"static inline void {v}_rhs_core_in({CX} x, {CX} pp, {CX} e, "
@@ -213,7 +214,8 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
         f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
         f"    {v}_rhs_core_in(x, pp, e, w, out);\n}}\n",
-        f"void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
+        f"GEARSYM_FMA_CLONES void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, "
+        "double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
         macro_function(f"static inline void {v}_rhs_side_core_in({CX} x, {CX} pp, {CX} e, "
                        f"{CX} w, int side, double *restrict out)", _rhs_side_in(v, b), scal_w),
@@ -230,7 +232,8 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
         *u_batched(v, b.u),
         macro_function(f"static inline void {v}_excite_rhs(double t, {CX} ph, {CX} pp, "
                        "double *restrict e)", exc_pre + b.excite_rhs, emac),
-        macro_function(f"void {v}_jac_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)",
+        macro_function(f"GEARSYM_FMA_CLONES void {v}_jac_prepared({CX} x, {CX} pp, {CX} e, "
+                       "double *restrict out)",
                        pre + [f"    memset(out, 0, sizeof(double)*{nx * nx});"] + b.jac, scal),
         macro_function(f"void {v}_out_prepared({CX} x, {CX} pp, {CX} e, double *restrict out)",
                        pre + b.out, scal),

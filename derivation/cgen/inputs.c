@@ -35,6 +35,7 @@ void GS_FN(inputs_builtin)(double t, const double *x, const double *p, double *w
     GS_FN(w_core)(x, pp, e, w);
 }
 
+GEARSYM_FMA_CLONES
 void GS_FN(rhs_in)(double t, const double *x, const double *w, const double *p, double *dxdt)
 {
     double pp[GS_NPP_], e[GS_NE_];
@@ -64,6 +65,7 @@ void GS_FN(jacw_in)(double t, const double *x, const double *w, const double *p,
     GS_FN(jacw_core_in)(x, pp, e, w, B);
 }
 
+GEARSYM_FMA_CLONES
 void GS_FN(out_in)(double t, const double *x, const double *w, const double *p, double *y)
 {
     double pp[GS_NPP_], e[GS_NE_];
@@ -236,6 +238,7 @@ static void GS_FN(inputs_row)(double *wr, const double *x, const double *pp, con
     for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws[k];
 }
 
+GEARSYM_FMA_CLONES
 GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_t every,
                                     double *x, const double *p, const int64_t *src,
                                     const double *tab, double *out, double *wout,
@@ -306,6 +309,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
     return n_steps;
 }
 
+GEARSYM_FMA_CLONES
 GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps, int64_t every,
                                            double *x, const double *p, const int64_t *src,
                                            const double *tab, double *out, double *wout,

@@ -16,6 +16,21 @@
    is one vfmadd, without them a call of libm's fma (exact: the same bits, slower) */
 #define MADD(c, a, b) fma(a, b, c)
 
+/* Without FMA instructions at compile time (a portable build: no -march, as the FMU's) every
+   MADD is a call of libm's fma (measured: gear4's RK4 loop 5x slower). The loops and the
+   exported functions they call are then compiled twice, for CPUs with FMA and without, the
+   loader picking one (an ifunc: gcc on x86-64 glibc), each with its callees inlined
+   (flatten: else the FMA copy would call the callees' copy without FMA): the same operations
+   in both, so the same bits either way (-DGEARSYM_FMA_CLONES= builds the one copy) */
+#ifndef GEARSYM_FMA_CLONES
+#if !defined(__FMA__) && defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) \
+    && defined(__ELF__) && defined(__GLIBC__)
+#define GEARSYM_FMA_CLONES __attribute__((target_clones("fma", "default"), flatten))
+#else
+#define GEARSYM_FMA_CLONES
+#endif
+#endif
+
 /* 512-bit vectors pay off in the ensemble blocks only (measured; the scalar RK4
    loop is faster without them), so they are asked for per function */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVX512F__)

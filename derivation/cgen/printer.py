@@ -31,6 +31,7 @@ class Printer(C99CodePrinter):
         super().__init__({"strict": True})
         self._map = mapping
         self._late = late
+        self._in_select = 0  # > 0 while a Piecewise (a select) is printed
 
     def _is_late(self, term: sp.Expr) -> bool:
         return bool(term.free_symbols & self._late) or term.has(sp.Piecewise)
@@ -55,6 +56,11 @@ class Printer(C99CodePrinter):
     def _product(self, term: sp.Expr) -> tuple[str, str] | None:
         """``(a, b)`` when ``term`` prints as the product ``a*b`` (its last operation a
         multiplication: no division, at least two factors), else None."""
+        if isinstance(term, sp.Pow) and term.exp.is_Integer and 1 < int(term.exp) <= 4:
+            text = self._print(term)  # a small power prints as the product (b*b*b)
+            base = self.parenthesize(term.base, 100)
+            a, b = "*".join([base] * (int(term.exp) - 1)), base
+            return (a, b) if f"({a}*{b})" == text else None
         if not isinstance(term, sp.Mul):
             return None
         text = self._print(term)
@@ -83,9 +89,10 @@ class Printer(C99CodePrinter):
         # into it: t's when t is a product a*b (MADD(s, a, b)), else s's when s is still the
         # first term alone and that is a product a*b (MADD(t, a, b)); otherwise a plain +.
         # A `- a*b` is MADD(s, -a, b) (the negation is exact). A sum with a select (a
-        # Piecewise) in it is left unfused: a select that flows into an fma makes gcc 12's
-        # if-conversion give up on the ensemble's block loop (measured: not vectorised)
-        if expr.has(sp.Piecewise):
+        # Piecewise) in it, or in a select's branch, is left unfused: a select that flows into
+        # an fma makes gcc 12's if-conversion give up on the ensemble's block loop (measured:
+        # not vectorised)
+        if self._in_select or expr.has(sp.Piecewise):
             return super()._print_Add(expr, order=order)
         prec = precedence(expr)
         acc: str | None = None
@@ -167,9 +174,13 @@ class Printer(C99CodePrinter):
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:  # noqa: N802
         if expr.args[-1].cond != True:  # noqa: E712 (SymPy boolean)
             raise ValueError("Piecewise without a default branch cannot be printed")
-        out = self._print(expr.args[-1].expr)
-        for e, c in reversed(expr.args[:-1]):
-            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        self._in_select += 1
+        try:
+            out = self._print(expr.args[-1].expr)
+            for e, c in reversed(expr.args[:-1]):
+                out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
+        finally:
+            self._in_select -= 1
         return out
 
 

@@ -180,6 +180,7 @@ static GEARSYM_INLINE int64_t GS_FN(rk4_loop)(double t0, double h, int64_t n_ste
     return n_steps;
 }
 
+GEARSYM_FMA_CLONES
 int64_t GS_FN(rk4)(double t0, double h, int64_t n_steps, int64_t every, double *x,
                    const double *p, double *out, int64_t n_cs, double *cs)
 {
@@ -280,6 +281,7 @@ static GEARSYM_INLINE void GS_FN(stages_on)(double *x, const GS_FN(drive_t) *d, 
 
 /* one RK4 substep of length h from (t, x) on one side, with exact sin/cos and the inputs'
    sources at the substep's stage times (the tables on the piece of its middle) */
+GEARSYM_FMA_CLONES
 static void GS_FN(substep_on)(double t, double h, double *x, GS_FN(drive_t) *d, int side)
 {
     double ph[GS_NPH_], e0[GS_NE_], eh[GS_NE_], e1[GS_NE_];
@@ -386,6 +388,7 @@ static double GS_FN(side_exit)(int side, double sig, double hs, double ua, doubl
 /* the rest of one step, from (ta, xa) on side *side to t1, a substep ending on every crossing
    of +-sigma (exact sin/cos in the substeps, the inputs as d gives them); returns the number
    of crossings located. The one event step of GS_FN(rk4_events) and GS_FN(rk4_events_in). */
+GEARSYM_FMA_CLONES
 static int64_t GS_FN(event_step)(double ta, double t1, double *xa, GS_FN(drive_t) *d,
                                  double sig, int *side, GS_FN(cs_fast_t) *f)
 {
@@ -470,6 +473,7 @@ int64_t GS_FN(rk4_events)(double t0, double h, int64_t n_steps, int64_t every, d
 
 /* the mesh deflection along a trajectory on the step grid t0 + i h (phasors advanced by
    rotation, resynchronised as in the RK4 loop): what contact statistics need of every step */
+GEARSYM_FMA_CLONES
 void GS_FN(mesh_u_n)(int64_t n, double t0, double h, const double *x, const double *p,
                      double *u)
 {
@@ -503,6 +507,7 @@ static void GS_FN(var_rhs)(const double *z, const double *pp, const double *e, d
         }
 }
 
+GEARSYM_FMA_CLONES
 int64_t GS_FN(rk4_monodromy)(double t0, double period, int64_t n_steps, double *x,
                              const double *p, double *M)
 {
