@@ -26,8 +26,9 @@ from .errors import BuildError
 #: Flags measured on the development machine (2-core AVX-512 Xeon, gcc 12; README "Compiler
 #: flags"): -O3 beats -O2 by 1.2x on the single trajectory; -march=native with 512-bit vectors
 #: makes the ensemble blocks 2.7x faster per member (the single run 7 % slower); switching the
-#: SLP vectoriser off made the single run 1.7x slower here, so it stays on. No FP contraction,
-#: so that the scalar and the vectorised (ensemble) code perform identical IEEE operations;
+#: SLP vectoriser off made the single run 1.7x slower here, so it stays on. No implicit FP
+#: contraction: the generated C writes its fused multiply-adds itself (fma()), so the scalar and
+#: the vectorised (ensemble) code, and any build, perform identical IEEE operations;
 #: -fno-math-errno lets sqrt inline. Machine-specific flags are used only where the compiler
 #: accepts them.
 DEFAULT_FLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared")

@@ -21,8 +21,9 @@ points and the RK4 loop with input sources ``inputs.c``, the entry-point documen
 The state-level code of the right-hand side is emitted once as text with access macros
 (``X(i)``, ``PP(i)``, ``E(i)``, ``OUT(i)``) and compiled twice: for one state vector, and
 inside a loop over a block of ensemble members laid out as struct-of-arrays, where gcc
-vectorises it. Both compile to the same IEEE operations in the same order (no FP contraction,
-no reassociation), so an ensemble member is bit-identical to the same run alone.
+vectorises it. Both compile to the same IEEE operations in the same order (the fused
+multiply-adds written out by the printer, ``MADD``; no implicit contraction, no
+reassociation), so an ensemble member is bit-identical to the same run alone.
 """
 
 from __future__ import annotations

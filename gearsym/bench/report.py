@@ -173,9 +173,11 @@ def format_markdown(r: BenchReport) -> str:
     fl = r.flops
     if fl:
         lines += ["", "#### Arithmetic per RK4 step and the scalar limit", ""]
-        lines.append(f"Assumptions: {fl['flops_per_cycle']} scalar double flops per cycle (two "
-                     "FMA-capable ports, one add or multiply each, no contraction, no SIMD; a "
-                     "core with a third FP-add port could do up to 1.5x better); clock "
+        lines.append(f"Assumptions: {fl['flops_per_cycle']} scalar double FP instructions per "
+                     "cycle (two FMA-capable ports, one add, multiply or fused multiply-add "
+                     "each: a fused multiply-add is two flops in one instruction, and only "
+                     "gearsym's C has them, written out; the compiler contracts nothing; no "
+                     "SIMD; a core with a third FP-add port could do up to 1.5x better); clock "
                      f"{fl['clock_ghz']:.2f} GHz from /proc/cpuinfo ('cpu MHz', nominal in "
                      f"this VM) and {fl['measured_clock_ghz']:.2f} GHz measured (a chain of "
                      "dependent imul, 3 cycles each: the clock the code really runs at); "
@@ -205,8 +207,10 @@ def format_markdown(r: BenchReport) -> str:
             lines.append(f"gearsym per step: 4 × {ge['rhs']['arith']} (state level) + 2 × "
                          f"{ge['excitation']['arith']} (excitations at t+h/2, t+h) + 2 × "
                          f"{ge['rotation_flops']} (phasor rotations) + "
-                         f"{fl['rk4_combination_flops']} = {ge['per_step_arith']} flops, no "
-                         "sin/cos (the phasors are rotated, resynchronised every 256 steps); "
+                         f"{fl['rk4_combination_flops']} = {ge['per_step_arith']} flops, "
+                         f"{ge.get('per_step_fma', 0)} of them fused multiply-adds (so "
+                         f"{ge['per_step_arith'] - ge.get('per_step_fma', 0)} FP instructions), "
+                         "no sin/cos (the phasors are rotated, resynchronised every 256 steps); "
                          "an 8-wide (AVX-512) ensemble has the floor "
                          f"{ge['limit_ns_ensemble_avx512_measured']:.1f} ns per member-step at "
                          "the measured clock. The plain and CasADi codes also call "

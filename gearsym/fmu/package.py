@@ -11,8 +11,10 @@ The archive::
     documentation/licenses/fmi2-headers.txt
 
 The binary is compiled from exactly the shipped sources with the C compiler gearsym uses
-(``$CC``, else ``cc``), portable flags (no ``-march=native``: an FMU travels) and no FP
-contraction, like the runtime.
+(``$CC``, else ``cc``), portable flags (no ``-march=native``: an FMU travels) and no implicit FP
+contraction, like the runtime: the generated C's explicit fused multiply-adds are then one
+instruction where the CPU has FMA (the loops are compiled with and without, see the
+generated prelude) and libm's exact fma elsewhere, the same bits as the runtime either way.
 """
 
 from __future__ import annotations
