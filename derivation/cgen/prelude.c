@@ -17,7 +17,7 @@
 #define MADD(c, a, b) fma(a, b, c)
 
 /* Without FMA instructions at compile time (a portable build: no -march, as the FMU's) every
-   MADD is a call of libm's fma (measured: gear4's RK4 loop 5x slower). The loops and the
+   MADD is a call of libm's fma (measured: the RK4 loop 5x slower). The loops and the
    exported functions they call are then compiled twice, for CPUs with FMA and without, the
    loader picking one (an ifunc: gcc on x86-64 glibc), each with its callees inlined
    (flatten: else the FMA copy would call the callees' copy without FMA): the same operations
