@@ -101,7 +101,9 @@ def test_without_backlash_the_unloaded_rest_is_in_contact(table1):
     model = _model("gear4")
     p = table1.replace(sigma=0.0, T_1=0.0, T_m0=0.0, T_0=0.0, T_j=0.0, e_0=0.0, K_0=0.0)
     op = linear.operating_point(model, p)
-    assert op.u == 0.0 and op.side == "drive"
+    # the rest state Newton lands on is zero to rounding (subnormal angles, ~1e-322 rad), and
+    # so is u: 0, or a subnormal where the fused multiply-adds round the cancelling terms once
+    assert abs(op.u) < np.finfo(float).tiny and op.side == "drive"
     lin = linear.linearize(model, p)
     pv = model.pack(p)
     n = model.nx

@@ -73,13 +73,20 @@ def test_replay_on_the_tabulated_torque_equals_the_per_interval_replay():
         old.append(x)
     old = np.array(old)
     scale = np.max(np.abs(old), axis=0) + 1.0
-    assert np.max(np.abs(rep.boundaries - old) / scale) < 1e-13
+    # to rounding: the runs differ by the phasors' rounding (rotated through in the one run,
+    # restarted every interval in the others), and the wheels' accelerations are differences of
+    # shaft-stiffness terms of ~6e5 rad/s^2 that cancel to ~10, one ulp of which over a step is
+    # ~3e-13 of theta2_dot's scale; a few such flips (measured over the gusts T_0 = 19..22, with
+    # and without the kernel's explicit fma: up to 3e-12) are rounding, not a different
+    # integration
+    rounding = 1e-11
+    assert np.max(np.abs(rep.boundaries - old) / scale) < rounding
     held_run = simulate(m, p, t_end=pr.t0 + pr.intervals * pr.control_interval, dt=pr.step,
                         every=pr.substeps, x0=ctx.x0, t0=pr.t0,
                         controller=HeldTorque(tm_table(pr.t0, pr.control_interval, sol.u),
                                               pr.control_interval),
                         control_interval=pr.control_interval)
-    assert np.max(np.abs(rep.boundaries - held_run.x) / scale) < 1e-13
+    assert np.max(np.abs(rep.boundaries - held_run.x) / scale) < rounding
     # the torque seen on each interval's steps is its control
     held = rep.T_m[:-1].reshape(pr.intervals, pr.substeps)
     assert np.array_equal(held, np.repeat(sol.u[:, None], pr.substeps, axis=1))
