@@ -35,6 +35,7 @@ void GS_FN(inputs_builtin)(double t, const double *x, const double *p, double *w
     GS_FN(w_core)(x, pp, e, w);
 }
 
+GEARSYM_FMA_CLONES
 void GS_FN(rhs_in)(double t, const double *x, const double *w, const double *p, double *dxdt)
 {
     double pp[GS_NPP_], e[GS_NE_];
@@ -64,6 +65,7 @@ void GS_FN(jacw_in)(double t, const double *x, const double *w, const double *p,
     GS_FN(jacw_core_in)(x, pp, e, w, B);
 }
 
+GEARSYM_FMA_CLONES
 void GS_FN(out_in)(double t, const double *x, const double *w, const double *p, double *y)
 {
     double pp[GS_NPP_], e[GS_NE_];
@@ -170,19 +172,20 @@ static void GS_FN(stages_in)(double *x, const double *pp, const double *e0, cons
     GS_FN(w_core)(x, pp, e0, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = ws0[i];
     GS_FN(rhs_core_in)(x, pp, e0, w, k1);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k1[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k1[i]);
     GS_FN(w_core)(xs, pp, eh, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = wsh[i];
     GS_FN(rhs_core_in)(xs, pp, eh, w, k2);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + hh * k2[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], hh, k2[i]);
     GS_FN(w_core)(xs, pp, eh, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = wsh[i];
     GS_FN(rhs_core_in)(xs, pp, eh, w, k3);
-    for (i = 0; i < GS_NX; ++i) xs[i] = x[i] + h * k3[i];
+    for (i = 0; i < GS_NX; ++i) xs[i] = MADD(x[i], h, k3[i]);
     GS_FN(w_core)(xs, pp, e1, w);
     for (i = 0; i < GS_NW; ++i) if (use[i]) w[i] = ws1[i];
     GS_FN(rhs_core_in)(xs, pp, e1, w, k4);
-    for (i = 0; i < GS_NX; ++i) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (i = 0; i < GS_NX; ++i)  /* x + h/6 (k1 + 2 k2 + 2 k3 + k4) */
+        x[i] = MADD(x[i], h6, MADD(MADD(k1[i], 2.0, k2[i]), 2.0, k3[i]) + k4[i]);
 }
 
 /* the source values of every input at time t, the tables on their piece of tp (the middle
@@ -235,6 +238,7 @@ static void GS_FN(inputs_row)(double *wr, const double *x, const double *pp, con
     for (k = 0; k < GS_NW; ++k) if (use[k]) wr[k] = ws[k];
 }
 
+GEARSYM_FMA_CLONES
 GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_t every,
                                     double *x, const double *p, const int64_t *src,
                                     const double *tab, double *out, double *wout,
@@ -305,6 +309,7 @@ GEARSYM_NOSLP int64_t GS_FN(rk4_in)(double t0, double h, int64_t n_steps, int64_
     return n_steps;
 }
 
+GEARSYM_FMA_CLONES
 GEARSYM_NOSLP int64_t GS_FN(rk4_events_in)(double t0, double h, int64_t n_steps, int64_t every,
                                            double *x, const double *p, const int64_t *src,
                                            const double *tab, double *out, double *wout,
