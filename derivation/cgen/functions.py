@@ -176,10 +176,10 @@ def u_batched(v: str, u: list[str]) -> list[str]:
     gather = [f"    Q({j}) = {r};" for r, j in reads.items()]
     return [
         f"enum {{ {v.upper()}_U_NQ = {len(reads)} }};  /* the values <v>_u_core reads */\n",
-        macro_function(f"static inline void {v}_u_gather({CX} x, {CX} e, double *restrict q, "
+        macro_function(f"static GEARSYM_INLINE void {v}_u_gather({CX} x, {CX} e, double *restrict q, "
                        "int64_t s)", ["    (void)x; (void)e; (void)q; (void)s;"] + gather,
                        {"X(i)": "x[i]", "E(i)": "e[i]", "Q(i)": "q[(i) * s]"}),
-        macro_function(f"static inline void {v}_u_core_q(const double *restrict q, int64_t s, "
+        macro_function(f"static GEARSYM_INLINE void {v}_u_core_q(const double *restrict q, int64_t s, "
                        f"{CX} pp, double *out)", ["    (void)q; (void)s; (void)pp;"] + body,
                        {"Q(i)": "q[(i) * s]", "PP(i)": "pp[i]", "OUT(i)": "out[i]"}),
     ]
@@ -206,28 +206,28 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
                        b.phasors or ["    (void)t; (void)pp; (void)ph;"], phmac),
         macro_function(f"GEARSYM_FMA_CLONES void {v}_excite(double t, const double *ph, "
                        "const double *pp, double *e)", exc_pre + b.excite, emac),
-        macro_function(f"static inline void {v}_w_core({CX} x, {CX} pp, {CX} e, "
+        macro_function(f"static GEARSYM_INLINE void {v}_w_core({CX} x, {CX} pp, {CX} e, "
                        "double *restrict out)", pre + b.win, scal),
-        macro_function(f"static inline void {v}_rhs_core_in({CX} x, {CX} pp, {CX} e, "
+        macro_function(f"static GEARSYM_INLINE void {v}_rhs_core_in({CX} x, {CX} pp, {CX} e, "
                        f"{CX} w, double *restrict out)", pre_w + b.rhs, scal_w),
         "/* the built-in right-hand side: the built-in inputs fed to the one with inputs */\n"
-        f"static inline void {v}_rhs_core({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
+        f"static GEARSYM_INLINE void {v}_rhs_core({CX} x, {CX} pp, {CX} e, double *restrict out)\n"
         f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
         f"    {v}_rhs_core_in(x, pp, e, w, out);\n}}\n",
         f"GEARSYM_FMA_CLONES void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, "
         "double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
-        macro_function(f"static inline void {v}_rhs_side_core_in({CX} x, {CX} pp, {CX} e, "
+        macro_function(f"static GEARSYM_INLINE void {v}_rhs_side_core_in({CX} x, {CX} pp, {CX} e, "
                        f"{CX} w, int side, double *restrict out)", _rhs_side_in(v, b), scal_w),
         "/* the built-in one-sided right-hand side: the built-in inputs fed to the one with "
         "inputs */\n"
-        f"static inline void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, int side, "
+        f"static GEARSYM_INLINE void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, int side, "
         "double *restrict out)\n"
         f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
         f"    {v}_rhs_side_core_in(x, pp, e, w, side, out);\n}}\n",
         f"void {v}_rhs_side({CX} x, {CX} pp, {CX} e, int64_t side, double *restrict out)\n"
         f"{{\n    {v}_rhs_side_core(x, pp, e, side > 0 ? 1 : side < 0 ? -1 : 0, out);\n}}\n",
-        macro_function(f"static inline void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
+        macro_function(f"static GEARSYM_INLINE void {v}_u_core({CX} x, {CX} pp, {CX} e, double *out)",
                        pre + b.u, scal),
         *u_batched(v, b.u),
         macro_function(f"static inline void {v}_excite_rhs(double t, {CX} ph, {CX} pp, "

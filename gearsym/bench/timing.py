@@ -36,7 +36,11 @@ def calibrate(c: Contender, settings: Settings) -> int:
     n = 16
     while True:
         ns = timed(c.run, n)
-        if ns > 2e7 or n >= 1 << 26:   # 20 ms probe is enough to extrapolate
+        if ns > 2e7:  # a 20 ms probe is enough to extrapolate, unless it was disturbed: the
+            # least of three (one slow call, e.g. the OS compacting memory for a fresh array,
+            # would otherwise leave every round with a call of a few steps)
+            ns = min(ns, timed(c.run, n), timed(c.run, n))
+        if ns > 2e7 or n >= 1 << 26:
             break
         n *= 4
     per = ns / n
