@@ -217,11 +217,11 @@ def scalar_functions(v: str, nx: int, nw: int, b: Bodies) -> str:
         f"GEARSYM_FMA_CLONES void {v}_rhs_prepared({CX} x, {CX} pp, {CX} e, "
         "double *restrict out)\n"
         f"{{\n    {v}_rhs_core(x, pp, e, out);\n}}\n",
-        macro_function(f"static GEARSYM_INLINE void {v}_rhs_side_core_in({CX} x, {CX} pp, {CX} e, "
+        macro_function(f"static inline void {v}_rhs_side_core_in({CX} x, {CX} pp, {CX} e, "
                        f"{CX} w, int side, double *restrict out)", _rhs_side_in(v, b), scal_w),
         "/* the built-in one-sided right-hand side: the built-in inputs fed to the one with "
         "inputs */\n"
-        f"static GEARSYM_INLINE void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, int side, "
+        f"static inline void {v}_rhs_side_core({CX} x, {CX} pp, {CX} e, int side, "
         "double *restrict out)\n"
         f"{{\n    double w[{nw}];\n    {v}_w_core(x, pp, e, w);\n"
         f"    {v}_rhs_side_core_in(x, pp, e, w, side, out);\n}}\n",
