@@ -25,8 +25,8 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     /* the window: u, du/dt (wub[k][0..B_), wub[k][B_..2 B_)) and the time of the steps not yet
        tested, from step wn0 on (see GS_FN(cs_window)) */
     double wub[GS_CS_BATCH][2 * B_], wt[GS_CS_BATCH];
-    double wlo[B_], whi[B_], wv[B_], wd[B_], wprev[B_];
-    int64_t dstep[B_], wbad[B_], wn0 = 0, nw = 0;
+    double wlo[B_], whi[B_], wv[B_], wprev[B_], wpdu[B_], wsum[B_];
+    int64_t dstep[B_], wn0 = 0, nw = 0;
     int64_t alive[B_], n, row = 1, n_dead = 0;
     /* a member's rows in out: x0, every every-th state, and the state at the end when
        every does not divide n_steps */
@@ -131,48 +131,48 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                 GS_FN(u_block)(xb, ppb, e0, wub[nw]);
                 if (++nw == GS_CS_BATCH || n + 1 == n_steps) {
                     /* A window of nw steps. Every member's exact per-step test (below) passes
-                       on each of them when a bound over the whole window does, which costs a
-                       min, a max and two largest values per member-step instead of the
-                       test's selects: the bow of each step's chord (GS_FN(cs_bow), with its
-                       step length, the |du/dt| at its ends and its |u1 - u0|) is at most
-                       W = 4/27 (Q + Q), Q = H V + D, with H the longest step, V the largest
-                       |du/dt| and D the largest |u1 - u0| of the window (each rounding
-                       monotone: the bound holds for the rounded bows), and the distance
-                       inside the side of each point is at least M, that of the window's
-                       extreme u or of the point before (the distance is monotone in u), so
-                       the test's d - bow >= tol holds at every step when M - W >= tol, all
-                       points on the member's side. When any member fails the bound (or
-                       stops inside the window) the window goes through the exact test step
-                       by step, from its stored u and du/dt: the same steps are absorbed
-                       either way, bit for bit. */
-                    double hw = 0.0;
+                       on each of them when a bound over the whole window does, which costs
+                       each step's bow and the extremes of u instead of the test's selects and
+                       updates: with W the largest bow of the window's chords (GS_FN(cs_bow),
+                       the very values the test computes) and M the least distance inside the
+                       side of its points and of the point before (the distance is monotone
+                       in u: that of the window's extreme u), the test's d - bow >= tol holds
+                       at every step when M - W >= tol (rounding is monotone), all points on
+                       the member's side. When any member fails the bound (or stops inside the
+                       window) the window goes through the exact test step by step, from its
+                       stored u and du/dt: the same steps are absorbed either way, bit for
+                       bit. */
                     int64_t fail = 0;
                     int j;
-                    for (j = 1; j < nw; ++j) {
-                        const double dt_ = wt[j] - wt[j - 1];
-                        hw = dt_ > hw ? dt_ : hw;
-                    }
+                    /* point j of the window after the point before it (wprev, wpdu): its u in
+                       the extremes, its chord's bow (GS_FN(cs_bow) of the step h_, as the exact
+                       test computes it) in the largest */
+#define GS_CS_WIN_(j_, b_, h_)                                                          \
+    do {                                                                                \
+        const double uj = wub[j_][b_], vj = wub[j_][B_ + (b_)];                         \
+        const double bw = GS_FN(cs_bow)(h_, wprev[b_], wpdu[b_], uj, vj);               \
+        wsum[b_] += bw; /* inf or NaN when any u, du/dt of the window is: then no bound */ \
+        wlo[b_] = uj < wlo[b_] ? uj : wlo[b_];                                          \
+        whi[b_] = uj > whi[b_] ? uj : whi[b_];                                          \
+        wv[b_] = bw > wv[b_] ? bw : wv[b_];                                             \
+        wprev[b_] = uj;                                                                 \
+        wpdu[b_] = vj;                                                                  \
+    } while (0)
                     for (b = 0; b < B_; ++b) {
-                        wlo[b] = INFINITY; whi[b] = -INFINITY; wd[b] = 0.0;
-                        wv[b] = fabs(cpdu[b]); wprev[b] = cpu[b];
-                        wbad[b] = !(fabs(cpu[b]) <= DBL_MAX) | !(wv[b] <= DBL_MAX);
+                        wlo[b] = INFINITY; whi[b] = -INFINITY; wv[b] = 0.0;
+                        wprev[b] = cpu[b]; wpdu[b] = cpdu[b];
+                        wsum[b] = 0.0;
+                        GS_CS_WIN_(0, b, wt[0] - cpt[b]);
                     }
-                    for (j = 0; j < nw; ++j)
-                        for (b = 0; b < B_; ++b) {  /* vectorised over the members */
-                            const double uj = wub[j][b], vj = fabs(wub[j][B_ + b]);
-                            const double dj = fabs(uj - wprev[b]);
-                            wbad[b] |= !(fabs(uj) <= DBL_MAX) | !(vj <= DBL_MAX);
-                            wlo[b] = uj < wlo[b] ? uj : wlo[b];
-                            whi[b] = uj > whi[b] ? uj : whi[b];
-                            wv[b] = vj > wv[b] ? vj : wv[b];
-                            wd[b] = dj > wd[b] ? dj : wd[b];
-                            wprev[b] = uj;
-                        }
+                    for (j = 1; j < nw; ++j) {
+                        const double hj = wt[j] - wt[j - 1];
+                        for (b = 0; b < B_; ++b) GS_CS_WIN_(j, b, hj);  /* vectorised */
+                    }
+#undef GS_CS_WIN_
                     for (b = 0; b < B_; ++b) {
                         const double sig = sigm[b], side = cside[b], lo = wlo[b], hi = whi[b];
                         const int64_t on_d = side == 1.0, on_b = side == -1.0, above = hi > sig;
-                        const double hb = wt[0] - cpt[b], hm = hb > hw ? hb : hw;
-                        const double q = hm * wv[b] + wd[b], wb = (4.0 / 27.0) * (q + q);
+                        const double wb = wv[b];  /* the largest bow */
                         const double dg = GS_CS_MIN_(-(hi - sig), lo + sig);
                         const double dm = GS_CS_MIN_(cd[b], on_d ? lo - sig
                                                               : (on_b ? -(hi + sig) : dg));
@@ -180,7 +180,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                                                 : ((above ^ 1) & (on_b ? (hi < -sig)
                                                                        : !(lo < -sig)));
                         const double ts = nw > 1 ? wt[nw - 2] : cpt[b];  /* the last start */
-                        const int64_t ok = (wbad[b] ^ 1) & (ts < ctw[b])
+                        const int64_t ok = (wsum[b] <= DBL_MAX) & (ts < ctw[b])
                                            & (cfree[b] | (on & !(dm - wb < ctol[b])));
                         fail |= (dstep[b] > wn0) & ((ok & alive[b]) ^ 1);
                     }
