@@ -102,7 +102,7 @@ def user_contenders(model: Any, params: Mapping[str, float], setup_s: dict[str, 
 
         def run_r(n: int) -> None:
             x = np.zeros(NX)
-            rows = np.empty((n // every + 2, NX))  # as simulate's: room for the final row
+            rows = np.empty((n // every + 1 + (n % every > 0), NX))  # as simulate's
             rk4(0.0, DT, n, every, ptr(x), ptr(p), ptr(rows), 0, None)
 
         out.append(Contender("gearsym-samples",
@@ -128,7 +128,7 @@ def user_contenders(model: Any, params: Mapping[str, float], setup_s: dict[str, 
         def ens_rows(n: int, k: int) -> np.ndarray:
             X = np.zeros((nm, NX))
             status = np.zeros(nm, dtype=np.int64)
-            rows = np.empty((nm, n // k + 1 + (n % k > 0), NX))  # the final row included
+            rows = ensemble_rows.allocate(nm, n, k, NX)  # as simulate_ensemble's
             ens(nm, 0.0, DT, n, k, ptr(X), ptr(P), ptr(rows), arg(ens, 8, status), 1, 0, None)
             return rows
 
