@@ -29,9 +29,13 @@ from .errors import BuildError
 #: SLP vectoriser off made the single run 1.7x slower here, so it stays on. No implicit FP
 #: contraction: the generated C writes its fused multiply-adds itself (fma()), so the scalar and
 #: the vectorised (ensemble) code, and any build, perform identical IEEE operations;
-#: -fno-math-errno lets sqrt inline. Machine-specific flags are used only where the compiler
-#: accepts them.
-DEFAULT_FLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared")
+#: -fno-math-errno lets sqrt inline; -fno-trapping-math (nothing reads the FP exception flags)
+#: lets gcc turn the dead zone's selects into blends without AVX-512's masks, so the ensemble's
+#: block kernel vectorises on AVX2 too (measured: 41.6 -> 15.4 ns per member-step of an AVX2
+#: build; the same bits with and without it, AVX-512 unchanged). Machine-specific flags are used
+#: only where the compiler accepts them.
+DEFAULT_FLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
+                 "-fPIC", "-shared")
 OPTIONAL_FLAGS = (("-march=native",),)
 OPENMP_FLAG = "-fopenmp"
 

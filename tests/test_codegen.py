@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ctypes
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -516,6 +517,37 @@ def test_outputs_along_a_trajectory_use_the_models_backend(load_c, table1):
     for i, name in enumerate(m.output_names):
         assert np.array_equal(before[name], ref[:, i]), name
         assert np.array_equal(after[name], ref[:, i]), f"{name}: outputs() left the C backend"
+
+
+def test_the_ensemble_kernel_is_vectorised_for_avx2(tmp_path):
+    """The block kernel of every variant vectorises for an AVX2 machine (no AVX-512 masks) with
+    the runtime's flags: without -fno-trapping-math gcc 12 would not turn the dead zone's
+    selects into blends there and left the exact-backlash variants' kernels mostly scalar
+    (measured: gear4 168 packed against 272 scalar operations, 41.6 ns per member-step, a single
+    run's cost; with it 387 against 51, 15.4 ns). Compiled only (-mavx2 -mfma), not run."""
+    import platform
+    import shutil
+    import subprocess
+
+    from gearsym import build
+
+    objdump = shutil.which("objdump")
+    if objdump is None or platform.machine() not in ("x86_64", "AMD64"):
+        pytest.skip("needs objdump on x86-64")
+    cc = build.compiler()
+    flags = [f for f in build.DEFAULT_FLAGS if f != "-shared"]
+    generated = Path(__file__).resolve().parent.parent / "generated"
+    for v in ("gear4", "gear4_paper", "gear4_torsional", "gear6", "gear4_smooth"):
+        obj = tmp_path / f"{v}.o"
+        subprocess.run([*cc, *flags, "-mavx2", "-mfma", "-c", str(generated / f"{v}.c"),
+                        "-o", str(obj)], check=True, capture_output=True)
+        text = subprocess.run([objdump, "-d", "--no-show-raw-insn", str(obj)],
+                              capture_output=True, text=True, check=True).stdout
+        m = re.search(rf"<{v}_block_run>:\n(.*?)\n\n", text, re.S)
+        assert m, v
+        packed = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})pd\s", m.group(1)))
+        scalar = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})sd\s", m.group(1)))
+        assert packed > 3 * scalar, (v, packed, scalar)
 
 
 def test_the_ensemble_kernel_is_vectorised(c_model):
