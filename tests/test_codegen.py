@@ -519,6 +519,15 @@ def test_outputs_along_a_trajectory_use_the_models_backend(load_c, table1):
         assert np.array_equal(after[name], ref[:, i]), f"{name}: outputs() left the C backend"
 
 
+def _packed_and_scalar(body: str) -> tuple[int, int]:
+    """Packed and scalar double arithmetic instructions of a disassembled function: add, sub,
+    mul and the fused multiply-adds (vfmadd231pd, vfnmadd132sd …)."""
+    def count(kind: str) -> int:
+        return len(re.findall(rf"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{{3}}){kind}\s",
+                              body))
+    return count("pd"), count("sd")
+
+
 def test_the_ensemble_kernel_is_vectorised_for_avx2(tmp_path):
     """The block kernel of every variant vectorises for an AVX2 machine (no AVX-512 masks) with
     the runtime's flags: without -fno-trapping-math gcc 12 would not turn the dead zone's
@@ -545,8 +554,7 @@ def test_the_ensemble_kernel_is_vectorised_for_avx2(tmp_path):
                               capture_output=True, text=True, check=True).stdout
         m = re.search(rf"<{v}_block_run>:\n(.*?)\n\n", text, re.S)
         assert m, v
-        packed = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})pd\s", m.group(1)))
-        scalar = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})sd\s", m.group(1)))
+        packed, scalar = _packed_and_scalar(m.group(1))
         assert packed > 3 * scalar, (v, packed, scalar)
 
 
@@ -575,8 +583,5 @@ def test_the_ensemble_kernel_is_vectorised(c_model):
                           text=True, check=True).stdout
     m = re.search(rf"<{backend.prefix}_block_run>:\n(.*?)\n\n", text, re.S)
     assert m, "no block kernel in the library"
-    body = m.group(1)
-    # the arithmetic: add, sub, mul and the fused multiply-adds (vfmadd231pd, vfnmadd132sd …)
-    packed = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})pd\s", body))
-    scalar = len(re.findall(r"\s(?:v?(?:add|sub|mul)|vfn?m(?:add|sub)\d{3})sd\s", body))
+    packed, scalar = _packed_and_scalar(m.group(1))
     assert packed > 3 * scalar, (packed, scalar)

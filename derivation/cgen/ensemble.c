@@ -23,7 +23,7 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
     double cpt[B_], cpu[B_], cpdu[B_], cd[B_], ctw[B_], ctol[B_], cside[B_];
     int64_t cn[B_], cfree[B_], cslow[B_], n_slow;
     /* the window: u, du/dt (wub[k][0..B_), wub[k][B_..2 B_)) and the time of the steps not yet
-       tested, from step wn0 on (see GS_FN(cs_window)) */
+       tested, from step wn0 on (tested in the step loop, below) */
     double wub[GS_CS_BATCH][2 * B_], wt[GS_CS_BATCH];
     double wlo[B_], whi[B_], wv[B_], wprev[B_], wpdu[B_], wsum[B_];
     int64_t dstep[B_], wn0 = 0, nw = 0;
@@ -186,13 +186,12 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                     }
                     if (!fail)
                         for (b = 0; b < B_; ++b) {  /* every living member takes the window */
-                            const double u1 = wub[nw - 1][b], sig = sigm[b], side = cside[b];
-                            const double a1 = u1 - sig, b1 = u1 + sig, g1 = GS_CS_MIN_(-a1, b1);
+                            const double u1 = wub[nw - 1][b];
                             const int64_t take = alive[b];
                             cpt[b] = take ? wt[nw - 1] : cpt[b];
                             cpu[b] = take ? u1 : cpu[b];
                             cpdu[b] = take ? wub[nw - 1][B_ + b] : cpdu[b];
-                            cd[b] = take ? (side == 1.0 ? a1 : (side == -1.0 ? -b1 : g1)) : cd[b];
+                            cd[b] = take ? GS_CS_DIST_(u1, sigm[b], cside[b]) : cd[b];
                             cn[b] += take * nw;
                         }
                     else
@@ -213,10 +212,8 @@ GEARSYM_WIDE static void GS_FN(block_run)(int64_t m0, int64_t n_members, double 
                                 const double u0 = cpu[b], side = cside[b], tol = ctol[b];
                                 const double bow = GS_FN(cs_bow)(tb - cpt[b], u0, cpdu[b], u1,
                                                                  du1);
-                                const double a1 = u1 - sig, b1 = u1 + sig;
-                                const double g1 = GS_CS_MIN_(-a1, b1);
                                 const int64_t on_d = side == 1.0, on_b = side == -1.0;
-                                const double d1 = on_d ? a1 : (on_b ? -b1 : g1), d0 = cd[b];
+                                const double d1 = GS_CS_DIST_(u1, sig, side), d0 = cd[b];
                                 const int64_t above = u1 > sig;
                                 const int64_t below = (above ^ 1) & (u1 < -sig);
                                 const int64_t on = (on_d & above) | (on_b & below)

@@ -126,11 +126,7 @@ def user_contenders(model: Any, params: Mapping[str, float], setup_s: dict[str, 
         P = np.ascontiguousarray(np.repeat(p[None, :], nm, 0))
 
         def ens_rows(n: int, k: int) -> np.ndarray:
-            X = np.zeros((nm, NX))
-            status = np.zeros(nm, dtype=np.int64)
-            rows = ensemble_rows.allocate(nm, n, k, NX)  # as simulate_ensemble's
-            ens(nm, 0.0, DT, n, k, ptr(X), ptr(P), ptr(rows), arg(ens, 8, status), 1, 0, None)
-            return rows
+            return _ensemble_rows(ens, P, n, k, 1)[0]
 
         out.append(Contender("gearsym-samples-ens1",
                              f"gearsym gear4_rk4_ensemble, {nm} members, 1 thread, storing "
@@ -166,6 +162,18 @@ def _raw_trajectory(rk4: Any, p: np.ndarray, n: int, every: int) -> np.ndarray:
     return out
 
 
+def _ensemble_rows(ens: Any, P: np.ndarray, n: int, every: int,
+                   threads: int) -> tuple[np.ndarray, np.ndarray]:
+    """``<v>_rk4_ensemble`` of the members ``P`` from rest into a fresh array allocated as
+    ``simulate_ensemble`` allocates it (the final state's row too): ``(rows, status)``."""
+    X = np.zeros((len(P), NX))
+    status = np.zeros(len(P), dtype=np.int64)
+    rows = ensemble_rows.allocate(len(P), n, every, NX)
+    ens(len(P), 0.0, DT, n, every, ptr(X), ptr(P), ptr(rows), arg(ens, 8, status), threads, 0,
+        None)
+    return rows, status
+
+
 def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
                        threads: Sequence[int]) -> list[Contender]:
     """gearsym's single trajectory and its ensembles (one per thread count)."""
@@ -189,11 +197,7 @@ def gearsym_contenders(model: Any, p: np.ndarray, setup_s: dict[str, float],
             ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, status), nt, 0, None)
 
         def traj_e(n: int, every: int, nt: int = nt) -> np.ndarray:
-            X = np.zeros((nm, NX))
-            status = np.zeros(nm, dtype=np.int64)
-            res = ensemble_rows.allocate(nm, n, every, NX)  # the final state's row too
-            ens(nm, 0.0, DT, n, every, ptr(X), ptr(P), ptr(res), arg(ens, 8, status), nt, 0,
-                None)
+            res, status = _ensemble_rows(ens, P, n, every, nt)
             return ensemble_rows.finish(res, status, n, every)
 
         out.append(Contender(f"gearsym-ens{nt}",
