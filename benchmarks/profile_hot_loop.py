@@ -9,16 +9,17 @@ Builds, in a temporary directory, a ``main()`` (``profile_driver.c``) around
 
 * gearsym's generated ``<v>_rk4`` (``generated/<v>.c``, default ``gear4``) with the runtime's
   flags (``gearsym.build.flags()``), and once more with ``-O3`` alone;
-* for gear4 only, the two C contenders of ``gearsym bench``: the plain SymPy CSE print at
+* for gear4 only, three C contenders of ``gearsym bench``: the plain SymPy CSE print at
   ``-O2`` and CasADi's generated C at ``-O3``, each driven by the contenders' C RK4 loop
-  (``contenders/rk4_loop.c``);
+  (``contenders/rk4_loop.c``), and the hand-written kernel and loop ``c-hand``
+  (``contenders/hand_rk4.c``) with the runtime's flags;
 
 runs each under ``valgrind --tool=callgrind --branch-sim=yes`` for N1 and N2 steps (Table 1,
 from rest, step ``--dt``; a run that stops early is an error) and reports instructions, conditional branches and mispredictions per step from
 the difference (start-up cancels). For gearsym it also splits the instructions of the loop by
 the generated function each source line belongs to (inlined code keeps its line numbers), and
 lists the hottest lines. The floating-point arithmetic instructions and flops per step of
-gearsym's builds are counted too (``fp_count.py``: callgrind's per-instruction counts joined with
+gearsym's builds and of ``c-hand`` are counted too (``fp_count.py``: callgrind's per-instruction counts joined with
 the disassembly; packed instructions count their lanes as flops).
 
 Valgrind 3.19 cannot decode AVX-512 (EVEX) instructions, so ``-mno-avx512f`` is appended
@@ -92,8 +93,8 @@ def _top_functions(cg_out: Path, k: int = 3) -> list[tuple[str, float, float]]:
 
 def _function_ranges(source: Path) -> list[tuple[int, int, str]]:
     """(first line, last line, name) of every function defined at column 0 in ``source``."""
-    start = re.compile(r"^(?:GEARSYM_WIDE\s+)?(?:static\s+)?(?:inline\s+)?"
-                       r"(?:void|long|int|double)\s+(\w+)\s*\(")
+    start = re.compile(r"^(?:(?:static|inline|GEARSYM_\w+|__attribute__\(\(.*?\)\))\s+)*"
+                       r"(?:void|long|int|int64_t|double)\s+(\w+)\s*\(")
     ranges, cur, first = [], None, 0
     for i, line in enumerate(source.read_text().splitlines(), 1):
         m = start.match(line)
@@ -148,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     if shutil.which("valgrind") is None:
         sys.exit("valgrind is not installed")
 
-    from contenders import c_loop, casadi_sx, sympy_c
+    from contenders import c_hand, c_loop, casadi_sx, sympy_c
 
     from gearsym import build
     from gearsym.bench.setup_timing import setup_probe
@@ -170,38 +171,49 @@ def main(argv: list[str] | None = None) -> int:
     params = [repr(float(val)) for val in p]
 
     def driver(loop: str) -> list[str]:
-        return [f"-DRK4_LOOP={loop}", f"-DNX={model.nx}", f"-DDT={args.dt!r}", str(DRIVER)]
+        # gearsym's header is included: a prototype out of date with the C ABI fails to build
+        abi = ["-DGEARSYM_ABI", "-include", str(work / f"{v}.h")] if loop == f"{v}_rk4" else []
+        return [f"-DRK4_LOOP={loop}", *abi, f"-DPROF_NX={model.nx}", f"-DPROF_DT={args.dt!r}",
+                str(DRIVER)]
 
     print("building drivers in", work, file=sys.stderr)
-    builds: dict[str, tuple[Path, str]] = {}
+    builds: dict[str, tuple[Path, str, list[str]]] = {}
     runtime_name = f"gearsym {v}_rk4, runtime flags"
     exe = work / "gearsym_runtime"
     _cc([*cc, *runtime, "-g", "-no-pie", str(src), *driver(f"{v}_rk4"), "-o", str(exe), "-lm"])
-    builds[runtime_name] = (exe, " ".join(runtime))
+    builds[runtime_name] = (exe, " ".join(runtime), params)
     exe = work / "gearsym_O3"
     fl = ["-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno"]
     _cc([*cc, *fl, "-g", "-no-pie", str(src), *driver(f"{v}_rk4"), "-o", str(exe), "-lm"])
-    builds[f"gearsym {v}_rk4, -O3 only"] = (exe, " ".join(fl))
+    builds[f"gearsym {v}_rk4, -O3 only"] = (exe, " ".join(fl), params)
     gearsym_builds = list(builds)
     if v != "gear4":   # the contenders are gear4's
-        return _report(args, work, builds, gearsym_builds, params, src, runtime_name)
+        return _report(args, work, builds, gearsym_builds, src, runtime_name)
     setup_probe(str(work))   # writes sympy_rhs.c
     exe = work / "sympy_c"
     _cc([*cc, *sympy_c.FLAGS, "-g", *c_loop.loop_options("sympy_rhs.c", include=[work]),
          *driver("bench_rk4"), "-o", str(exe), "-lm"])
-    builds["SymPy CSE C, C RK4 loop"] = (exe, " ".join(sympy_c.FLAGS))
+    builds["SymPy CSE C, C RK4 loop"] = (exe, " ".join(sympy_c.FLAGS), params)
     fn = casadi_sx.casadi_rhs_function(model.param_names)
     defines = casadi_sx.casadi_codegen(fn, work)
     exe = work / "casadi_c"
     _cc([*cc, *casadi_sx.FLAGS, "-g",
          *c_loop.loop_options("casadi_rhs.c", include=[work], defines=defines),
          *driver("bench_rk4"), "-o", str(exe), "-lm"])
-    builds["CasADi C, C RK4 loop"] = (exe, " ".join(casadi_sx.FLAGS))
-    return _report(args, work, builds, gearsym_builds, params, src, runtime_name)
+    builds["CasADi C, C RK4 loop"] = (exe, " ".join(casadi_sx.FLAGS), params)
+    # the hand-written kernel (bench contender c-hand) with the runtime's flags: the limit
+    exe = work / "c_hand"
+    _cc([*cc, *runtime, "-g", "-no-pie", str(c_hand.SOURCE), *driver("bench_rk4"),
+         "-o", str(exe), "-lm"])
+    hand = [repr(float(val)) for val in c_hand.hand_params(load_params("table1"))]
+    name = "hand-written C kernel (c-hand), runtime flags"
+    builds[name] = (exe, " ".join(runtime), hand)
+    return _report(args, work, builds, [*gearsym_builds, name], src, runtime_name)
 
 
-def _report(args: argparse.Namespace, work: Path, builds: dict[str, tuple[Path, str]],
-            gearsym_builds: list[str], params: list[str], src: Path, runtime_name: str) -> int:
+def _report(args: argparse.Namespace, work: Path,
+            builds: dict[str, tuple[Path, str, list[str]]], fp_builds: list[str], src: Path,
+            runtime_name: str) -> int:
     from fp_count import run_fp_count
 
     lines = ["| code | flags | instructions / step | cond. branches / step | "
@@ -209,14 +221,14 @@ def _report(args: argparse.Namespace, work: Path, builds: dict[str, tuple[Path, 
              "|---|---|---:|---:|---:|---|"]
     per_step: dict[str, float] = {}
     fp_rows = []
-    for name in gearsym_builds:
-        exe = builds[name][0]
+    for name in fp_builds:
+        exe, _, params = builds[name]
         print("callgrind (fp):", name, file=sys.stderr)
         a = run_fp_count(exe, [str(N1), *params], work / f"{exe.name}.fp.{N1}.out")
         b = run_fp_count(exe, [str(N2), *params], work / f"{exe.name}.fp.{N2}.out")
         fp_rows.append(f"| {name} | {(b['fp_instructions'] - a['fp_instructions']) / (N2 - N1):.1f}"
                        f" | {(b['flops'] - a['flops']) / (N2 - N1):.1f} |")
-    for name, (exe, flags) in builds.items():
+    for name, (exe, flags, params) in builds.items():
         print("callgrind:", name, file=sys.stderr)
         a = _callgrind(exe, N1, work / f"{exe.name}.{N1}.out", params)
         b = _callgrind(exe, N2, work / f"{exe.name}.{N2}.out", params)
