@@ -116,6 +116,18 @@ def test_without_backlash_the_unloaded_rest_is_in_contact(table1):
     assert np.abs(lin.A[5, 1]) > 1.0   # the mesh stiffness on wheel 2's row
 
 
+def test_without_backlash_a_load_picks_its_side(table1):
+    """With sigma = 0 a u of rounding size counts as contact on both sides, but no more: a
+    reversed load puts the rest on the back flanks, and the drive side is refused."""
+    model = _model("gear4")
+    p = table1.replace(sigma=0.0, T_1=-50.0, T_m0=-5.0)
+    op = linear.operating_point(model, p)
+    assert op.side == "back" and op.u < 0
+    with pytest.raises(linear.OperatingPointError, match="not on the drive side"):
+        linear.operating_point(model, p, side="drive")
+    assert linear.operating_point(model, table1.replace(sigma=0.0)).side == "drive"
+
+
 def test_back_side_when_the_load_reverses(table1):
     model = _model("gear6")
     # generator motoring harder than the turbine drives: the back flanks carry the load

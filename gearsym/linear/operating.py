@@ -178,6 +178,17 @@ def _rigid_basis(model: Model, p: np.ndarray, g: np.ndarray, u0: float,
     return cand[:, keep]
 
 
+def _rounding_of_u(g: np.ndarray, q: np.ndarray, u0: float) -> float:
+    """The rounding error a computed u = g·q + u0 may carry, for the zero-backlash test.
+
+    A few ulps of the terms that cancel in u, and at least the smallest normal number: a
+    deflection below it (1e-308 m) is not a position of the teeth but what the fused
+    multiply-adds leave of terms that cancel to zero (a subnormal of either sign).
+    """
+    terms = float(np.abs(g) @ np.abs(q)) + abs(u0)
+    return 8.0 * np.finfo(float).eps * terms + np.finfo(float).tiny
+
+
 def _solve_side(model: Model, p: np.ndarray, side: str, g: np.ndarray, u0: float,
                 sigma: float) -> dict[str, Any]:
     """Newton on the generated residual with the analytic Jacobian, from one contact side.
@@ -265,7 +276,8 @@ def _solve_side(model: Model, p: np.ndarray, side: str, g: np.ndarray, u0: float
     if not np.all(np.isfinite(xs)) or residual > 1e-10 * max(scale, 1e-300):
         out.update(ok=False, reason=f"Newton did not converge (max|q''| = {residual:.3g}"
                                     + (f"; {message}" if message else "") + ")")
-    elif not (s * u > sigma or (sigma <= 0 and s * u >= 0)):  # no backlash: u = 0 in contact
+    elif not (s * u > sigma or (sigma <= 0 and s * u >= -_rounding_of_u(g, xs[:n], u0))):
+        # no backlash: the flanks meet at u = 0, and a u within rounding of 0 touches either side
         out.update(ok=False, reason=f"the solution has u = {u:.6g} m, not on the {side} side "
                                     f"(|u| > sigma = {sigma:.3g} m)")
     elif not converged:
