@@ -158,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
 
     model = load_model(args.model, backend="c")
     v = model.c_source.stem
-    p = model.pack(load_params("table1"))
+    table1 = load_params("table1")
+    p = model.pack(table1)
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="gearsym-prof-"))
     work.mkdir(parents=True, exist_ok=True)
     src = work / f"{v}.c"
@@ -205,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
     exe = work / "c_hand"
     _cc([*cc, *runtime, "-g", "-no-pie", str(c_hand.SOURCE), *driver("bench_rk4"),
          "-o", str(exe), "-lm"])
-    hand = [repr(float(val)) for val in c_hand.hand_params(load_params("table1"))]
+    hand = [repr(float(val)) for val in c_hand.hand_params(table1)]
     name = "hand-written C kernel (c-hand), runtime flags"
     builds[name] = (exe, " ".join(runtime), hand)
     return _report(args, work, builds, [*gearsym_builds, name], src, runtime_name)
