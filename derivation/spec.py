@@ -381,10 +381,26 @@ def _intermediate_args(exprs: list[sp.Expr], funcs: tuple[type, ...]
 def lower(spec: ModelSpec) -> Lowered:
     """Compact, differentiate, name the backlash arguments, concretise and lift ``spec``."""
     states, ws = spec.states, spec.inputs
+    d_term: dict[tuple[sp.Expr, sp.Symbol], sp.Expr] = {}  # each term differentiated once
+    row_terms: dict[sp.Expr, list[tuple[sp.Expr, set]]] = {}  # a row's terms, their symbols
+
+    def derivative(e: sp.Expr, x: sp.Symbol) -> sp.Expr:
+        """``compact(sp.diff(e, x))``, the same expression: the derivative of a sum is the sum
+        of its terms' (those free of ``x`` contribute the zeros ``Add`` drops), the terms
+        differentiated once for every row they are in (the rows with and without the model
+        inputs share most of theirs)."""
+        if e not in row_terms:
+            row_terms[e] = [(a, a.free_symbols) for a in sp.Add.make_args(e)]
+        terms = [a for a, fs in row_terms[e] if x in fs]
+        if not terms:
+            return sp.Integer(0)
+        for a in terms:
+            if (a, x) not in d_term:
+                d_term[(a, x)] = sp.diff(a, x)
+        return compact(sp.Add(*[d_term[(a, x)] for a in terms]), states)
 
     def jacobian(exprs: list[sp.Expr], wrt: list[sp.Symbol]) -> list[list[sp.Expr]]:
-        return [[compact(sp.diff(e, x), states) if e.has(x) else sp.Integer(0) for x in wrt]
-                for e in exprs]
+        return [[derivative(e, x) for x in wrt] for e in exprs]
 
     rhs = [compact(e, states) for e in spec.rhs]
     jac = jacobian(rhs, states)
@@ -416,8 +432,12 @@ def lower(spec: ModelSpec) -> Lowered:
 
     back = dict(zip(usyms, args, strict=True))
 
+    plains: dict[sp.Expr, sp.Expr] = {}
+
     def plain(e: sp.Expr) -> sp.Expr:  # what CasADi differentiates algorithmically
-        return conc(e, ad=True).xreplace(back)
+        if e not in plains:  # the rows with and without the inputs share most entries
+            plains[e] = conc(e, ad=True).xreplace(back)
+        return plains[e]
 
     lf = Lifter(spec.params, t)
 
