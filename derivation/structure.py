@@ -155,6 +155,9 @@ class Lifter:
         self.phasors: list[tuple[sp.Expr, sp.Expr]] = []  # (a, b) of sin/cos(a t + b), lifted
         self._ph_sym: dict[tuple, tuple[sp.Symbol, sp.Symbol]] = {}
         self._names = (prefix_pp, prefix_e, prefix_ph)
+        # each expression lifted once: lifting it again names nothing new (its prepared,
+        # excitation and phasor symbols exist), so it gives the same expression
+        self._lifted: dict[tuple[sp.Expr, bool], sp.Expr] = {}
 
     # -- classification --------------------------------------------------------------------
     def _level(self, e: sp.Expr) -> int:
@@ -228,6 +231,12 @@ class Lifter:
         return e.func(*[self._time_expr(a) for a in e.args])
 
     def _lift(self, e: sp.Expr, time_level: bool) -> sp.Expr:
+        key = (e, time_level)
+        if key not in self._lifted:
+            self._lifted[key] = self._lift_new(e, time_level)
+        return self._lifted[key]
+
+    def _lift_new(self, e: sp.Expr, time_level: bool) -> sp.Expr:
         if isinstance(e, sp.logic.boolalg.BooleanAtom):
             return e
         if isinstance(e, ExprCondPair) or isinstance(e, sp.core.relational.Relational):
