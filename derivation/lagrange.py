@@ -96,10 +96,24 @@ def to_states(expr: sp.Expr, q: list, qd: list, qs: list, qds: list) -> sp.Expr:
                          | {a: b for a, b in zip(q, qs, strict=True)})
 
 
+@functools.lru_cache(maxsize=16)
+def _terms(expr: sp.Expr) -> tuple[sp.Expr, ...]:
+    return sp.Add.make_args(expr)
+
+
+def _partial(expr: sp.Expr, v: sp.Expr) -> sp.Expr:
+    """``sp.diff(expr, v)`` for a coordinate or rate ``v`` (``q_i(t)``, ``q̇_i(t)``): the sum
+    of the derivatives of the terms that hold ``v`` (``Add`` differentiates term by term; a
+    term without ``v`` contributes a zero), the same expression. ``sp.diff`` differentiates
+    every term that depends on ``t`` (all of an energy's), once for each coordinate: with many
+    meshes that grew with the number of terms times the number of coordinates."""
+    return sp.Add(*[sp.diff(a, v) for a in _terms(expr) if a.has(v)])
+
+
 @functools.lru_cache(maxsize=64)
 def _dissipation_force(D: sp.Expr, qdi: sp.Expr) -> sp.Expr:
     """``∂D/∂q̇_i`` (memoized: the equations and the dissipated power both use it)."""
-    return sp.diff(D, qdi)
+    return _partial(D, qdi)
 
 
 def lagrange_residuals(sys: Assembly) -> list[sp.Expr]:
@@ -107,8 +121,8 @@ def lagrange_residuals(sys: Assembly) -> list[sp.Expr]:
     L = sys.T - sys.V
     out = []
     for qi, qdi, Qi in zip(sys.q, sys.qd, sys.Q, strict=True):
-        out.append(sp.diff(sp.diff(L, qdi), t) - sp.diff(L, qi) + _dissipation_force(sys.D, qdi)
-                   - Qi)
+        out.append(sp.diff(_partial(L, qdi), t) - _partial(L, qi)
+                   + _dissipation_force(sys.D, qdi) - Qi)
     for i, r in sys.actuators.items():  # a coordinate outside the mechanics (the pitch)
         out[i] = out[i] + r
     return out
