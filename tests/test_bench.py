@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -363,6 +364,11 @@ def test_the_flag_sweep_calls_its_libraries_with_the_models_signatures(setup, tm
     assert runtime["ensemble_equals_single"]
     assert runtime["deviation_from_first_set"] <= bench.RK4_RTOL
     assert runtime["single_ns"]["n"] == 1 and runtime["ensemble_ns"]["median"] > 0
+    # the ensemble on two threads too, where there are two cores and OpenMP
+    from gearsym import build
+
+    if (os.cpu_count() or 1) >= 2 and build._openmp_works(tuple(build.compiler())):
+        assert runtime["ensemble2_ns"]["n"] == 1 and runtime["ensemble2_ns"]["median"] > 0
 
 
 def _report(ns_per_step: dict[str, float], system: dict) -> bench.BenchReport:

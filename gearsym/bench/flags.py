@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ctypes
+import functools
+import os
 import statistics
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -59,7 +61,7 @@ def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
                   sets: Mapping[str, Sequence[str]] | None = None,
                   progress: Callable[[str], None] | None = None,
                   source: Path | None = None) -> dict[str, Any]:
-    """Single-trajectory and ensemble (1 thread) cost of the generated C under each flag set.
+    """Single-trajectory and ensemble (1 and 2 threads) cost of the generated C per flag set.
 
     Each set is compiled from ``source`` (default ``generated/gear4.c``) into ``workdir`` (with
     ``-fopenmp``), plus the set the runtime uses (``runtime``: ``build.flags()``); the sets are
@@ -124,10 +126,10 @@ def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
             x = np.zeros(NX)
             rk4(0.0, DT, n, 1, ptr(x), ptr(p), None, 0, None)
 
-        def run_ens(n: int, ens: Any = ens) -> None:
+        def run_ens(n: int, ens: Any = ens, threads: int = 1) -> None:
             X = np.zeros((nm, NX))
             s = np.zeros(nm, dtype=np.int64)
-            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, s), 1, 0, None)
+            ens(nm, 0.0, DT, n, 1, ptr(X), ptr(P), None, arg(ens, 8, s), threads, 0, None)
 
         libs[name] = (lib, run_single, run_ens)
         if progress:
@@ -137,12 +139,18 @@ def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
     cs, steps = [], {}
     tmp = Settings(fixed_steps=settings.fixed_steps, target_s=settings.flag_target_s,
                    cpu=settings.cpu)
+    # two threads where there are two cores and OpenMP (timed by the wall clock)
+    two = bool(omp) and (os.cpu_count() or 1) >= 2
     for name, (_lib, rs, re_) in libs.items():
-        for kind, fn, members in (("single", rs, 1), ("ensemble", re_, nm)):
-            c = Contender(f"{name}|{kind}", name, fn, lambda n, e: np.empty(0), members=members)
+        kinds = [("single", rs, 1, 1), ("ensemble", re_, nm, 1)]
+        if two:
+            kinds.append(("ensemble2", functools.partial(re_, threads=2), nm, 2))
+        for kind, fn, members, nt in kinds:
+            c = Contender(f"{name}|{kind}", name, fn, lambda n, e: np.empty(0), members=members,
+                          threads=nt)
             cs.append(c)
             steps[c.key] = calibrate(c, tmp)
-    # with --cpu, by the thread's CPU time as the contenders (the ensemble runs on 1 thread)
+    # with --cpu, the single-threaded ones by the thread's CPU time as the contenders
     samples = time_rounds(cs, steps, settings.flag_rounds, cpu=settings.cpu)
     for key, s in samples.items():
         name, kind = key.split("|")

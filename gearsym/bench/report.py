@@ -288,23 +288,29 @@ def format_markdown(r: BenchReport) -> str:
                   "gear4_rk4 ns/step; ensemble: gear4_rk4_ensemble, 256 members, 1 thread, "
                   "ns per member-step; medians over interleaved rounds"
                   + (" (the thread's CPU time, --cpu)" if r.settings.get("cpu") else
-                     " (wall clock)") + ".", "",
-                  "| set | flags | single ns/step | ensemble ns/member-step | ensemble == "
-                  "single bitwise | compile s |", "|---|---|---:|---:|---|---:|"]
+                     " (wall clock)") + "; 2 threads: the same ensemble on two threads (wall "
+                  "clock), and its throughput ÷ the single run's.", "",
+                  "| set | flags | single ns/step | ensemble ns/member-step | 2 threads "
+                  "ns/member-step | 2 threads ÷ single | ensemble == single bitwise | "
+                  "compile s |", "|---|---|---:|---:|---:|---:|---|---:|"]
         for name, e in fi["sets"].items():
             if "error" in e:
-                lines.append(f"| {name} | `{e['flags']}` | failed: {e['error']} | | | |")
+                lines.append(f"| {name} | `{e['flags']}` | failed: {e['error']} | | | | | |")
                 continue
             if "not_measured" in e:
                 lines.append(f"| {name} | `{e['flags']}` | not measured | not measured | "
-                             f"{e['not_measured']} | {e['compile_s']:.2f} |")
+                             f"not measured | | {e['not_measured']} | {e['compile_s']:.2f} |")
                 continue
-            sn, en = e.get("single_ns", {}), e.get("ensemble_ns", {})
-            lines.append(f"| {name} | `{e['flags']}` | {_ns(sn.get('median', math.nan))} "
-                         f"({_ns(sn.get('min', math.nan))}–{_ns(sn.get('max', math.nan))}) | "
-                         f"{_ns(en.get('median', math.nan))} ({_ns(en.get('min', math.nan))}–"
-                         f"{_ns(en.get('max', math.nan))}) | "
-                         f"{'yes' if e['ensemble_equals_single'] else 'no'} | "
+
+            def cell(d: dict) -> str:
+                if not d:
+                    return "not measured"
+                return (f"{_ns(d['median'])} ({_ns(d['min'])}–{_ns(d['max'])})")
+
+            sn, en, e2 = (e.get(k, {}) for k in ("single_ns", "ensemble_ns", "ensemble2_ns"))
+            gain = f"{sn['median'] / e2['median']:.2f}×" if sn and e2 else ""
+            lines.append(f"| {name} | `{e['flags']}` | {cell(sn)} | {cell(en)} | {cell(e2)} | "
+                         f"{gain} | {'yes' if e['ensemble_equals_single'] else 'no'} | "
                          f"{e['compile_s']:.2f} |")
         if "fastest_single" in fi:
             lines += ["", f"Fastest single trajectory: **{fi['fastest_single']}**; fastest "
