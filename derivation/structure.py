@@ -56,10 +56,19 @@ def _nonlinear_atoms(expr: sp.Expr, states: set) -> list[sp.Expr]:
     return sorted(out, key=KEY)
 
 
+#: every expression :func:`_factor` returned: a coefficient that is one of them is factored
+#: already (the Jacobian's entry of a row linear in the variable is that row's factored
+#: coefficient, which expanding and factoring again only reproduces, at great cost where the
+#: coefficients are floats)
+_FACTORED: set[sp.Expr] = set()
+
+
 @functools.lru_cache(maxsize=8192)
 def _factor(e: sp.Expr) -> sp.Expr:
     """``sp.factor``, memoized: a Jacobian's entries are coefficients the rows have factored."""
-    return sp.factor(e)
+    out = sp.factor(e)
+    _FACTORED.add(out)
+    return out
 
 
 def _plainly_linear(em: sp.Expr, gens: set) -> bool:
@@ -128,6 +137,8 @@ def compact(expr: sp.Expr, states: list) -> sp.Expr:
 
 @functools.lru_cache(maxsize=8192)
 def _compact(expr: sp.Expr, states: tuple[sp.Symbol, ...]) -> sp.Expr:
+    if expr in _FACTORED:
+        return expr  # a factored coefficient (free of the states) is compact
     sset = set(states)
     e = sp.expand(expr)
     atoms = _nonlinear_atoms(e, sset)
