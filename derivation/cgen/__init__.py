@@ -81,6 +81,9 @@ def _surfaces(lo: Lowered) -> str:
     return surface.c_code(surface.used_functions(exprs))
 
 
+_NO_ENSEMBLES = "#ifndef GEARSYM_NO_ENSEMBLES\n"
+
+
 def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
     """The text of ``<v>.c``."""
     spec = lo.spec
@@ -110,16 +113,20 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         _index_names(lo),
         _surfaces(lo),
         functions.scalar_functions(v, len(spec.states), len(lo.inputs), b),
+        # the ensembles' block kernels and loops, left out with -DGEARSYM_NO_ENSEMBLES (an FMU
+        # calls none of them: they are half of a multi-mesh model's compile time)
+        _NO_ENSEMBLES,
         ensemble.step_block(v, b, len(spec.states), 2 * len(lo.phasors)),
         ensemble.excite_block(v, b),
         ensemble.u_block(v, b),
-        "\n",
+        "#endif /* GEARSYM_NO_ENSEMBLES */\n\n",
         template.render("contact.c", v),
         "\n",
         template.render("runtime.c", v),
         "\n",
+        _NO_ENSEMBLES,
         template.render("ensemble.c", v),
-        "\n",
+        "#endif /* GEARSYM_NO_ENSEMBLES */\n\n",
         template.render("inputs.c", v),
     ])
 

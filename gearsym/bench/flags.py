@@ -84,8 +84,9 @@ def measure_flags(model: Any, p: np.ndarray, workdir: Path, settings: Settings,
         sets["portable"] = tuple(f for f in sets["runtime"] if f != "-march=native")
         from ..fmu.package import _CFLAGS as FMU_FLAGS
 
+        # (its code generation; the FMU leaves the ensemble out, the sweep times it too)
         sets["fmu"] = tuple(f for f in FMU_FLAGS if f not in ("-fPIC", "-shared")
-                            and f not in BASE_FLAGS[:2])
+                            and f not in BASE_FLAGS[:2] and f != "-DGEARSYM_NO_ENSEMBLES")
         if "avx512f" in isa and "-march=native" in sets["runtime"]:
             sets["runtime-avx2"] = (*sets["runtime"], "-mno-avx512f")
     src = model.c_source if source is None else source
