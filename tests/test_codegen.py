@@ -604,7 +604,8 @@ def test_a_multi_mesh_ensemble_kernel_is_vectorised_for_avx2(tmp_path, which):
     root = Path(__file__).resolve().parent.parent
     ref = {"two-stage": str(root / "examples" / "drivetrains" / "two-stage.toml"),
            "grc750": "grc750", "grc750-time": None}[which]
-    model = gearsym.load_model(_grc750_time() if ref is None else ref)
+    # the generated C is all this needs: the CasADi backend loads without compiling it
+    model = gearsym.load_model(_grc750_time() if ref is None else ref, backend="casadi")
     src = Path(model.c_source)
     flags = [f for f in build.DEFAULT_FLAGS if f != "-shared"]
     obj = tmp_path / f"{model.prefix}.o"

@@ -247,7 +247,8 @@ def _planetary(n_planets: int, transverse: bool) -> dict:
 
 
 def _undamped_modes(model):
-    """Natural frequencies and mode shapes of the undamped system K v = w² M v at rest."""
+    """Natural frequencies and mode shapes of the undamped system K v = w² M v at rest (the
+    Jacobian of either backend: the CasADi one needs no compiling)."""
     p = model.pack(model.default_params())
     n = model.nx // 2
     J = model.jac(0.0, np.zeros(model.nx), p)
@@ -288,7 +289,7 @@ def test_torsional_planetary_modes_have_the_planet_multiplicity_of_lin_and_parke
 @pytest.mark.slow
 @pytest.mark.parametrize("n_planets", [4, 5])
 def test_translational_planetary_modes_are_rotational_translational_or_planet_modes(n_planets):
-    model = gearsym.load_model(_planetary(n_planets, transverse=True))
+    model = gearsym.load_model(_planetary(n_planets, transverse=True), backend="casadi")
     freqs, V = _undamped_modes(model)
     coords = list(model.coordinates)
     rot = [coords.index(c) for c in ("theta_carrier", "theta_sun", "theta_generator")]
