@@ -30,6 +30,23 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
+#: at most this many pytest-xdist workers for ``-n auto`` (the default, pyproject.toml): the
+#: workers share one compile cache, and workers that need the same model before it is built
+#: each derive and compile it; beyond a few workers that duplicated work outgrows the gain
+MAX_AUTO_WORKERS = 4
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int | None:
+    """Workers for ``-n auto``: one per core the process may run on, at most
+    :data:`MAX_AUTO_WORKERS`; none (the tests in this process) on one core.
+    ``PYTEST_XDIST_AUTO_NUM_WORKERS`` still decides when set."""
+    if os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS"):
+        return None  # xdist's own reading of it
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
+        os.cpu_count() or 1)
+    return 0 if cores < 2 else min(cores, MAX_AUTO_WORKERS)
+
+
 def manifest_models() -> list[str]:
     """Artifact names of every generated model (the keys of the manifest's ``variants``)."""
     from gearsym import _manifest

@@ -7,7 +7,8 @@ Usage (from the checkout's root)::
     python tests/tiers.py --run-fast MEASURED_DIR   # the chosen fast tier in one run; choose again
     python tests/tiers.py --modules COVERAGE_DIR [MEASURED_DIR]  # every module reached?
 
-``MEASURED_DIR`` holds, per test file, the output of ``python -m pytest FILE -m "not slow"
+Every run here is one process (``-n 0``: a test's duration is its own and coverage.py follows
+one process), whatever pyproject.toml's default. ``MEASURED_DIR`` holds, per test file, the output of ``python -m pytest FILE -m "not slow"
 --durations=0`` (``<name>.txt``) and the wall and CPU time of that run, children included
 (``<name>.time``: ``TIME wall=… user=… sys=…``); ``--run`` writes them, one file at a time,
 with ``GEARSYM_TIERS_MEASURE=1`` so that ``tests/slow.txt`` marks nothing and every test
@@ -130,7 +131,7 @@ def run_fast(directory: Path) -> None:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     out = subprocess.run([sys.executable, "-m", "pytest", "-m", "not slow", "--durations=0",
-                          "-q", "-p", "no:cacheprovider"], capture_output=True, text=True)
+                          "-q", "-p", "no:cacheprovider", "-n", "0"], capture_output=True, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     (directory / f"fast-{n}.txt").write_text(out.stdout + out.stderr)
@@ -150,7 +151,7 @@ def run(directory: Path, files: list[Path]) -> None:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         out = subprocess.run([sys.executable, "-m", "pytest", str(path), "-m", "not slow",
-                              "--durations=0", "-q", "-p", "no:cacheprovider"],
+                              "--durations=0", "-q", "-p", "no:cacheprovider", "-n", "0"],
                              capture_output=True, text=True, env=env)
         wall = time.perf_counter() - start
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -256,7 +257,7 @@ def modules(directory: Path, measured: Path | None = None) -> int:
     env = dict(os.environ, COVERAGE_RCFILE=str(rc))
     cov = [sys.executable, "-m", "coverage"]
     test = subprocess.run(cov + ["run", "-m", "pytest", "-m", "not slow", "-q",
-                                 "-p", "no:cacheprovider"], cwd=root, env=env)
+                                 "-p", "no:cacheprovider", "-n", "0"], cwd=root, env=env)
     subprocess.run(cov + ["combine", "-q"], cwd=root, env=env, check=True)
     subprocess.run(cov + ["json", "-q", "--show-contexts", "-o",
                           str(directory / "coverage.json")], cwd=root, env=env, check=True)
