@@ -194,7 +194,9 @@ def _compile(src: Path, files: Sequence[str], lib: Path) -> None:
     cmd = [*cc, *_CFLAGS, f"-I{src}", *(str(src / f) for f in files if f.endswith(".c")),
            "-o", str(lib), "-lm"]
     try:
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        # no time limit (as the runtime's own build): a large model on a slow or loaded machine
+        # takes minutes, and Ctrl-C stops the compiler
+        r = subprocess.run(cmd, capture_output=True, text=True)
     except (OSError, subprocess.SubprocessError) as err:
         raise build.CompilerUnavailable(f"C compiler {cc[0]!r} does not run: {err}") from None
     if r.returncode != 0:
