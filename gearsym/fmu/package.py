@@ -46,8 +46,8 @@ DEFAULT_EXPERIMENT_STEP = 1e-3
 #: -O3: at -O2 gcc 12 vectorises next to nothing and unrolls less (measured on gear4's RK4 loop
 #: in this build, AMD Zen 5: 1.8x slower than -O3, the loop with input sources 2x)
 #: -DGEARSYM_NO_ENSEMBLES: the model's ensemble kernels, which no FMU calls, are not compiled
-#: (the portable build compiles each loop once per x86-64 level; grc750's FMU compiled in 110 s
-#: with them and 55 s without, measured)
+#: (the portable build compiles each loop once per x86-64 level; grc750's generated C with
+#: these flags: 97 s with them, 87 s without, measured on a quiet machine)
 _CFLAGS = ("-std=c99", "-O3", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math",
            "-DGEARSYM_NO_ENSEMBLES", "-fPIC", "-shared")
 
