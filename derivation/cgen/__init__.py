@@ -114,7 +114,7 @@ def source(lo: Lowered, stamp: str, output_names: list[str]) -> str:
         _surfaces(lo),
         functions.scalar_functions(v, len(spec.states), len(lo.inputs), b),
         # the ensembles' block kernels and loops, left out with -DGEARSYM_NO_ENSEMBLES (an FMU
-        # calls none of them: they are half of a multi-mesh model's compile time)
+        # calls none of them; the portable build compiles them once per x86-64 level)
         _NO_ENSEMBLES,
         ensemble.step_block(v, b, len(spec.states), 2 * len(lo.phasors)),
         ensemble.excite_block(v, b),
