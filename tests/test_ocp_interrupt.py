@@ -148,3 +148,18 @@ def test_sigint_stops_an_ocp_solve_in_ipopt(tmp_path: Path) -> None:
     assert lines[0].startswith("gearsym: interrupted: the NLP solve was stopped after ")
     assert lines[0].endswith("nothing was written") and "Traceback" not in rest
     assert not out.exists()
+
+
+def test_an_error_after_a_ctrl_c_in_a_watched_block_is_the_interrupt() -> None:
+    """CasADi's argument conversion turns a KeyboardInterrupt raised inside it into
+    NotImplementedError: after a SIGINT the watch makes that the interrupt; without one the
+    error stays what it is."""
+    from gearsym.ocp.solver import SigintWatch
+
+    with pytest.raises(KeyboardInterrupt):
+        with SigintWatch() as w:
+            w.fired = True
+            raise NotImplementedError("Wrong number or type of arguments")
+    with pytest.raises(NotImplementedError):
+        with SigintWatch():
+            raise NotImplementedError("Wrong number or type of arguments")

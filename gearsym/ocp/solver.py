@@ -57,11 +57,16 @@ class SigintWatch:
             signal.signal(signal.SIGINT, handler)
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: Any, exc: BaseException | None, tb: Any) -> None:
         import signal
 
         if self._old is not None:
             signal.signal(signal.SIGINT, self._old)
+        if self.fired and exc is not None and not isinstance(exc, KeyboardInterrupt):
+            # a KeyboardInterrupt raised while CasADi converts a call's arguments comes out of
+            # its overload dispatch as NotImplementedError ("Wrong number or type of
+            # arguments"): after a Ctrl-C, the error that ends the block is the interrupt
+            raise KeyboardInterrupt from None
 
 
 def interrupted(status: str, watch: SigintWatch) -> bool:
