@@ -91,10 +91,14 @@ class interrupt_flag(contextlib.AbstractContextManager):  # noqa: N801 - used li
                 self._active = False
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: Any, exc: BaseException | None, tb: Any) -> None:
         if self._active:
             signal.signal(signal.SIGINT, self._old)
             self._active = False
+            if self.requested and exc is None:
+                # a SIGINT during the last chunk (no chunk boundary left to stop at): delivered
+                # again to the handler in place now, not lost with this flag
+                signal.raise_signal(signal.SIGINT)
 
 
 def run_chunks(call: Callable[[int, int], tuple[int, int]], n_steps: int, every: int,

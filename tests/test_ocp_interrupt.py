@@ -163,3 +163,19 @@ def test_an_error_after_a_ctrl_c_in_a_watched_block_is_the_interrupt() -> None:
     with pytest.raises(NotImplementedError):
         with SigintWatch():
             raise NotImplementedError("Wrong number or type of arguments")
+
+
+def test_a_sigint_in_the_last_chunk_of_a_run_is_not_lost() -> None:
+    """A SIGINT that sets the interrupt flag when no chunk boundary is left reaches the
+    handler in place after the flag (here Python's: KeyboardInterrupt)."""
+    import signal as sig
+
+    from gearsym.chunks import interrupt_flag
+
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt_flag() as f:
+            sig.raise_signal(sig.SIGINT)
+            assert f.requested
+    with interrupt_flag() as f:   # no SIGINT: nothing afterwards
+        pass
+    assert not f.requested
